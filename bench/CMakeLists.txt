@@ -1,0 +1,1 @@
+# Google Benchmark programs; `make bench` runs them (bench/run.sh).

@@ -1,0 +1,10 @@
+studio4d_add_library(NAME core
+  SRCS camera.cc error.cc file_io.cc logging.cc rig.cc
+  PUBLIC_DEPS Eigen3::Eigen fmt::fmt spdlog::spdlog
+  PRIVATE_DEPS opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json
+)
+target_include_directories(studio4d_core PUBLIC ${OpenCV_INCLUDE_DIRS})
+
+studio4d_add_test(core camera_test DEPS studio4d::core opencv_calib3d)
+studio4d_add_test(core rig_test DEPS studio4d::core opencv_core)
+studio4d_add_test(core file_io_test DEPS studio4d::core opencv_core opencv_imgcodecs)

@@ -1,0 +1,170 @@
+// File helpers: reads that name the file and the problem, atomic writes.
+#include "studio4d/core/file_io.h"
+
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <system_error>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "studio4d/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace studio4d::core {
+
+std::string ReadTextFile(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    ThrowInputError("{}: file not found; check the path", path.string());
+  }
+  if (fs::is_directory(path, ec)) {
+    ThrowInputError("{}: is a folder, expected a file", path.string());
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowInputError("{}: cannot open for reading; check its permissions", path.string());
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+namespace {
+
+fs::path TemporaryPathFor(const fs::path& path) {
+  static thread_local std::mt19937_64 rng{std::random_device{}()};
+  // Keep the extension: OpenCV picks the image encoder from it.
+  return path.parent_path() /
+         fmt::format(".{}.tmp{:08x}{}", path.stem().string(), rng() & 0xffffffffu,
+                     path.extension().string());
+}
+
+}  // namespace
+
+void WriteAtomically(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+  std::error_code ec;
+  if (path.has_parent_path()) {
+    fs::create_directories(path.parent_path(), ec);
+    if (ec) {
+      ThrowInputError("{}: cannot create folder {}: {}", path.string(),
+                      path.parent_path().string(), ec.message());
+    }
+  }
+  const fs::path temporary = TemporaryPathFor(path);
+  try {
+    write(temporary);
+  } catch (...) {
+    fs::remove(temporary, ec);
+    throw;
+  }
+  fs::rename(temporary, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    ThrowInputError("{}: cannot write: {}", path.string(), ec.message());
+  }
+}
+
+void WriteFileAtomic(const fs::path& path, const std::string& contents) {
+  WriteAtomically(path, [&](const fs::path& temporary) {
+    std::ofstream out(temporary, std::ios::binary);
+    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    out.close();
+    if (!out) ThrowInputError("{}: write failed (disk full?)", path.string());
+  });
+}
+
+namespace {
+
+// OpenCV decodes a truncated JPEG with only a warning (grey rows at the
+// bottom), so check that the encoded stream is complete before decoding.
+void CheckImageComplete(const fs::path& path, const std::string& bytes) {
+  auto starts = [&](std::initializer_list<unsigned char> magic) {
+    if (bytes.size() < magic.size()) return false;
+    size_t i = 0;
+    for (unsigned char c : magic) {
+      if (static_cast<unsigned char>(bytes[i++]) != c) return false;
+    }
+    return true;
+  };
+  if (starts({0xFF, 0xD8})) {  // JPEG: must end with the EOI marker FF D9
+    size_t end = bytes.size();
+    while (end > 2 && (bytes[end - 1] == '\0' || bytes[end - 1] == '\n')) --end;
+    if (end < 4 || static_cast<unsigned char>(bytes[end - 2]) != 0xFF ||
+        static_cast<unsigned char>(bytes[end - 1]) != 0xD9) {
+      ThrowInputError("{}: truncated JPEG (no end-of-image marker); re-export the image",
+                      path.string());
+    }
+  } else if (starts({0x89, 'P', 'N', 'G'})) {  // PNG: must contain the IEND chunk
+    if (bytes.size() < 12 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0) {
+      ThrowInputError("{}: truncated PNG (no IEND chunk); re-export the image", path.string());
+    }
+  }
+}
+
+cv::Mat DecodeImage(const fs::path& path, int flags) {
+  const std::string bytes = ReadTextFile(path);
+  if (bytes.empty()) ThrowInputError("{}: empty file, expected an image", path.string());
+  CheckImageComplete(path, bytes);
+  cv::Mat image;
+  try {
+    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U,
+                         const_cast<char*>(bytes.data()));
+    image = cv::imdecode(buffer, flags);
+  } catch (const cv::Exception& e) {
+    ThrowInputError("{}: cannot decode image: {}", path.string(), e.what());
+  }
+  if (image.empty()) {
+    ThrowInputError("{}: not a readable image (corrupt or unsupported format)", path.string());
+  }
+  return image;
+}
+
+}  // namespace
+
+cv::Mat ReadColorImage(const fs::path& path) {
+  cv::Mat image = DecodeImage(path, cv::IMREAD_UNCHANGED);
+  if (image.depth() != CV_8U) {
+    ThrowInputError("{}: expected an 8-bit image, got depth {}", path.string(), image.depth());
+  }
+  if (image.channels() == 3) return image;
+  cv::Mat bgr;
+  if (image.channels() == 1) {
+    cv::Mat planes[] = {image, image, image};
+    cv::merge(planes, 3, bgr);
+    return bgr;
+  }
+  if (image.channels() == 4) {
+    cv::Mat planes[4];
+    cv::split(image, planes);
+    cv::merge(planes, 3, bgr);
+    return bgr;
+  }
+  ThrowInputError("{}: expected a colour image, got {} channels", path.string(),
+                  image.channels());
+}
+
+cv::Mat ReadGrayImage(const fs::path& path) {
+  cv::Mat image = DecodeImage(path, cv::IMREAD_UNCHANGED);
+  if (image.depth() != CV_8U || image.channels() != 1) {
+    ThrowInputError("{}: expected an 8-bit single-channel image, got {} channels of depth {}",
+                    path.string(), image.channels(), image.depth());
+  }
+  return image;
+}
+
+void WriteImage(const fs::path& path, const cv::Mat& image) {
+  S4D_CHECK(!image.empty(), "WriteImage({}): empty image", path.string());
+  WriteAtomically(path, [&](const fs::path& temporary) {
+    bool ok = false;
+    try {
+      ok = cv::imwrite(temporary.string(), image);
+    } catch (const cv::Exception& e) {
+      ThrowInputError("{}: cannot write image: {}", path.string(), e.what());
+    }
+    if (!ok) ThrowInputError("{}: cannot write image (unknown extension?)", path.string());
+  });
+}
+
+}  // namespace studio4d::core

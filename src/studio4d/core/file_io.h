@@ -1,0 +1,36 @@
+// File helpers with the project's error contract: reads name the file and the
+// problem; writes are atomic (a temporary name in the same folder, then a
+// rename), so a failed run never leaves a partial file behind.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace cv {
+class Mat;
+}
+
+namespace studio4d::core {
+
+// Whole file as bytes; InputError if missing or unreadable.
+std::string ReadTextFile(const std::filesystem::path& path);
+
+// Writes `contents` to `path` atomically, creating parent folders.
+void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents);
+
+// Calls write(temporary_path), then renames it to `path`. If write throws, the
+// temporary is removed and the exception propagates; `path` is untouched.
+void WriteAtomically(const std::filesystem::path& path,
+                     const std::function<void(const std::filesystem::path&)>& write);
+
+// Reads a colour image (BGR 8-bit, 3 channels). InputError naming the file if it
+// is missing, not an image, or truncated.
+cv::Mat ReadColorImage(const std::filesystem::path& path);
+// Reads an 8-bit single-channel image (masks): InputError as above, and if the
+// file holds more than one channel.
+cv::Mat ReadGrayImage(const std::filesystem::path& path);
+// Writes an image atomically (format from the extension: png, jpg, ppm, ...).
+void WriteImage(const std::filesystem::path& path, const cv::Mat& image);
+
+}  // namespace studio4d::core

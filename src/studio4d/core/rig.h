@@ -1,0 +1,68 @@
+// A rig: the named, calibrated cameras of one capture session, and its file
+// formats: calib.json (DESIGN.md), OpenCV FileStorage YAML intrinsics, and
+// P-matrix lists (one 3x4 projection matrix per camera, as in the Oxford VGG
+// multi-view datasets).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "studio4d/core/camera.h"
+
+namespace studio4d::core {
+
+struct Rig {
+  std::vector<Camera> cameras;
+  // Overall RMS reprojection error of the calibration (0 if unknown).
+  double rms_px = 0.0;
+
+  int size() const { return static_cast<int>(cameras.size()); }
+  // Index of the camera with this name, or -1.
+  int Find(const std::string& name) const;
+  // The camera with this name; throws InputError listing the known names.
+  const Camera& Get(const std::string& name) const;
+  // Checks every camera and that names are unique and non-empty.
+  void Check() const;
+};
+
+// calib.json: {"cameras": [{"name", "width", "height", "K", "dist", "R", "t",
+// "rms_px"}], "rms_px"}. Matrices are row-major nested arrays.
+Rig ReadCalibJson(const std::filesystem::path& path);
+void WriteCalibJson(const Rig& rig, const std::filesystem::path& path);  // atomic
+std::string CalibToJsonString(const Rig& rig);
+Rig CalibFromJsonString(const std::string& text, const std::string& source_name);
+
+// OpenCV FileStorage YAML/XML with the keys OpenCV's calibration sample
+// writes: image_width, image_height, camera_matrix, distortion_coefficients
+// (4, 5, 8 or more coefficients; only the first five are kept and the rest must
+// be zero). Optional extrinsics: "R" (3x3) or "rvec" (3x1), and "t"/"tvec".
+Camera ReadOpenCvYaml(const std::filesystem::path& path, const std::string& camera_name);
+
+// Decomposes P = K [R | t] (RQ decomposition) with K(2,2) = 1, positive
+// focal lengths, det(R) = +1 and positive depth (P X has w > 0 for points in
+// front). Skew is kept. If the matrix implies a left-handed world
+// (det(P[:, :3]) < 0) there is no such split: with `mirror_x` the world is
+// mirrored first (X' = diag(-1, 1, 1) X, i.e. the first column of P negated);
+// otherwise InputError.
+Camera CameraFromProjectionMatrix(const Eigen::Matrix<double, 3, 4>& P, int width, int height,
+                                  const std::string& name, bool mirror_x = false);
+
+struct PMatrixImportOptions {
+  // Mirror the world in x when the P matrices are left-handed (see above).
+  bool mirror_left_handed = true;
+  // Image size of every camera (P matrices do not carry it). Required.
+  int width = 0;
+  int height = 0;
+  void Check() const;
+};
+struct PMatrixImport {
+  Rig rig;
+  bool mirrored_x = false;  // true when the world was mirrored
+};
+// P-matrix list text: first line the count N, then N lines
+// "NAME p11 p12 ... p34" (row-major). Camera names are NAME without extension.
+PMatrixImport ReadPMatrixList(const std::filesystem::path& path,
+                              const PMatrixImportOptions& options);
+
+}  // namespace studio4d::core
