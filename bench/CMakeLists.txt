@@ -1,1 +1,13 @@
-# Google Benchmark programs; `make bench` runs them (bench/run.sh).
+# Google Benchmark programs, one per file; `make bench` runs them all
+# (bench/run.sh). Figures go to docs/BENCHMARKS.md with date and machine.
+
+# studio4d_add_bench(<name> DEPS ...): builds <name>.cc into build/bench/<name>.
+function(studio4d_add_bench name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  add_executable(${name} ${name}.cc)
+  target_compile_options(${name} PRIVATE ${STUDIO4D_WARNINGS})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endfunction()
+
+# One line per benchmark program (keep sorted).

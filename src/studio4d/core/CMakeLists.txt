@@ -4,6 +4,7 @@ studio4d_add_library(NAME core
   PRIVATE_DEPS opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json
 )
 target_include_directories(studio4d_core PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(studio4d_core PUBLIC STUDIO4D_VERSION="${PROJECT_VERSION}")
 
 studio4d_add_test(core camera_test DEPS studio4d::core opencv_calib3d)
 studio4d_add_test(core rig_test DEPS studio4d::core opencv_core)

@@ -1,0 +1,15 @@
+# The `studio4d` binary: one file per subcommand, table in main.cc.
+add_executable(studio4d
+  main.cc
+  import_calib.cc
+)
+target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
+target_link_libraries(studio4d PRIVATE studio4d::core CLI11::CLI11)
+set_target_properties(studio4d PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+if(STUDIO4D_BUILD_TESTS)
+  add_test(NAME cli/cli_test
+    COMMAND ${CMAKE_COMMAND} -E env STUDIO4D=$<TARGET_FILE:studio4d>
+            SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared
+            bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh)
+endif()

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# End-to-end tests of the studio4d binary: help, version, one-line errors with
+# a non-zero exit, and that a failed command leaves no output behind.
+# Run by ctest as cli/cli_test with STUDIO4D set to the binary.
+set -u
+bin=${STUDIO4D:?set STUDIO4D to the studio4d binary}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+passes=0
+
+check() {  # check NAME CONDITION...
+  local name=$1
+  shift
+  if "$@"; then
+    passes=$((passes + 1))
+  else
+    echo "FAIL: $name" >&2
+    failures=$((failures + 1))
+  fi
+}
+
+one_line_error() {  # one_line_error EXPECTED_FRAGMENT COMMAND...: exit != 0, 1 line on stderr
+  local fragment=$1
+  shift
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local code=$?
+  local lines
+  lines=$(grep -c . "$tmp/err")
+  if [ "$code" -eq 0 ] || [ "$lines" -ne 1 ] || ! grep -q -- "$fragment" "$tmp/err"; then
+    echo "  exit=$code stderr:" >&2
+    sed 's/^/    /' "$tmp/err" >&2
+    return 1
+  fi
+}
+
+check "--version" bash -c "'$bin' --version | grep -q '^studio4d [0-9]'"
+check "--help lists commands" bash -c "'$bin' --help | grep -q import-calib"
+check "no command is a usage error" bash -c "! '$bin' >/dev/null 2>&1"
+check "unknown command" one_line_error "unknown command" "$bin" frobnicate
+for cmd in $("$bin" --help | awk '/^commands:/{on=1; next} on && NF {print $1}'); do
+  check "$cmd --help" bash -c "'$bin' $cmd --help | grep -qi usage"
+done
+check "import-calib without --out" one_line_error "--out" "$bin" import-calib --pmatrices x
+check "import-calib missing file" one_line_error "file not found" \
+  "$bin" import-calib --pmatrices "$tmp/none.txt" --size 720x576 --out "$tmp/calib.json"
+check "import-calib bad size" one_line_error "--size" \
+  "$bin" import-calib --pmatrices "$tmp/none.txt" --size 720 --out "$tmp/calib.json"
+printf '2\na 1 0 0 0 0 1 0 0 0 0 1 5\nb 1 0 0\n' >"$tmp/bad.txt"
+check "import-calib truncated list" one_line_error "'b'" \
+  "$bin" import-calib --pmatrices "$tmp/bad.txt" --size 720x576 --out "$tmp/calib.json"
+check "no calib.json after a failure" test ! -e "$tmp/calib.json"
+
+dino=${SHARED_DIR:-}/data/oxford_dino/dino_Ps.txt
+if [ -f "$dino" ]; then
+  check "import-calib dino" "$bin" import-calib --pmatrices "$dino" --size 720x576 \
+    --out "$tmp/dino.json" 2>/dev/null
+  check "dino calib.json has 36 cameras" bash -c "grep -c '\"name\"' '$tmp/dino.json' | grep -qx 36"
+fi
+
+echo "cli_test: $passes passed, $failures failed"
+[ "$failures" -eq 0 ]

@@ -1,0 +1,80 @@
+// Entry point of the `studio4d` binary: dispatches to one subcommand per file
+// and turns exceptions into a one-line error and a non-zero exit code.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "studio4d/cli/commands.h"
+#include "studio4d/core/error.h"
+#include "studio4d/core/version.h"
+
+namespace studio4d::cli {
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> commands = {
+      {"import-calib", "convert P-matrix lists or OpenCV YAML intrinsics to calib.json",
+       RunImportCalib},
+  };
+  return commands;
+}
+
+int ParseCommandLine(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "studio4d %s: error: %s (see studio4d %s --help)\n", app.get_name().c_str(),
+                 e.what(), app.get_name().c_str());
+    return 2;
+  }
+  return -1;
+}
+
+namespace {
+
+void PrintUsage(std::FILE* out) {
+  std::fprintf(out,
+               "studio4d %s: software of a 4D reconstruction studio\n\n"
+               "usage: studio4d <command> [options]   (studio4d <command> --help)\n\ncommands:\n",
+               kVersion);
+  for (const auto& c : Commands()) std::fprintf(out, "  %-14s %s\n", c.name, c.summary);
+}
+
+}  // namespace
+}  // namespace studio4d::cli
+
+int main(int argc, char** argv) {
+  using namespace studio4d;
+  spdlog::set_default_logger(spdlog::stderr_color_mt("studio4d"));
+  spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    cli::PrintUsage(stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  if (!std::strcmp(argv[1], "--version")) {
+    std::printf("studio4d %s\n", kVersion);
+    return 0;
+  }
+  for (const auto& command : cli::Commands()) {
+    if (command.name != std::string(argv[1])) continue;
+    try {
+      return command.run(argc - 1, argv + 1);
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "studio4d %s: error: %s\n", command.name, e.what());
+      return 1;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "studio4d %s: internal error: %s (please report this)\n",
+                   command.name, e.what());
+      return 3;
+    }
+  }
+  std::fprintf(stderr, "studio4d: unknown command '%s'; run 'studio4d --help' for the list\n",
+               argv[1]);
+  return 2;
+}
