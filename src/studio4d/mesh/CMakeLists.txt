@@ -1,4 +1,17 @@
+# The mesh module: the Mesh type, its file formats (PLY, OBJ+MTL, GLB) and
+# cleanup (small components, Taubin smoothing, decimation, welding).
+
+# GLOBAL: the static library's private link dependencies surface in every
+# program that links it, from any folder, so the imported targets must be
+# visible there too.
+find_package(TinyGLTF REQUIRED GLOBAL)
+find_package(meshoptimizer REQUIRED GLOBAL)
+
 studio4d_add_library(NAME mesh
-  SRCS mesh.cc
+  SRCS mesh.cc ply.cc
   PUBLIC_DEPS studio4d::core opencv_core
+  PRIVATE_DEPS opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json
+               TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer
 )
+
+studio4d_add_test(mesh ply_test DEPS studio4d::mesh)
