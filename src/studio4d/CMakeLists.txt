@@ -14,6 +14,12 @@ set(STUDIO4D_MODULES
   pipeline
   cli
 )
+# A developer may build a prefix of the graph, e.g. -DSTUDIO4D_ONLY_MODULES="core;mesh",
+# while another module is half-written in the same tree. Empty: all.
+set(STUDIO4D_ONLY_MODULES "" CACHE STRING "Build only these modules (default: all)")
+if(STUDIO4D_ONLY_MODULES)
+  set(STUDIO4D_MODULES ${STUDIO4D_ONLY_MODULES})
+endif()
 foreach(module IN LISTS STUDIO4D_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

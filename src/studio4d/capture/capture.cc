@@ -21,8 +21,8 @@ namespace studio4d::capture {
 namespace {
 
 const std::set<std::string>& ImageExtensions() {
-  static const std::set<std::string> extensions = {".png", ".jpg", ".jpeg", ".ppm", ".pgm",
-                                                   ".bmp", ".tif", ".tiff"};
+  static const std::set<std::string> extensions = {".png", ".jpg", ".jpeg", ".ppm",
+                                                   ".pgm", ".bmp", ".tif",  ".tiff"};
   return extensions;
 }
 
@@ -39,7 +39,8 @@ std::map<int, fs::path> IndexFolder(const fs::path& folder) {
     const std::string stem = p.stem().string();
     if (stem.empty() || stem[0] == '.') continue;  // temporaries of atomic writes
     int index = 0;
-    const auto [end, err] = std::from_chars(stem.data(), stem.data() + stem.size(), index);
+    const auto [end, err] =
+        std::from_chars(stem.data(), stem.data() + stem.size(), index);
     if (err != std::errc() || end != stem.data() + stem.size() || index < 0) {
       ThrowInputError("{}: image name must be a frame number like 000012{}, got '{}'",
                       folder.string(), ext, p.filename().string());
@@ -63,8 +64,9 @@ std::vector<int> IndexKind(const fs::path& root, const std::string& kind,
   for (const auto& camera : cameras) {
     const fs::path folder = base / camera;
     if (!fs::is_directory(folder)) {
-      ThrowInputError("{}: camera '{}' has no folder {} (every camera in capture.json needs one)",
-                      root.string(), camera, (fs::path(kind) / camera).string());
+      ThrowInputError(
+          "{}: camera '{}' has no folder {} (every camera in capture.json needs one)",
+          root.string(), camera, (fs::path(kind) / camera).string());
     }
     per_camera->push_back(IndexFolder(folder));
   }
@@ -74,18 +76,18 @@ std::vector<int> IndexKind(const fs::path& root, const std::string& kind,
     const auto& other = (*per_camera)[c];
     for (const auto& [index, path] : first) {
       if (!other.count(index)) {
-        ThrowInputError("{}: camera '{}' lacks {} frame {} that camera '{}' has ({}); every "
-                        "camera needs the same frames",
-                        root.string(), cameras[c], kind, index, cameras[0],
-                        path.filename().string());
+        ThrowInputError(
+            "{}: camera '{}' lacks {} frame {} that camera '{}' has ({}); every "
+            "camera needs the same frames",
+            root.string(), cameras[c], kind, index, cameras[0], path.filename().string());
       }
     }
     for (const auto& [index, path] : other) {
       if (!first.count(index)) {
-        ThrowInputError("{}: camera '{}' has {} frame {} ({}) that camera '{}' lacks; every "
-                        "camera needs the same frames",
-                        root.string(), cameras[c], kind, index, path.filename().string(),
-                        cameras[0]);
+        ThrowInputError(
+            "{}: camera '{}' has {} frame {} ({}) that camera '{}' lacks; every "
+            "camera needs the same frames",
+            root.string(), cameras[c], kind, index, path.filename().string(), cameras[0]);
       }
     }
   }
@@ -113,7 +115,8 @@ int CaptureInfo::CameraIndex(const std::string& name) const {
 namespace {
 fs::path FindImage(const fs::path& folder, int index) {
   const std::string stem = fmt::format("{:06d}", index);
-  for (const char* ext : {".png", ".jpg", ".ppm", ".jpeg", ".pgm", ".bmp", ".tif", ".tiff"}) {
+  for (const char* ext :
+       {".png", ".jpg", ".ppm", ".jpeg", ".pgm", ".bmp", ".tif", ".tiff"}) {
     fs::path p = folder / (stem + ext);
     if (fs::exists(p)) return p;
   }
@@ -144,8 +147,9 @@ CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options)
     ThrowInputError("{}: capture folder not found", root.string());
   }
   if (!fs::exists(json_path)) {
-    ThrowInputError("{}: no capture.json; is this a capture folder? (see docs/capture.md)",
-                    root.string());
+    ThrowInputError(
+        "{}: no capture.json; is this a capture folder? (see docs/capture.md)",
+        root.string());
   }
   json doc;
   try {
@@ -156,9 +160,10 @@ CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options)
   CaptureInfo info;
   info.root = root;
   auto fail = [&](const std::string& what) {
-    ThrowInputError("{}: {}; expected {{\"cameras\": [\"cam00\", ...], \"fps\": 25, \"board\": "
-                    "{{\"cols\": 9, \"rows\": 6, \"square\": 0.05}}}}",
-                    json_path.string(), what);
+    ThrowInputError(
+        "{}: {}; expected {{\"cameras\": [\"cam00\", ...], \"fps\": 25, \"board\": "
+        "{{\"cols\": 9, \"rows\": 6, \"square\": 0.05}}}}",
+        json_path.string(), what);
   };
   if (!doc.is_object() || !doc.contains("cameras") || !doc["cameras"].is_array() ||
       doc["cameras"].empty()) {
@@ -175,13 +180,15 @@ CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options)
     info.cameras.push_back(name.get<std::string>());
   }
   if (doc.contains("fps")) {
-    if (!doc["fps"].is_number() || doc["fps"].get<double>() <= 0) fail("\"fps\" must be > 0");
+    if (!doc["fps"].is_number() || doc["fps"].get<double>() <= 0)
+      fail("\"fps\" must be > 0");
     info.fps = doc["fps"].get<double>();
   }
   if (doc.contains("board")) {
     const json& b = doc["board"];
     if (!b.is_object() || !b.value("cols", json()).is_number_integer() ||
-        !b.value("rows", json()).is_number_integer() || !b.value("square", json()).is_number()) {
+        !b.value("rows", json()).is_number_integer() ||
+        !b.value("square", json()).is_number()) {
       fail("\"board\" needs integer cols, rows and a number square");
     }
     info.board.cols = b["cols"].get<int>();
@@ -216,10 +223,11 @@ CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options)
         if (info.image_sizes[c].empty()) {
           info.image_sizes[c] = size;
         } else if (size != info.image_sizes[c]) {
-          ThrowInputError("{}: camera '{}': {} is {}x{} but its other images are {}x{}; one "
-                          "camera must have one image size",
-                          root.string(), info.cameras[c], path.string(), size.width,
-                          size.height, info.image_sizes[c].width, info.image_sizes[c].height);
+          ThrowInputError(
+              "{}: camera '{}': {} is {}x{} but its other images are {}x{}; one "
+              "camera must have one image size",
+              root.string(), info.cameras[c], path.string(), size.width, size.height,
+              info.image_sizes[c].width, info.image_sizes[c].height);
         }
       }
     }
@@ -244,11 +252,12 @@ cv::Mat ReadCalibrationImage(const CaptureInfo& capture, int camera, int index) 
   return ReadStored(capture, capture.CalibrationPath(camera, index));
 }
 
-void WriteCaptureJson(const fs::path& root, const std::vector<std::string>& cameras, double fps,
-                      const BoardSpec& board, Bayer bayer) {
-  json doc = {{"cameras", cameras},
-              {"fps", fps},
-              {"board", {{"cols", board.cols}, {"rows", board.rows}, {"square", board.square}}}};
+void WriteCaptureJson(const fs::path& root, const std::vector<std::string>& cameras,
+                      double fps, const BoardSpec& board, Bayer bayer) {
+  json doc = {
+      {"cameras", cameras},
+      {"fps", fps},
+      {"board", {{"cols", board.cols}, {"rows", board.rows}, {"square", board.square}}}};
   if (bayer == Bayer::kRGGB) doc["bayer"] = "RGGB";
   core::WriteFileAtomic(root / "capture.json", doc.dump(2) + "\n");
 }
@@ -277,7 +286,8 @@ cv::Mat MosaicRggb(const cv::Mat& bgr) {
   return mosaic;
 }
 
-std::vector<int> SelectFrames(const std::vector<int>& available, const std::string& range) {
+std::vector<int> SelectFrames(const std::vector<int>& available,
+                              const std::string& range) {
   if (range.empty()) return available;
   const auto colon = range.find(':');
   auto parse = [&](const std::string& s, int fallback) {
@@ -285,7 +295,8 @@ std::vector<int> SelectFrames(const std::vector<int>& available, const std::stri
     int value = 0;
     const auto [end, err] = std::from_chars(s.data(), s.data() + s.size(), value);
     if (err != std::errc() || end != s.data() + s.size() || value < 0) {
-      ThrowInputError("--frames must be A:B, A: or :B with frame numbers, got '{}'", range);
+      ThrowInputError("--frames must be A:B, A: or :B with frame numbers, got '{}'",
+                      range);
     }
     return value;
   };

@@ -68,7 +68,8 @@ struct OpenCaptureOptions {
 // Reads capture.json and indexes the folders. InputError on a missing or
 // malformed capture.json, a camera folder that is missing, cameras whose
 // indices disagree, or images whose size differs within a camera.
-CaptureInfo OpenCapture(const std::filesystem::path& root, const OpenCaptureOptions& options = {});
+CaptureInfo OpenCapture(const std::filesystem::path& root,
+                        const OpenCaptureOptions& options = {});
 
 // Colour images (BGR 8-bit) of one camera; InputError naming the file if bad.
 cv::Mat ReadFrame(const CaptureInfo& capture, int camera, int index);
@@ -76,8 +77,9 @@ cv::Mat ReadBackground(const CaptureInfo& capture, int camera, int index);
 cv::Mat ReadCalibrationImage(const CaptureInfo& capture, int camera, int index);
 
 // Writes capture.json (atomically).
-void WriteCaptureJson(const std::filesystem::path& root, const std::vector<std::string>& cameras,
-                      double fps, const BoardSpec& board, Bayer bayer = Bayer::kNone);
+void WriteCaptureJson(const std::filesystem::path& root,
+                      const std::vector<std::string>& cameras, double fps,
+                      const BoardSpec& board, Bayer bayer = Bayer::kNone);
 
 // Debayers an 8-bit RGGB mosaic to BGR (bilinear, OpenCV), and the inverse
 // (samples a BGR image into a mosaic), which the synthetic studio uses.
@@ -86,6 +88,7 @@ cv::Mat MosaicRggb(const cv::Mat& bgr);
 
 // Frame ranges on the command line: "A:B" (B exclusive), "A:" or "" (all).
 // Returns the indices of `available` inside the range; InputError if malformed.
-std::vector<int> SelectFrames(const std::vector<int>& available, const std::string& range);
+std::vector<int> SelectFrames(const std::vector<int>& available,
+                              const std::string& range);
 
 }  // namespace studio4d::capture

@@ -49,7 +49,8 @@ TEST(Capture, NamesTheCameraAndFrameThatDisagree) {
   const core::TempDir dir;
   MakeCapture(dir.path(), 3, 4);
   fs::remove(dir.path() / "frames/cam02/000003.png");
-  ExpectInputError([&] { OpenCapture(dir.path()); }, "camera 'cam02' lacks frames frame 3");
+  ExpectInputError([&] { OpenCapture(dir.path()); },
+                   "camera 'cam02' lacks frames frame 3");
   core::WriteImage(dir.path() / "frames/cam02/000003.png", cv::Mat(10, 10, CV_8UC3));
   ExpectInputError([&] { OpenCapture(dir.path()); }, "cam02");
   ExpectInputError([&] { OpenCapture(dir.path()); }, "one image size");

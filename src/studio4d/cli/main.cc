@@ -5,9 +5,9 @@
 #include <exception>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "studio4d/cli/commands.h"
 #include "studio4d/core/error.h"
@@ -29,8 +29,8 @@ int ParseCommandLine(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "studio4d %s: error: %s (see studio4d %s --help)\n", app.get_name().c_str(),
-                 e.what(), app.get_name().c_str());
+    std::fprintf(stderr, "studio4d %s: error: %s (see studio4d %s --help)\n",
+                 app.get_name().c_str(), e.what(), app.get_name().c_str());
     return 2;
   }
   return -1;
@@ -39,10 +39,11 @@ int ParseCommandLine(CLI::App& app, int argc, char** argv) {
 namespace {
 
 void PrintUsage(std::FILE* out) {
-  std::fprintf(out,
-               "studio4d %s: software of a 4D reconstruction studio\n\n"
-               "usage: studio4d <command> [options]   (studio4d <command> --help)\n\ncommands:\n",
-               kVersion);
+  std::fprintf(
+      out,
+      "studio4d %s: software of a 4D reconstruction studio\n\n"
+      "usage: studio4d <command> [options]   (studio4d <command> --help)\n\ncommands:\n",
+      kVersion);
   for (const auto& c : Commands()) std::fprintf(out, "  %-14s %s\n", c.name, c.summary);
 }
 
@@ -74,7 +75,8 @@ int main(int argc, char** argv) {
       return 3;
     }
   }
-  std::fprintf(stderr, "studio4d: unknown command '%s'; run 'studio4d --help' for the list\n",
+  std::fprintf(stderr,
+               "studio4d: unknown command '%s'; run 'studio4d --help' for the list\n",
                argv[1]);
   return 2;
 }

@@ -23,13 +23,15 @@ bool Camera::HasDistortion() const {
 }
 
 void Camera::Check() const {
-  S4D_CHECK(width > 0 && height > 0, "camera '{}': width and height must be > 0, got {}x{}",
-            name, width, height);
+  S4D_CHECK(width > 0 && height > 0,
+            "camera '{}': width and height must be > 0, got {}x{}", name, width, height);
   S4D_CHECK(K.allFinite() && R.allFinite() && t.allFinite(),
             "camera '{}': K, R and t must be finite", name);
-  for (double d : dist) S4D_CHECK(std::isfinite(d), "camera '{}': dist must be finite", name);
-  S4D_CHECK(fx() > 0 && fy() > 0, "camera '{}': K focal lengths must be > 0, got fx={} fy={}",
-            name, fx(), fy());
+  for (double d : dist)
+    S4D_CHECK(std::isfinite(d), "camera '{}': dist must be finite", name);
+  S4D_CHECK(fx() > 0 && fy() > 0,
+            "camera '{}': K focal lengths must be > 0, got fx={} fy={}", name, fx(),
+            fy());
   S4D_CHECK(K(1, 0) == 0 && K(2, 0) == 0 && K(2, 1) == 0 && K(2, 2) == 1,
             "camera '{}': K must be upper triangular with K(2,2)=1", name);
   const double orthogonality = (R * R.transpose() - Eigen::Matrix3d::Identity()).norm();
@@ -59,7 +61,8 @@ Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& p) const {
 namespace {
 
 // Jacobian of Camera::Distort at p.
-Eigen::Matrix2d DistortJacobian(const std::array<double, 5>& dist, const Eigen::Vector2d& p) {
+Eigen::Matrix2d DistortJacobian(const std::array<double, 5>& dist,
+                                const Eigen::Vector2d& p) {
   const double k1 = dist[0], k2 = dist[1], p1 = dist[2], p2 = dist[3], k3 = dist[4];
   const double x = p.x(), y = p.y();
   const double r2 = x * x + y * y;
@@ -87,7 +90,8 @@ std::optional<Eigen::Vector2d> Camera::Undistort(const Eigen::Vector2d& distorte
       // A root beyond the fold of the polynomial (Jacobian not positive
       // definite in the radial sense, or mirrored through the centre) is not
       // the point the lens imaged there: no physical preimage.
-      const double radial_slope = x.squaredNorm() > 0 ? x.dot(j * x) / x.squaredNorm() : 1.0;
+      const double radial_slope =
+          x.squaredNorm() > 0 ? x.dot(j * x) / x.squaredNorm() : 1.0;
       if (det > 0 && radial_slope > 0 && x.dot(distorted) >= 0) return x;
       return std::nullopt;
     }
@@ -110,19 +114,21 @@ Eigen::Vector2d Camera::PixelToNormalized(const Eigen::Vector2d& pixel) const {
   return {x, y};
 }
 
-bool Camera::ProjectFromCam(const Eigen::Vector3d& point_in_cam, Eigen::Vector2d* pixel) const {
+bool Camera::ProjectFromCam(const Eigen::Vector3d& point_in_cam,
+                            Eigen::Vector2d* pixel) const {
   if (!(point_in_cam.z() > 0)) return false;
   const Eigen::Vector2d normalized = point_in_cam.head<2>() / point_in_cam.z();
   *pixel = NormalizedToPixel(Distort(normalized));
   return true;
 }
 
-bool Camera::Project(const Eigen::Vector3d& point_in_world, Eigen::Vector2d* pixel) const {
+bool Camera::Project(const Eigen::Vector3d& point_in_world,
+                     Eigen::Vector2d* pixel) const {
   return ProjectFromCam(CamFromWorld(point_in_world), pixel);
 }
 
-std::optional<Eigen::Vector2d> Camera::PixelToUndistorted(const Eigen::Vector2d& pixel,
-                                                          const UndistortOptions& options) const {
+std::optional<Eigen::Vector2d> Camera::PixelToUndistorted(
+    const Eigen::Vector2d& pixel, const UndistortOptions& options) const {
   return Undistort(PixelToNormalized(pixel), options);
 }
 
@@ -147,14 +153,13 @@ bool Frustum::Contains(const Eigen::Vector3d& p) const {
 }
 
 Frustum ComputeFrustum(const Camera& camera, double near_m, double far_m) {
-  S4D_CHECK(near_m > 0 && far_m > near_m, "frustum needs 0 < near < far, got {} and {}", near_m,
-            far_m);
+  S4D_CHECK(near_m > 0 && far_m > near_m, "frustum needs 0 < near < far, got {} and {}",
+            near_m, far_m);
   const double w = camera.width - 0.5, h = camera.height - 0.5;
   // Border corners in image order: top-left, top-right, bottom-right, bottom-left.
-  const std::array<Eigen::Vector2d, 4> corners = {Eigen::Vector2d(-0.5, -0.5),
-                                                  Eigen::Vector2d(w, -0.5),
-                                                  Eigen::Vector2d(w, h),
-                                                  Eigen::Vector2d(-0.5, h)};
+  const std::array<Eigen::Vector2d, 4> corners = {
+      Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(w, -0.5), Eigen::Vector2d(w, h),
+      Eigen::Vector2d(-0.5, h)};
   const Eigen::Vector3d centre = camera.CentreInWorld();
   const Eigen::Vector3d optical_axis = camera.R.row(2).transpose();
   Frustum frustum;
@@ -166,7 +171,8 @@ Frustum ComputeFrustum(const Camera& camera, double near_m, double far_m) {
       const Eigen::Vector2d pixel =
           corners[e] + (corners[(e + 1) % 4] - corners[e]) * (double(s) / kSamples);
       const auto u = camera.PixelToUndistorted(pixel);
-      S4D_CHECK(u.has_value(), "camera '{}': image border does not undistort", camera.name);
+      S4D_CHECK(u.has_value(), "camera '{}': image border does not undistort",
+                camera.name);
       rays[s] = Eigen::Vector3d(u->x(), u->y(), 1.0);
     }
     // A supporting plane through the centre: among the planes through two
@@ -218,8 +224,8 @@ double RotationAngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
-Eigen::Matrix3d LookAtRotation(const Eigen::Vector3d& centre, const Eigen::Vector3d& target,
-                               const Eigen::Vector3d& up) {
+Eigen::Matrix3d LookAtRotation(const Eigen::Vector3d& centre,
+                               const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
   const Eigen::Vector3d z = (target - centre).normalized();
   Eigen::Vector3d x = z.cross(up);
   if (x.norm() < 1e-9) {

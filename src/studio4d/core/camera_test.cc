@@ -32,7 +32,8 @@ Camera RandomCamera(std::mt19937& rng, bool with_skew = false) {
 }
 
 // Points in front of the camera whose projections fall inside the image.
-std::vector<Eigen::Vector3d> RandomVisiblePoints(const Camera& c, std::mt19937& rng, int n) {
+std::vector<Eigen::Vector3d> RandomVisiblePoints(const Camera& c, std::mt19937& rng,
+                                                 int n) {
   std::uniform_real_distribution<double> u(-0.55, 0.55), depth(1.0, 6.0);
   std::vector<Eigen::Vector3d> points;
   while (static_cast<int>(points.size()) < n) {
@@ -81,9 +82,9 @@ TEST(Camera, UndistortMatchesOpenCvAndInvertsDistort) {
     std::vector<cv::Point2d> undistorted;
     // OpenCV's default 5 fixed-point iterations are not converged for k1 near
     // -0.3 at the corners; ask it for a converged answer to compare with.
-    cv::undistortPoints(pixels, undistorted, k, dist, cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 1000,
-                                         1e-15));
+    cv::undistortPoints(
+        pixels, undistorted, k, dist, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 1000, 1e-15));
     for (size_t i = 0; i < pixels.size(); ++i) {
       const auto ours = c.PixelToUndistorted({pixels[i].x, pixels[i].y});
       ASSERT_TRUE(ours.has_value());
@@ -101,8 +102,9 @@ TEST(Camera, UndistortMatchesOpenCvAndInvertsDistort) {
 TEST(Camera, BackProjectedRayProjectsToThePixel) {
   std::mt19937 rng(3);
   const Camera c = RandomCamera(rng, /*with_skew=*/true);
-  for (const Eigen::Vector2d& pixel : {Eigen::Vector2d(0, 0), Eigen::Vector2d(812, 618),
-                                      Eigen::Vector2d(1623, 1235), Eigen::Vector2d(100, 1200)}) {
+  for (const Eigen::Vector2d& pixel :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(812, 618), Eigen::Vector2d(1623, 1235),
+        Eigen::Vector2d(100, 1200)}) {
     const auto ray = c.BackProject(pixel);
     ASSERT_TRUE(ray.has_value());
     EXPECT_NEAR((ray->origin - c.CentreInWorld()).norm(), 0.0, 1e-12);
@@ -175,7 +177,8 @@ TEST(Camera, FrustumContainsWhatTheCameraSees) {
       EXPECT_FALSE(c.Sees(c.R.transpose() * (in_cam - c.t)));
     }
     // Behind the near plane and beyond the far plane.
-    const Eigen::Vector3d near_point = c.R.transpose() * (Eigen::Vector3d(0, 0, 0.4) - c.t);
+    const Eigen::Vector3d near_point =
+        c.R.transpose() * (Eigen::Vector3d(0, 0, 0.4) - c.t);
     const Eigen::Vector3d far_point = c.R.transpose() * (Eigen::Vector3d(0, 0, 11) - c.t);
     EXPECT_FALSE(frustum.Contains(near_point));
     EXPECT_FALSE(frustum.Contains(far_point));
@@ -223,7 +226,8 @@ TEST(Camera, LeftHandedProjectionMatrixIsMirroredOnlyWhenAsked) {
   Eigen::Matrix<double, 3, 4> P = c.ProjectionMatrix();
   P.col(0) = -P.col(0);  // a world with x mirrored: det(P[:, :3]) < 0
   EXPECT_THROW(CameraFromProjectionMatrix(P, c.width, c.height, "m"), InputError);
-  const Camera m = CameraFromProjectionMatrix(P, c.width, c.height, "m", /*mirror_x=*/true);
+  const Camera m =
+      CameraFromProjectionMatrix(P, c.width, c.height, "m", /*mirror_x=*/true);
   // Same pixels for X' = diag(-1,1,1) X.
   const Eigen::Vector3d x_world(0.1, 0.2, 0.3);
   const Eigen::Vector3d h = P * x_world.homogeneous();

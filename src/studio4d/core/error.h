@@ -43,10 +43,10 @@ template <typename... Args>
 
 // S4D_CHECK(condition, "format {}", args...): throws studio4d::Error naming
 // file:line and the failed condition when `condition` is false.
-#define S4D_CHECK(condition, ...)                                                  \
-  do {                                                                             \
-    if (!(condition)) {                                                            \
-      ::studio4d::internal::ThrowCheckFailure(__FILE__, __LINE__, #condition,      \
-                                              ::fmt::format(__VA_ARGS__));         \
-    }                                                                              \
+#define S4D_CHECK(condition, ...)                                             \
+  do {                                                                        \
+    if (!(condition)) {                                                       \
+      ::studio4d::internal::ThrowCheckFailure(__FILE__, __LINE__, #condition, \
+                                              ::fmt::format(__VA_ARGS__));    \
+    }                                                                         \
   } while (false)

@@ -24,7 +24,8 @@ std::string ReadTextFile(const fs::path& path) {
     ThrowInputError("{}: is a folder, expected a file", path.string());
   }
   std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowInputError("{}: cannot open for reading; check its permissions", path.string());
+  if (!in)
+    ThrowInputError("{}: cannot open for reading; check its permissions", path.string());
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();
@@ -35,14 +36,14 @@ namespace {
 fs::path TemporaryPathFor(const fs::path& path) {
   static thread_local std::mt19937_64 rng{std::random_device{}()};
   // Keep the extension: OpenCV picks the image encoder from it.
-  return path.parent_path() /
-         fmt::format(".{}.tmp{:08x}{}", path.stem().string(), rng() & 0xffffffffu,
-                     path.extension().string());
+  return path.parent_path() / fmt::format(".{}.tmp{:08x}{}", path.stem().string(),
+                                          rng() & 0xffffffffu, path.extension().string());
 }
 
 }  // namespace
 
-void WriteAtomically(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+void WriteAtomically(const fs::path& path,
+                     const std::function<void(const fs::path&)>& write) {
   std::error_code ec;
   if (path.has_parent_path()) {
     fs::create_directories(path.parent_path(), ec);
@@ -98,7 +99,8 @@ void CheckImageComplete(const fs::path& path, const std::string& bytes) {
     }
   } else if (starts({0x89, 'P', 'N', 'G'})) {  // PNG: must contain the IEND chunk
     if (bytes.size() < 12 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0) {
-      ThrowInputError("{}: truncated PNG (no IEND chunk); re-export the image", path.string());
+      ThrowInputError("{}: truncated PNG (no IEND chunk); re-export the image",
+                      path.string());
     }
   }
 }
@@ -116,7 +118,8 @@ cv::Mat DecodeImage(const fs::path& path, int flags) {
     ThrowInputError("{}: cannot decode image: {}", path.string(), e.what());
   }
   if (image.empty()) {
-    ThrowInputError("{}: not a readable image (corrupt or unsupported format)", path.string());
+    ThrowInputError("{}: not a readable image (corrupt or unsupported format)",
+                    path.string());
   }
   return image;
 }
@@ -126,7 +129,8 @@ cv::Mat DecodeImage(const fs::path& path, int flags) {
 cv::Mat ReadColorImage(const fs::path& path) {
   cv::Mat image = DecodeImage(path, cv::IMREAD_UNCHANGED);
   if (image.depth() != CV_8U) {
-    ThrowInputError("{}: expected an 8-bit image, got depth {}", path.string(), image.depth());
+    ThrowInputError("{}: expected an 8-bit image, got depth {}", path.string(),
+                    image.depth());
   }
   if (image.channels() == 3) return image;
   cv::Mat bgr;
@@ -148,8 +152,9 @@ cv::Mat ReadColorImage(const fs::path& path) {
 cv::Mat ReadGrayImage(const fs::path& path) {
   cv::Mat image = DecodeImage(path, cv::IMREAD_UNCHANGED);
   if (image.depth() != CV_8U || image.channels() != 1) {
-    ThrowInputError("{}: expected an 8-bit single-channel image, got {} channels of depth {}",
-                    path.string(), image.channels(), image.depth());
+    ThrowInputError(
+        "{}: expected an 8-bit single-channel image, got {} channels of depth {}",
+        path.string(), image.channels(), image.depth());
   }
   return image;
 }
@@ -163,7 +168,8 @@ void WriteImage(const fs::path& path, const cv::Mat& image) {
     } catch (const cv::Exception& e) {
       ThrowInputError("{}: cannot write image: {}", path.string(), e.what());
     }
-    if (!ok) ThrowInputError("{}: cannot write image (unknown extension?)", path.string());
+    if (!ok)
+      ThrowInputError("{}: cannot write image (unknown extension?)", path.string());
   });
 }
 

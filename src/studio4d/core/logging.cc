@@ -12,7 +12,8 @@ namespace studio4d::core {
 void SetLogLevel(const std::string& level) {
   const auto parsed = spdlog::level::from_str(level);
   if (parsed == spdlog::level::off && level != "off") {
-    ThrowInputError("unknown log level '{}'; use trace, debug, info, warn, error or off", level);
+    ThrowInputError("unknown log level '{}'; use trace, debug, info, warn, error or off",
+                    level);
   }
   spdlog::set_level(parsed);
 }
@@ -49,15 +50,16 @@ void Progress::Report(bool final) {
   if (tty_) {
     if (!final && now - last_draw_ < std::chrono::milliseconds(100)) return;
     last_draw_ = now;
-    std::fprintf(stderr, "\r%s: %d/%d %s  %.1f %s/s  ETA %.0f s   %s", label_.c_str(), done,
-                 total_, unit_.c_str(), rate, unit_.c_str(), eta, final ? "\n" : "");
+    std::fprintf(stderr, "\r%s: %d/%d %s  %.1f %s/s  ETA %.0f s   %s", label_.c_str(),
+                 done, total_, unit_.c_str(), rate, unit_.c_str(), eta,
+                 final ? "\n" : "");
     std::fflush(stderr);
     return;
   }
   const int decile = total_ > 0 ? done * 10 / total_ : 10;
   if (final) {
-    spdlog::info("{}: {}/{} {} in {:.1f} s ({:.1f} {}/s)", label_, done, total_, unit_, elapsed,
-                 rate, unit_);
+    spdlog::info("{}: {}/{} {} in {:.1f} s ({:.1f} {}/s)", label_, done, total_, unit_,
+                 elapsed, rate, unit_);
   } else if (decile > last_logged_decile_ && decile < 10) {
     last_logged_decile_ = decile;
     spdlog::info("{}: {}/{} {}, ETA {:.0f} s", label_, done, total_, unit_, eta);

@@ -84,7 +84,8 @@ class CalibReader {
   }
 
   Eigen::Matrix3d Matrix3(const json& value, const std::string& where) const {
-    if (!value.is_array() || value.size() != 3) Fail(where, "expected a 3x3 array of rows");
+    if (!value.is_array() || value.size() != 3)
+      Fail(where, "expected a 3x3 array of rows");
     Eigen::Matrix3d m;
     for (int r = 0; r < 3; ++r) {
       if (!value[r].is_array() || value[r].size() != 3) {
@@ -135,8 +136,8 @@ Rig CalibFromJsonString(const std::string& text, const std::string& source) {
   try {
     root = json::parse(text);
   } catch (const json::parse_error& e) {
-    ThrowInputError("{}: not valid JSON ({}); see DESIGN.md for the calib.json layout", source,
-                    e.what());
+    ThrowInputError("{}: not valid JSON ({}); see DESIGN.md for the calib.json layout",
+                    source, e.what());
   }
   Rig rig;
   const json& cameras = reader.Field(root, "cameras", "top level");
@@ -153,9 +154,11 @@ Rig CalibFromJsonString(const std::string& text, const std::string& source) {
     const std::string at = fmt::format("camera '{}'", c.name);
     c.width = reader.Int(reader.Field(cj, "width", at), at + ".width");
     c.height = reader.Int(reader.Field(cj, "height", at), at + ".height");
-    if (c.width <= 0 || c.height <= 0) reader.Fail(at, "width and height must be positive");
+    if (c.width <= 0 || c.height <= 0)
+      reader.Fail(at, "width and height must be positive");
     c.K = reader.Matrix3(reader.Field(cj, "K", at), at + ".K");
-    const Eigen::Matrix<double, 5, 1> d = reader.Vector<5>(reader.Field(cj, "dist", at), at + ".dist");
+    const Eigen::Matrix<double, 5, 1> d =
+        reader.Vector<5>(reader.Field(cj, "dist", at), at + ".dist");
     for (int k = 0; k < 5; ++k) c.dist[k] = d[k];
     c.R = reader.Matrix3(reader.Field(cj, "R", at), at + ".R");
     c.t = reader.Vector<3>(reader.Field(cj, "t", at), at + ".t");
@@ -210,9 +213,10 @@ Camera ReadOpenCvYaml(const fs::path& path, const std::string& camera_name) {
       return m;
     }
     if (required) {
-      ThrowInputError("{}: missing field '{}' (an OpenCV calibration file needs camera_matrix, "
-                      "distortion_coefficients, image_width, image_height)",
-                      source, *keys.begin());
+      ThrowInputError(
+          "{}: missing field '{}' (an OpenCV calibration file needs camera_matrix, "
+          "distortion_coefficients, image_width, image_height)",
+          source, *keys.begin());
     }
     return {};
   };
@@ -228,16 +232,21 @@ Camera ReadOpenCvYaml(const fs::path& path, const std::string& camera_name) {
   c.width = read_int("image_width");
   c.height = read_int("image_height");
   const cv::Mat k = read_mat({"camera_matrix", "cameraMatrix", "K"}, true);
-  if (k.rows != 3 || k.cols != 3) ThrowInputError("{}: camera_matrix must be 3x3", source);
+  if (k.rows != 3 || k.cols != 3)
+    ThrowInputError("{}: camera_matrix must be 3x3", source);
   cv::cv2eigen(k, c.K);
-  const cv::Mat d = read_mat({"distortion_coefficients", "distCoeffs", "D"}, true).reshape(1, 1);
-  if (d.total() < 4) ThrowInputError("{}: distortion_coefficients needs 4 or more values", source);
-  for (int i = 0; i < 5 && i < static_cast<int>(d.total()); ++i) c.dist[i] = d.at<double>(i);
+  const cv::Mat d =
+      read_mat({"distortion_coefficients", "distCoeffs", "D"}, true).reshape(1, 1);
+  if (d.total() < 4)
+    ThrowInputError("{}: distortion_coefficients needs 4 or more values", source);
+  for (int i = 0; i < 5 && i < static_cast<int>(d.total()); ++i)
+    c.dist[i] = d.at<double>(i);
   for (int i = 5; i < static_cast<int>(d.total()); ++i) {
     if (d.at<double>(i) != 0.0) {
-      ThrowInputError("{}: distortion coefficient {} is non-zero; studio4d supports the 5-term "
-                      "model [k1 k2 p1 p2 k3] only",
-                      source, i + 1);
+      ThrowInputError(
+          "{}: distortion coefficient {} is non-zero; studio4d supports the 5-term "
+          "model [k1 k2 p1 p2 k3] only",
+          source, i + 1);
     }
   }
   const cv::Mat r = read_mat({"R"}, false), rvec = read_mat({"rvec"}, false);
@@ -271,9 +280,10 @@ Camera CameraFromProjectionMatrix(const Eigen::Matrix<double, 3, 4>& P_in, int w
   if (std::abs(det) < 1e-300) ThrowInputError("P matrix of '{}' is singular", name);
   if (det < 0) {
     if (!mirror_x) {
-      ThrowInputError("P matrix of '{}' describes a left-handed world (det < 0): no proper "
-                      "rotation with positive depth; import with the x-mirror option",
-                      name);
+      ThrowInputError(
+          "P matrix of '{}' describes a left-handed world (det < 0): no proper "
+          "rotation with positive depth; import with the x-mirror option",
+          name);
     }
     P.col(0) = -P.col(0);
     M = P.leftCols<3>();
@@ -311,8 +321,9 @@ Camera CameraFromProjectionMatrix(const Eigen::Matrix<double, 3, 4>& P_in, int w
 }
 
 void PMatrixImportOptions::Check() const {
-  S4D_CHECK(width > 0 && height > 0,
-            "PMatrixImportOptions::width/height must be > 0 (P matrices carry no image size)");
+  S4D_CHECK(
+      width > 0 && height > 0,
+      "PMatrixImportOptions::width/height must be > 0 (P matrices carry no image size)");
 }
 
 PMatrixImport ReadPMatrixList(const fs::path& path, const PMatrixImportOptions& options) {
@@ -335,8 +346,8 @@ PMatrixImport ReadPMatrixList(const fs::path& path, const PMatrixImportOptions& 
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 4; ++c) {
         if (!(in >> P(r, c))) {
-          ThrowInputError("{}: camera {} ('{}'): expected 12 numbers of a 3x4 matrix", source,
-                          i + 1, name);
+          ThrowInputError("{}: camera {} ('{}'): expected 12 numbers of a 3x4 matrix",
+                          source, i + 1, name);
         }
       }
     }

@@ -45,8 +45,9 @@ Camera ReadOpenCvYaml(const std::filesystem::path& path, const std::string& came
 // (det(P[:, :3]) < 0) there is no such split: with `mirror_x` the world is
 // mirrored first (X' = diag(-1, 1, 1) X, i.e. the first column of P negated);
 // otherwise InputError.
-Camera CameraFromProjectionMatrix(const Eigen::Matrix<double, 3, 4>& P, int width, int height,
-                                  const std::string& name, bool mirror_x = false);
+Camera CameraFromProjectionMatrix(const Eigen::Matrix<double, 3, 4>& P, int width,
+                                  int height, const std::string& name,
+                                  bool mirror_x = false);
 
 struct PMatrixImportOptions {
   // Mirror the world in x when the P matrices are left-handed (see above).

@@ -74,8 +74,10 @@ TEST(Rig, ReadsOpenCvYamlIntrinsics) {
   {
     cv::FileStorage out(path.string(), cv::FileStorage::WRITE);
     out << "image_width" << 640 << "image_height" << 480;
-    out << "camera_matrix" << (cv::Mat_<double>(3, 3) << 500, 0, 320, 0, 505, 240, 0, 0, 1);
-    out << "distortion_coefficients" << (cv::Mat_<double>(1, 5) << -0.2, 0.05, 0.001, 0.002, 0);
+    out << "camera_matrix"
+        << (cv::Mat_<double>(3, 3) << 500, 0, 320, 0, 505, 240, 0, 0, 1);
+    out << "distortion_coefficients"
+        << (cv::Mat_<double>(1, 5) << -0.2, 0.05, 0.001, 0.002, 0);
   }
   const Camera c = ReadOpenCvYaml(path, "left");
   EXPECT_EQ(c.name, "left");
@@ -99,7 +101,8 @@ TEST(Rig, ReadsThePMatrixListOfTheDinoDataset) {
   PMatrixImportOptions options;
   options.width = 720;
   options.height = 576;
-  const PMatrixImport imported = ReadPMatrixList(data / "oxford_dino/dino_Ps.txt", options);
+  const PMatrixImport imported =
+      ReadPMatrixList(data / "oxford_dino/dino_Ps.txt", options);
   ASSERT_EQ(imported.rig.size(), 36);
   EXPECT_TRUE(imported.mirrored_x);  // SOURCE.txt: det(P[:, :3]) < 0
   EXPECT_EQ(imported.rig.cameras[0].name, "viff.000");
@@ -124,7 +127,8 @@ TEST(Rig, PMatrixListRefusesMalformedFiles) {
   options.width = 720;
   options.height = 576;
   const fs::path path = dir.path() / "ps.txt";
-  WriteFileAtomic(path, "2\nviff.000.ppm 1 0 0 0 0 1 0 0 0 0 1 5\nviff.001.ppm 1 0 0 0 0 1");
+  WriteFileAtomic(path,
+                  "2\nviff.000.ppm 1 0 0 0 0 1 0 0 0 0 1 5\nviff.001.ppm 1 0 0 0 0 1");
   ExpectInputError([&] { ReadPMatrixList(path, options); }, "viff.001.ppm");
   WriteFileAtomic(path, "garbage\x01\x02");
   ExpectInputError([&] { ReadPMatrixList(path, options); }, "number of cameras");

@@ -34,7 +34,8 @@ class TempDir {
 };
 
 // Expects `f` to throw InputError whose one-line message contains `fragment`.
-inline void ExpectInputError(const std::function<void()>& f, const std::string& fragment) {
+inline void ExpectInputError(const std::function<void()>& f,
+                             const std::string& fragment) {
   try {
     f();
     ADD_FAILURE() << "expected InputError containing '" << fragment << "'";

@@ -1,0 +1,306 @@
+// Tile-parallel rasterization in undistorted coordinates, deferred shading.
+#include "studio4d/render/rasterizer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <opencv2/core.hpp>
+
+#include "studio4d/core/error.h"
+
+namespace studio4d::render {
+
+void RenderOptions::Check() const {
+  S4D_CHECK(near_m > 0, "RenderOptions::near_m must be > 0, got {}", near_m);
+  S4D_CHECK(tile_size >= 8 && tile_size <= 1024,
+            "RenderOptions::tile_size must be in [8, 1024]");
+  S4D_CHECK(ambient >= 0, "RenderOptions::ambient must be >= 0");
+}
+
+cv::Mat RenderResult::Mask() const {
+  cv::Mat mask;
+  cv::compare(triangle_id, 0, mask, cv::CMP_GE);
+  return mask;
+}
+
+Rasterizer::Rasterizer(const core::Camera& camera) : camera_(camera) {
+  camera_.Check();
+  undistorted_.create(camera.height, camera.width, CV_32FC2);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  tbb::parallel_for(0, camera.height, [&](int y) {
+    cv::Vec2f* row = undistorted_.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < camera.width; ++x) {
+      const auto u = camera_.PixelToUndistorted(Eigen::Vector2d(x, y));
+      row[x] = u ? cv::Vec2f(static_cast<float>(u->x()), static_cast<float>(u->y()))
+                 : cv::Vec2f(nan, nan);
+    }
+  });
+}
+
+namespace {
+
+// A triangle ready to rasterize: edge functions in undistorted normalised
+// coordinates scaled so that e0 + e1 + e2 = 1 inside (the barycentrics), and
+// 1/z per vertex.
+struct SetupTriangle {
+  float a[3], b[3], c[3];  // lambda_i(u, v) = a_i u + b_i v + c_i
+  float inv_z[3];
+  int x0, y0, x1, y1;  // inclusive pixel bounding box
+  int id;
+};
+
+struct ProjectedVertex {
+  float u, v;    // undistorted normalised
+  float z;       // depth in the camera
+  float px, py;  // distorted pixel
+  bool valid;
+};
+
+}  // namespace
+
+RenderResult Rasterizer::Render(const mesh::Mesh& mesh,
+                                const RenderOptions& options) const {
+  options.Check();
+  const int width = camera_.width, height = camera_.height;
+  RenderResult result;
+  result.depth.create(height, width, CV_32F);
+  result.depth.setTo(std::numeric_limits<float>::infinity());
+  result.triangle_id.create(height, width, CV_32S);
+  result.triangle_id.setTo(-1);
+
+  // 1. Vertices into the camera.
+  const Eigen::Matrix3f R = camera_.R.cast<float>();
+  const Eigen::Vector3f t = camera_.t.cast<float>();
+  std::vector<ProjectedVertex> vertices(mesh.positions.size());
+  auto project_range = [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const Eigen::Vector3f p = R * mesh.positions[i] + t;
+      ProjectedVertex& v = vertices[i];
+      v.valid = p.z() >= options.near_m;
+      v.z = p.z();
+      if (!v.valid) continue;
+      v.u = p.x() / p.z();
+      v.v = p.y() / p.z();
+      const Eigen::Vector2d pixel =
+          camera_.NormalizedToPixel(camera_.Distort(Eigen::Vector2d(v.u, v.v)));
+      v.px = static_cast<float>(pixel.x());
+      v.py = static_cast<float>(pixel.y());
+    }
+  };
+  if (options.parallel) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, vertices.size(), 4096),
+                      [&](const auto& r) { project_range(r.begin(), r.end()); });
+  } else {
+    project_range(0, vertices.size());
+  }
+
+  // 2. Triangle setup and binning into tiles.
+  const int tile = options.tile_size;
+  const int tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
+  std::vector<SetupTriangle> setups;
+  setups.reserve(mesh.triangles.size());
+  const bool distorted = camera_.HasDistortion();
+  for (int id = 0; id < mesh.num_triangles(); ++id) {
+    const Eigen::Vector3i& tri = mesh.triangles[id];
+    const ProjectedVertex& v0 = vertices[tri[0]];
+    const ProjectedVertex& v1 = vertices[tri[1]];
+    const ProjectedVertex& v2 = vertices[tri[2]];
+    if (!(v0.valid && v1.valid && v2.valid)) continue;
+    // Twice the signed area in (u, v); y points down, so a triangle that is
+    // counter-clockwise seen from the camera has negative area.
+    const float area2 = (v1.u - v0.u) * (v2.v - v0.v) - (v2.u - v0.u) * (v1.v - v0.v);
+    if (area2 == 0.0f || !std::isfinite(area2)) continue;
+    if (options.cull_back_faces && area2 > 0) continue;
+    float x_min = std::min({v0.px, v1.px, v2.px}),
+          x_max = std::max({v0.px, v1.px, v2.px});
+    float y_min = std::min({v0.py, v1.py, v2.py}),
+          y_max = std::max({v0.py, v1.py, v2.py});
+    if (distorted && (x_max - x_min > 16 || y_max - y_min > 16)) {
+      // Large triangles: distorted edges bow away from their chords, so take
+      // the box of points sampled along the edges (distortion is smooth, so
+      // the 1-pixel margin below covers what falls between samples).
+      const ProjectedVertex* corner[3] = {&v0, &v1, &v2};
+      for (int e = 0; e < 3; ++e) {
+        const ProjectedVertex& p = *corner[e];
+        const ProjectedVertex& q = *corner[(e + 1) % 3];
+        constexpr int kSamples = 16;
+        for (int s = 1; s < kSamples; ++s) {
+          const double f = double(s) / kSamples;
+          const Eigen::Vector2d pixel = camera_.NormalizedToPixel(camera_.Distort(
+              Eigen::Vector2d(p.u + f * (q.u - p.u), p.v + f * (q.v - p.v))));
+          x_min = std::min(x_min, float(pixel.x()));
+          x_max = std::max(x_max, float(pixel.x()));
+          y_min = std::min(y_min, float(pixel.y()));
+          y_max = std::max(y_max, float(pixel.y()));
+        }
+      }
+    }
+    SetupTriangle s;
+    s.x0 = std::max(0, int(std::floor(x_min)) - 1);
+    s.y0 = std::max(0, int(std::floor(y_min)) - 1);
+    s.x1 = std::min(width - 1, int(std::ceil(x_max)) + 1);
+    s.y1 = std::min(height - 1, int(std::ceil(y_max)) + 1);
+    if (s.x0 > s.x1 || s.y0 > s.y1) continue;
+    const float inv_area2 = 1.0f / area2;
+    const ProjectedVertex* p[3] = {&v0, &v1, &v2};
+    for (int i = 0; i < 3; ++i) {
+      // lambda_i is the edge function of the edge opposite vertex i.
+      const ProjectedVertex& a = *p[(i + 1) % 3];
+      const ProjectedVertex& b = *p[(i + 2) % 3];
+      s.a[i] = (a.v - b.v) * inv_area2;
+      s.b[i] = (b.u - a.u) * inv_area2;
+      s.c[i] = (a.u * b.v - b.u * a.v) * inv_area2;
+      s.inv_z[i] = 1.0f / p[i]->z;
+    }
+    s.id = id;
+    setups.push_back(s);
+  }
+  std::vector<std::vector<int>> bins(size_t(tiles_x) * tiles_y);
+  for (int i = 0; i < static_cast<int>(setups.size()); ++i) {
+    const SetupTriangle& s = setups[i];
+    for (int ty = s.y0 / tile; ty <= s.y1 / tile; ++ty) {
+      for (int tx = s.x0 / tile; tx <= s.x1 / tile; ++tx)
+        bins[ty * tiles_x + tx].push_back(i);
+    }
+  }
+
+  // 3. Rasterize each tile: depth test on z, ids.
+  auto raster_tile = [&](int tile_index) {
+    const int tx = tile_index % tiles_x, ty = tile_index / tiles_x;
+    const int tile_x0 = tx * tile, tile_y0 = ty * tile;
+    const int tile_x1 = std::min(width, tile_x0 + tile) - 1;
+    const int tile_y1 = std::min(height, tile_y0 + tile) - 1;
+    for (int index : bins[tile_index]) {
+      const SetupTriangle& s = setups[index];
+      const int x0 = std::max(s.x0, tile_x0), x1 = std::min(s.x1, tile_x1);
+      const int y0 = std::max(s.y0, tile_y0), y1 = std::min(s.y1, tile_y1);
+      for (int y = y0; y <= y1; ++y) {
+        const cv::Vec2f* uv = undistorted_.ptr<cv::Vec2f>(y);
+        float* depth = result.depth.ptr<float>(y);
+        int32_t* ids = result.triangle_id.ptr<int32_t>(y);
+        for (int x = x0; x <= x1; ++x) {
+          const float u = uv[x][0], v = uv[x][1];
+          const float l0 = s.a[0] * u + s.b[0] * v + s.c[0];
+          const float l1 = s.a[1] * u + s.b[1] * v + s.c[1];
+          const float l2 = s.a[2] * u + s.b[2] * v + s.c[2];
+          // NaN (pixels with no undistortion) fails these comparisons.
+          if (!(l0 >= 0 && l1 >= 0 && l2 >= 0)) continue;
+          const float z = 1.0f / (l0 * s.inv_z[0] + l1 * s.inv_z[1] + l2 * s.inv_z[2]);
+          if (z < depth[x]) {
+            depth[x] = z;
+            ids[x] = s.id;
+          }
+        }
+      }
+    }
+  };
+  const int num_tiles = tiles_x * tiles_y;
+  if (options.parallel) {
+    tbb::parallel_for(0, num_tiles, raster_tile);
+  } else {
+    for (int i = 0; i < num_tiles; ++i) raster_tile(i);
+  }
+  if (!options.shade) return result;
+
+  // 4. Deferred shading of the visible pixels only.
+  result.color = cv::Mat::zeros(height, width, CV_8UC3);
+  const bool textured = mesh.has_texture();
+  const bool coloured = mesh.has_colors();
+  const bool smooth = options.smooth_normals && mesh.has_normals();
+  auto shade_rows = [&](int y_begin, int y_end) {
+    for (int y = y_begin; y < y_end; ++y) {
+      const int32_t* ids = result.triangle_id.ptr<int32_t>(y);
+      cv::Vec3b* out = result.color.ptr<cv::Vec3b>(y);
+      for (int x = 0; x < width; ++x) {
+        const int id = ids[x];
+        if (id < 0) continue;
+        const Eigen::Vector3i& tri = mesh.triangles[id];
+        const Eigen::Vector3f bary = Barycentrics(mesh, id, x, y);
+        Eigen::Vector3f albedo = options.default_albedo;
+        if (textured) {
+          const Eigen::Vector2f uv = bary[0] * mesh.corner_uvs[3 * id] +
+                                     bary[1] * mesh.corner_uvs[3 * id + 1] +
+                                     bary[2] * mesh.corner_uvs[3 * id + 2];
+          // glTF UVs: (0, 0) is the top-left corner of the top-left texel.
+          const float tx_f = uv.x() * mesh.texture.cols - 0.5f;
+          const float ty_f = uv.y() * mesh.texture.rows - 0.5f;
+          const int tx0 = std::clamp(int(std::floor(tx_f)), 0, mesh.texture.cols - 1);
+          const int ty0 = std::clamp(int(std::floor(ty_f)), 0, mesh.texture.rows - 1);
+          const int tx1 = std::min(tx0 + 1, mesh.texture.cols - 1);
+          const int ty1 = std::min(ty0 + 1, mesh.texture.rows - 1);
+          const float fx = std::clamp(tx_f - tx0, 0.0f, 1.0f);
+          const float fy = std::clamp(ty_f - ty0, 0.0f, 1.0f);
+          const cv::Vec3b& c00 = mesh.texture.at<cv::Vec3b>(ty0, tx0);
+          const cv::Vec3b& c01 = mesh.texture.at<cv::Vec3b>(ty0, tx1);
+          const cv::Vec3b& c10 = mesh.texture.at<cv::Vec3b>(ty1, tx0);
+          const cv::Vec3b& c11 = mesh.texture.at<cv::Vec3b>(ty1, tx1);
+          for (int k = 0; k < 3; ++k) {
+            const float top = c00[k] + fx * (c01[k] - c00[k]);
+            const float bottom = c10[k] + fx * (c11[k] - c10[k]);
+            albedo[2 - k] = (top + fy * (bottom - top)) / 255.0f;  // BGR -> RGB
+          }
+        } else if (coloured) {
+          albedo = bary[0] * mesh.colors[tri[0]] + bary[1] * mesh.colors[tri[1]] +
+                   bary[2] * mesh.colors[tri[2]];
+        }
+        float shading = 1.0f;
+        if (!options.lights.empty()) {
+          const Eigen::Vector3f point = bary[0] * mesh.positions[tri[0]] +
+                                        bary[1] * mesh.positions[tri[1]] +
+                                        bary[2] * mesh.positions[tri[2]];
+          Eigen::Vector3f normal =
+              smooth ? Eigen::Vector3f(bary[0] * mesh.normals[tri[0]] +
+                                       bary[1] * mesh.normals[tri[1]] +
+                                       bary[2] * mesh.normals[tri[2]])
+                     : Eigen::Vector3f(
+                           (mesh.positions[tri[1]] - mesh.positions[tri[0]])
+                               .cross(mesh.positions[tri[2]] - mesh.positions[tri[0]]));
+          normal.normalize();
+          shading = options.ambient;
+          for (const PointLight& light : options.lights) {
+            const Eigen::Vector3f l = (light.position_in_world - point).normalized();
+            shading += light.intensity * std::max(0.0f, normal.dot(l));
+          }
+        }
+        const Eigen::Vector3f rgb =
+            (albedo * shading * 255.0f).cwiseMin(255.0f).cwiseMax(0.0f);
+        out[x] = cv::Vec3b(static_cast<uint8_t>(rgb.z() + 0.5f),
+                           static_cast<uint8_t>(rgb.y() + 0.5f),
+                           static_cast<uint8_t>(rgb.x() + 0.5f));
+      }
+    }
+  };
+  if (options.parallel) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, height, 16),
+                      [&](const auto& r) { shade_rows(r.begin(), r.end()); });
+  } else {
+    shade_rows(0, height);
+  }
+  return result;
+}
+
+Eigen::Vector3f Rasterizer::Barycentrics(const mesh::Mesh& mesh, int id, int x,
+                                         int y) const {
+  const Eigen::Vector3i& tri = mesh.triangles[id];
+  const Eigen::Matrix3f R = camera_.R.cast<float>();
+  const Eigen::Vector3f t = camera_.t.cast<float>();
+  Eigen::Vector3f p[3];
+  for (int i = 0; i < 3; ++i) p[i] = R * mesh.positions[tri[i]] + t;
+  const cv::Vec2f uv = undistorted_.at<cv::Vec2f>(y, x);
+  // The ray through the pixel is d = (u, v, 1); solve d * s = sum w_i p_i with
+  // sum w_i = 1 as a plane intersection, then barycentrics from sub-areas.
+  const Eigen::Vector3f d(uv[0], uv[1], 1.0f);
+  const Eigen::Vector3f n = (p[1] - p[0]).cross(p[2] - p[0]);
+  const float denom = n.dot(d);
+  if (std::abs(denom) < 1e-20f) return Eigen::Vector3f(1.0f / 3, 1.0f / 3, 1.0f / 3);
+  const Eigen::Vector3f q = d * (n.dot(p[0]) / denom);
+  const float inv = 1.0f / n.squaredNorm();
+  const float w0 = n.dot((p[1] - q).cross(p[2] - q)) * inv;
+  const float w1 = n.dot((p[2] - q).cross(p[0] - q)) * inv;
+  return Eigen::Vector3f(w0, w1, 1.0f - w0 - w1);
+}
+
+}  // namespace studio4d::render

@@ -1,0 +1,90 @@
+// CPU rasterizer of triangle meshes into a calibrated camera, lens distortion
+// included: depth, triangle id and shaded colour.
+//
+// How distortion is handled (and why it is exact): a 3D triangle projects to
+// a straight-edged triangle in the *undistorted* normalised image plane, so a
+// pixel of the real (distorted) image is covered iff the undistorted position
+// of its centre lies in that triangle. The Rasterizer precomputes, once per
+// camera, the undistorted position of every pixel centre; rasterizing then
+// evaluates the triangle's edge functions at those positions. Unlike the usual
+// "render a pinhole image with a margin, then remap", there is no resampling
+// step and so no resampling error: coverage and depth are exact up to float
+// rounding (rasterizer_test bounds it against per-pixel ray casting).
+// Perspective-correct interpolation uses the fact that 1/z and a/z are affine
+// in undistorted normalised coordinates.
+//
+// Work is split into screen tiles, each rasterizing the triangles binned to it,
+// so tiles run in parallel (TBB) without locks.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "studio4d/core/camera.h"
+#include "studio4d/mesh/mesh.h"
+
+namespace studio4d::render {
+
+// A point light for Lambert shading.
+struct PointLight {
+  Eigen::Vector3f position_in_world = Eigen::Vector3f(0, 0, 3);
+  float intensity = 0.7f;
+};
+
+struct RenderOptions {
+  // Skip triangles facing away from the camera. Right for closed meshes with
+  // outward (counter-clockwise) triangles; turn off for open surfaces.
+  bool cull_back_faces = true;
+  // Triangles with a vertex nearer than this (metres, z in the camera) are
+  // skipped rather than clipped.
+  float near_m = 0.05f;
+  // Produce the colour image (the deferred shading pass). Depth and ids only
+  // when false, which is all silhouettes need.
+  bool shade = true;
+  // Lambert shading: colour = albedo * (ambient + sum_l intensity_l * max(0, n.l)).
+  // With no lights the albedo is output unshaded.
+  float ambient = 0.35f;
+  std::vector<PointLight> lights;
+  // Interpolate per-vertex normals (smooth) instead of using face normals.
+  bool smooth_normals = true;
+  // Albedo when the mesh has neither colours nor a texture (RGB in [0, 1]).
+  Eigen::Vector3f default_albedo = Eigen::Vector3f(0.8f, 0.8f, 0.8f);
+  // Square screen tile edge in pixels; each tile is one parallel task.
+  int tile_size = 64;
+  // Run tiles in parallel with TBB (false: on the calling thread only).
+  bool parallel = true;
+  void Check() const;
+};
+
+struct RenderResult {
+  cv::Mat depth;        // CV_32F, z in the camera frame (metres); +inf where empty
+  cv::Mat triangle_id;  // CV_32S, index into mesh.triangles; -1 where empty
+  cv::Mat color;        // CV_8UC3 BGR (empty unless options.shade); black where empty
+  // Pixels covered by the mesh, as a CV_8U 0/255 mask.
+  cv::Mat Mask() const;
+};
+
+class Rasterizer {
+ public:
+  // Precomputes the undistorted normalised position of every pixel centre
+  // (the expensive part; reuse the Rasterizer across meshes and frames).
+  explicit Rasterizer(const core::Camera& camera);
+
+  const core::Camera& camera() const { return camera_; }
+  RenderResult Render(const mesh::Mesh& mesh, const RenderOptions& options = {}) const;
+
+  // Undistorted normalised coordinates of pixel (x, y) (CV_32FC2 map).
+  const cv::Mat& undistorted_map() const { return undistorted_; }
+
+  // Barycentric coordinates (perspective-correct, in the triangle's own
+  // vertex order) of the surface point seen at pixel (x, y) of triangle `id`.
+  Eigen::Vector3f Barycentrics(const mesh::Mesh& mesh, int id, int x, int y) const;
+
+ private:
+  core::Camera camera_;
+  cv::Mat undistorted_;
+};
+
+}  // namespace studio4d::render
