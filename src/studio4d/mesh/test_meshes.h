@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
 #include "studio4d/mesh/mesh.h"
