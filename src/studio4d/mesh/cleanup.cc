@@ -1,0 +1,340 @@
+// Component filtering, Taubin smoothing, decimation (meshoptimizer), welding.
+#include "studio4d/mesh/cleanup.h"
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <numeric>
+#include <unordered_map>
+#include <vector>
+
+#include <meshoptimizer.h>
+#include <Eigen/Geometry>
+
+#include "studio4d/core/error.h"
+
+namespace studio4d::mesh {
+
+void ComponentFilterOptions::Check() const {
+  S4D_CHECK(min_triangles >= 0,
+            "ComponentFilterOptions::min_triangles must be >= 0, got {}", min_triangles);
+  S4D_CHECK(min_area_fraction >= 0 && min_area_fraction <= 1,
+            "ComponentFilterOptions::min_area_fraction must be in [0, 1], got {}",
+            min_area_fraction);
+}
+
+void TaubinOptions::Check() const {
+  S4D_CHECK(iterations >= 0, "TaubinOptions::iterations must be >= 0, got {}",
+            iterations);
+  S4D_CHECK(lambda > 0 && lambda < 1, "TaubinOptions::lambda must be in (0, 1), got {}",
+            lambda);
+  S4D_CHECK(mu > -1 && mu < -lambda,
+            "TaubinOptions::mu must be in (-1, -lambda) = (-1, {}), got {}", -lambda, mu);
+}
+
+void DecimateOptions::Check() const {
+  S4D_CHECK(target_triangles > 0, "DecimateOptions::target_triangles must be > 0, got {}",
+            target_triangles);
+  S4D_CHECK(max_relative_error > 0 && max_relative_error <= 1,
+            "DecimateOptions::max_relative_error must be in (0, 1], got {}",
+            max_relative_error);
+}
+
+namespace {
+
+// Keeps the triangles (and their corner UVs) where keep[t] is true.
+void KeepTriangles(Mesh* mesh, const std::vector<bool>& keep) {
+  const bool uvs = !mesh->corner_uvs.empty();
+  size_t out = 0;
+  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+    if (!keep[t]) continue;
+    mesh->triangles[out] = mesh->triangles[t];
+    if (uvs) {
+      for (int k = 0; k < 3; ++k)
+        mesh->corner_uvs[3 * out + k] = mesh->corner_uvs[3 * t + k];
+    }
+    ++out;
+  }
+  mesh->triangles.resize(out);
+  if (uvs) mesh->corner_uvs.resize(3 * out);
+}
+
+// Keeps vertex v where new_index[v] >= 0, moving it to new_index[v] (which
+// must preserve order), and renumbers the triangles.
+void RemapVertices(Mesh* mesh, const std::vector<int>& new_index, int count) {
+  auto compact = [&](std::vector<Eigen::Vector3f>& values) {
+    if (values.empty()) return;
+    for (size_t v = 0; v < new_index.size(); ++v) {
+      if (new_index[v] >= 0) values[new_index[v]] = values[v];
+    }
+    values.resize(count);
+  };
+  compact(mesh->positions);
+  compact(mesh->normals);
+  compact(mesh->colors);
+  for (Eigen::Vector3i& t : mesh->triangles) {
+    for (int k = 0; k < 3; ++k) t[k] = new_index[t[k]];
+  }
+}
+
+class DisjointSets {
+ public:
+  explicit DisjointSets(int n) : parent_(n) {
+    std::iota(parent_.begin(), parent_.end(), 0);
+  }
+  int Find(int x) {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];  // path halving
+      x = parent_[x];
+    }
+    return x;
+  }
+  void Union(int a, int b) {
+    a = Find(a);
+    b = Find(b);
+    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+  }
+
+ private:
+  std::vector<int> parent_;
+};
+
+double TriangleArea(const Mesh& mesh, const Eigen::Vector3i& t) {
+  const Eigen::Vector3d a = mesh.positions[t[0]].cast<double>();
+  return 0.5 * (mesh.positions[t[1]].cast<double>() - a)
+                   .cross(mesh.positions[t[2]].cast<double>() - a)
+                   .norm();
+}
+
+}  // namespace
+
+int RemoveUnreferencedVertices(Mesh* mesh) {
+  S4D_CHECK(mesh != nullptr, "mesh is null");
+  std::vector<int> new_index(mesh->positions.size(), -1);
+  for (const Eigen::Vector3i& t : mesh->triangles) {
+    for (int k = 0; k < 3; ++k) new_index[t[k]] = 0;
+  }
+  int count = 0;
+  for (int& index : new_index) {
+    if (index == 0) index = count++;
+  }
+  const int removed = mesh->num_vertices() - count;
+  if (removed > 0) RemapVertices(mesh, new_index, count);
+  return removed;
+}
+
+ComponentFilterStats RemoveSmallComponents(Mesh* mesh,
+                                           const ComponentFilterOptions& options) {
+  options.Check();
+  S4D_CHECK(mesh != nullptr, "mesh is null");
+  mesh->Check();
+  ComponentFilterStats stats;
+  if (mesh->triangles.empty()) return stats;
+
+  DisjointSets sets(mesh->num_vertices());
+  for (const Eigen::Vector3i& t : mesh->triangles) {
+    sets.Union(t[0], t[1]);
+    sets.Union(t[0], t[2]);
+  }
+  // Per component (indexed by its root vertex): triangles and area.
+  std::vector<int> root_of_triangle(mesh->triangles.size());
+  std::unordered_map<int, std::pair<int, double>> components;
+  double total_area = 0;
+  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+    const int root = sets.Find(mesh->triangles[t][0]);
+    root_of_triangle[t] = root;
+    const double area = TriangleArea(*mesh, mesh->triangles[t]);
+    auto& [count, component_area] = components[root];
+    ++count;
+    component_area += area;
+    total_area += area;
+  }
+  stats.components = static_cast<int>(components.size());
+
+  int largest = -1;
+  double largest_area = -1;
+  for (const auto& [root, value] : components) {
+    // Ties go to the lower root, so the result does not depend on hashing.
+    if (value.second > largest_area || (value.second == largest_area && root < largest)) {
+      largest = root;
+      largest_area = value.second;
+    }
+  }
+  std::unordered_map<int, bool> keep_component;
+  for (const auto& [root, value] : components) {
+    bool keep = value.first >= options.min_triangles &&
+                value.second >= options.min_area_fraction * total_area;
+    if (options.keep_largest_only) keep = keep && root == largest;
+    keep_component[root] = keep;
+    if (!keep) {
+      ++stats.components_removed;
+      stats.triangles_removed += value.first;
+    }
+  }
+  if (stats.components_removed == 0) return stats;
+  std::vector<bool> keep(mesh->triangles.size());
+  for (size_t t = 0; t < keep.size(); ++t) keep[t] = keep_component[root_of_triangle[t]];
+  KeepTriangles(mesh, keep);
+  stats.vertices_removed = RemoveUnreferencedVertices(mesh);
+  return stats;
+}
+
+void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
+  options.Check();
+  S4D_CHECK(mesh != nullptr, "mesh is null");
+  mesh->Check();
+  const int n = mesh->num_vertices();
+  if (n == 0 || options.iterations == 0) return;
+
+  // Edge neighbours in compressed rows: each edge once per direction, even
+  // where two triangles share it.
+  std::vector<std::pair<int, int>> edges;
+  edges.reserve(6 * mesh->triangles.size());
+  for (const Eigen::Vector3i& t : mesh->triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      if (a == b) continue;
+      edges.emplace_back(a, b);
+      edges.emplace_back(b, a);
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  std::vector<int> row(n + 1, 0);
+  for (const auto& e : edges) ++row[e.first + 1];
+  std::partial_sum(row.begin(), row.end(), row.begin());
+
+  // Double precision: the two steps nearly cancel, and float round-off over
+  // many iterations would drift the volume.
+  std::vector<Eigen::Vector3d> p(n), next(n);
+  for (int v = 0; v < n; ++v) p[v] = mesh->positions[v].cast<double>();
+  auto step = [&](double factor) {
+    for (int v = 0; v < n; ++v) {
+      const int begin = row[v], end = row[v + 1];
+      if (begin == end) {
+        next[v] = p[v];
+        continue;
+      }
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (int i = begin; i < end; ++i) mean += p[edges[i].second];
+      mean /= end - begin;
+      next[v] = p[v] + factor * (mean - p[v]);
+    }
+    p.swap(next);
+  };
+  for (int i = 0; i < options.iterations; ++i) {
+    step(options.lambda);
+    step(options.mu);
+  }
+  for (int v = 0; v < n; ++v) mesh->positions[v] = p[v].cast<float>();
+  if (options.update_normals && mesh->has_normals()) mesh->ComputeNormals();
+}
+
+DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
+  options.Check();
+  S4D_CHECK(mesh != nullptr, "mesh is null");
+  mesh->Check();
+  S4D_CHECK(mesh->corner_uvs.empty(),
+            "Decimate needs a mesh without corner UVs: decimate before texturing");
+  DecimateStats stats;
+  stats.triangles_before = stats.triangles_after = mesh->num_triangles();
+  stats.vertices_before = stats.vertices_after = mesh->num_vertices();
+  if (mesh->num_triangles() <= options.target_triangles) return stats;
+
+  static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "positions must be packed");
+  std::vector<unsigned int> indices(3 * mesh->triangles.size());
+  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k)
+      indices[3 * t + k] = static_cast<unsigned int>(mesh->triangles[t][k]);
+  }
+  std::vector<unsigned int> simplified(indices.size());
+  const float* positions = mesh->positions[0].data();
+  float relative_error = 0;
+  const size_t count = meshopt_simplify(
+      simplified.data(), indices.data(), indices.size(), positions,
+      mesh->positions.size(), sizeof(Eigen::Vector3f),
+      3 * static_cast<size_t>(options.target_triangles),
+      static_cast<float>(options.max_relative_error),
+      options.lock_border ? meshopt_SimplifyLockBorder : 0, &relative_error);
+  stats.error = relative_error * meshopt_simplifyScale(positions, mesh->positions.size(),
+                                                       sizeof(Eigen::Vector3f));
+
+  mesh->triangles.resize(count / 3);
+  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+    mesh->triangles[t] = Eigen::Vector3i(static_cast<int>(simplified[3 * t]),
+                                         static_cast<int>(simplified[3 * t + 1]),
+                                         static_cast<int>(simplified[3 * t + 2]));
+  }
+  RemoveUnreferencedVertices(mesh);
+  stats.triangles_after = mesh->num_triangles();
+  stats.vertices_after = mesh->num_vertices();
+  return stats;
+}
+
+WeldStats WeldVertices(Mesh* mesh) {
+  S4D_CHECK(mesh != nullptr, "mesh is null");
+  mesh->Check();
+  WeldStats stats;
+  const int n = mesh->num_vertices();
+  struct KeyHash {
+    size_t operator()(const std::array<uint32_t, 3>& k) const {
+      uint64_t h = k[0];
+      h = h * 0x9E3779B97F4A7C15ull ^ k[1];
+      h = h * 0x9E3779B97F4A7C15ull ^ k[2];
+      return static_cast<size_t>(h ^ (h >> 29));
+    }
+  };
+  std::unordered_map<std::array<uint32_t, 3>, int, KeyHash> first_with;
+  first_with.reserve(n);
+  std::vector<int> target(n);
+  int count = 0;
+  std::vector<int> new_index(n, -1);
+  for (int v = 0; v < n; ++v) {
+    std::array<uint32_t, 3> key;
+    for (int k = 0; k < 3; ++k) {
+      const float c = mesh->positions[v][k] + 0.0f;  // -0.0 + 0.0 is +0.0
+      std::memcpy(&key[k], &c, 4);
+    }
+    const auto [it, inserted] = first_with.emplace(key, v);
+    target[v] = it->second;
+    if (inserted) new_index[v] = count++;
+  }
+  stats.vertices_merged = n - count;
+  if (stats.vertices_merged == 0) return stats;
+
+  // Accumulate attributes into the surviving vertex.
+  if (mesh->has_normals()) {
+    std::vector<Eigen::Vector3f> sum(n, Eigen::Vector3f::Zero());
+    for (int v = 0; v < n; ++v) sum[target[v]] += mesh->normals[v];
+    for (int v = 0; v < n; ++v) {
+      if (target[v] != v) continue;
+      const float length = sum[v].norm();
+      if (length > 0) mesh->normals[v] = sum[v] / length;  // else: opposite normals, keep
+    }
+  }
+  if (mesh->has_colors()) {
+    std::vector<Eigen::Vector3f> sum(n, Eigen::Vector3f::Zero());
+    std::vector<int> members(n, 0);
+    for (int v = 0; v < n; ++v) {
+      sum[target[v]] += mesh->colors[v];
+      ++members[target[v]];
+    }
+    for (int v = 0; v < n; ++v) {
+      if (target[v] == v) mesh->colors[v] = sum[v] / static_cast<float>(members[v]);
+    }
+  }
+  for (Eigen::Vector3i& t : mesh->triangles) {
+    for (int k = 0; k < 3; ++k) t[k] = target[t[k]];
+  }
+  std::vector<bool> keep(mesh->triangles.size());
+  for (size_t t = 0; t < keep.size(); ++t) {
+    const Eigen::Vector3i& tri = mesh->triangles[t];
+    keep[t] = tri[0] != tri[1] && tri[1] != tri[2] && tri[0] != tri[2];
+    stats.triangles_removed += !keep[t];
+  }
+  if (stats.triangles_removed > 0) KeepTriangles(mesh, keep);
+  RemapVertices(mesh, new_index, count);
+  return stats;
+}
+
+}  // namespace studio4d::mesh
