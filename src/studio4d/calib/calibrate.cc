@@ -1,0 +1,560 @@
+// Rig calibration: detection, per-camera intrinsics, camera graph, world
+// frame, bundle adjustment (see calibrate.h).
+#include "studio4d/calib/calibrate.h"
+
+#include <glob.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <Eigen/Dense>
+#include <opencv2/imgcodecs.hpp>
+
+#include "studio4d/core/error.h"
+#include "studio4d/core/logging.h"
+
+namespace studio4d::calib {
+
+void WorldFrameOptions::Check() const {
+  S4D_CHECK(floor_view >= -1, "WorldFrameOptions::floor_view must be >= -1, got {}",
+            floor_view);
+  S4D_CHECK(kind != Kind::kCamera || !camera.empty(),
+            "WorldFrameOptions::camera must name a camera when kind is kCamera");
+}
+
+void CalibrateOptions::Check() const {
+  detector.Check();
+  intrinsics.Check();
+  bundle.Check();
+  world.Check();
+  S4D_CHECK(min_shared_views >= 1,
+            "CalibrateOptions::min_shared_views must be >= 1, got {}", min_shared_views);
+  S4D_CHECK(outlier_factor > 1, "CalibrateOptions::outlier_factor must be > 1, got {}",
+            outlier_factor);
+  S4D_CHECK(outlier_floor_px > 0,
+            "CalibrateOptions::outlier_floor_px must be > 0, got {}", outlier_floor_px);
+  S4D_CHECK(num_threads >= 0, "CalibrateOptions::num_threads must be >= 0, got {}",
+            num_threads);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+int ThreadCount(int requested) {
+  return requested > 0 ? requested : tbb::this_task_arena::max_concurrency();
+}
+
+// Runs f inside an arena of the requested width, so that --threads holds.
+template <typename F>
+void InArena(int threads, F&& f) {
+  tbb::task_arena arena(ThreadCount(threads));
+  arena.execute(std::forward<F>(f));
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Mean of rotations: the rotation nearest to their sum (chordal L2 mean).
+Eigen::Matrix3d MeanRotation(const std::vector<Eigen::Matrix3d>& rs) {
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const auto& r : rs) sum += r;
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+  if (r.determinant() < 0) {
+    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+    d(2, 2) = -1;
+    r = svd.matrixU() * d * svd.matrixV().transpose();
+  }
+  return r;
+}
+
+// Robust mean of pose estimates: the medoid, then the mean of those near it,
+// so that one view with a flipped or blurred board cannot bend the rig.
+Pose RobustMeanPose(const std::vector<Pose>& poses, double scale_m) {
+  S4D_CHECK(!poses.empty(), "no poses to average");
+  const size_t n = poses.size();
+  auto distance = [&](const Pose& a, const Pose& b) {
+    return core::RotationAngleDeg(a.R, b.R) + (a.t - b.t).norm() / scale_m;
+  };
+  size_t best = 0;
+  double best_sum = 1e300;
+  for (size_t i = 0; i < n; ++i) {
+    double sum = 0;
+    for (size_t j = 0; j < n; ++j) sum += distance(poses[i], poses[j]);
+    if (sum < best_sum) best_sum = sum, best = i;
+  }
+  std::vector<double> d(n);
+  for (size_t i = 0; i < n; ++i) d[i] = distance(poses[i], poses[best]);
+  const double threshold = std::max(3.0 * Median(d), 0.5);
+  std::vector<Eigen::Matrix3d> rs;
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    if (d[i] > threshold) continue;
+    rs.push_back(poses[i].R);
+    t += poses[i].t;
+  }
+  return {MeanRotation(rs), t / static_cast<double>(rs.size())};
+}
+
+}  // namespace
+
+CalibrationImages ImagesFromGlobs(
+    const Board& board, const std::vector<std::pair<std::string, std::string>>& globs) {
+  CalibrationImages out;
+  out.board = board;
+  for (const auto& [name, pattern] : globs) {
+    glob_t g{};
+    const int rc = ::glob(pattern.c_str(), 0, nullptr, &g);
+    CameraImages camera{name, {}};
+    if (rc == 0) {
+      for (size_t i = 0; i < g.gl_pathc; ++i) camera.images.emplace_back(g.gl_pathv[i]);
+    }
+    globfree(&g);
+    if (camera.images.empty()) {
+      ThrowInputError("camera {}: no image matches '{}'", name, pattern);
+    }
+    std::sort(camera.images.begin(), camera.images.end());
+    out.cameras.push_back(std::move(camera));
+  }
+  for (const auto& c : out.cameras) {
+    if (c.images.size() != out.cameras[0].images.size()) {
+      ThrowInputError(
+          "camera {} has {} images but camera {} has {}; images with the same rank are "
+          "taken "
+          "at the same instant, so every camera needs the same count",
+          c.name, c.images.size(), out.cameras[0].name, out.cameras[0].images.size());
+    }
+  }
+  for (size_t v = 0; v < out.cameras[0].images.size(); ++v) {
+    out.view_names.push_back(out.cameras.size() == 1
+                                 ? out.cameras[0].images[v].stem().string()
+                                 : fmt::format("{:06d}", v));
+  }
+  return out;
+}
+
+RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& options,
+                        int num_threads) {
+  images.board.Check();
+  options.Check();
+  const int nc = static_cast<int>(images.cameras.size());
+  const int nv = static_cast<int>(images.view_names.size());
+  RigDetections out;
+  out.board = images.board;
+  out.view_names = images.view_names;
+  out.cameras.resize(nc);
+  std::vector<cv::Size> sizes(static_cast<size_t>(nc) * nv);
+  for (int c = 0; c < nc; ++c) {
+    S4D_CHECK(static_cast<int>(images.cameras[c].images.size()) == nv,
+              "camera '{}': {} images for {} views", images.cameras[c].name,
+              images.cameras[c].images.size(), nv);
+    out.cameras[c].name = images.cameras[c].name;
+    out.cameras[c].views.assign(nv, {});
+    out.cameras[c].rejections.assign(nv, "no image");
+  }
+  core::Progress progress("detect", nc * nv, "images");
+  InArena(num_threads, [&] {
+    tbb::parallel_for(0, nc * nv, [&](int job) {
+      const int c = job / nv, v = job % nv;
+      const auto& path = images.cameras[c].images[v];
+      if (path.empty()) return;
+      const cv::Mat gray = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+      if (gray.empty()) {
+        ThrowInputError(
+            "camera {}: cannot read image {} (missing, not an image, or truncated)",
+            images.cameras[c].name, path.string());
+      }
+      sizes[job] = gray.size();
+      Detection d = DetectChessboard(gray, images.board, options);
+      out.cameras[c].rejections[v] = d.found ? "" : d.reason;
+      out.cameras[c].views[v] = std::move(d.corners);
+      progress.Tick();
+    });
+  });
+  progress.Finish();
+  for (int c = 0; c < nc; ++c) {
+    int first = -1;
+    for (int v = 0; v < nv; ++v) {
+      const cv::Size s = sizes[static_cast<size_t>(c) * nv + v];
+      if (s.width == 0) continue;
+      if (first < 0) {
+        first = v;
+        out.cameras[c].width = s.width;
+        out.cameras[c].height = s.height;
+      } else if (s.width != out.cameras[c].width || s.height != out.cameras[c].height) {
+        ThrowInputError(
+            "camera {}: images of different sizes: {} is {}x{} but {} is {}x{}; one "
+            "camera "
+            "has one image size",
+            out.cameras[c].name, images.cameras[c].images[first].string(),
+            out.cameras[c].width, out.cameras[c].height,
+            images.cameras[c].images[v].string(), s.width, s.height);
+      }
+    }
+    if (first < 0)
+      ThrowInputError("camera {}: no calibration images", out.cameras[c].name);
+  }
+  return out;
+}
+
+CalibrationResult CalibrateRig(const RigDetections& detections,
+                               const CalibrateOptions& options) {
+  options.Check();
+  const Board& board = detections.board;
+  board.Check();
+  const int nc = static_cast<int>(detections.cameras.size());
+  const int nv = static_cast<int>(detections.view_names.size());
+  S4D_CHECK(nc > 0, "no cameras to calibrate");
+  if (nc > 1 && !board.Unambiguous()) {
+    ThrowInputError(
+        "a {}x{} board looks the same turned by 180 degrees, so cameras cannot agree on "
+        "its "
+        "corner order; use a board with one odd and one even count of inner corners "
+        "(e.g. 9x6)",
+        board.cols, board.rows);
+  }
+  int world_camera = -1;
+  if (options.world.kind == WorldFrameOptions::Kind::kCamera) {
+    for (int c = 0; c < nc; ++c) {
+      if (detections.cameras[c].name == options.world.camera) world_camera = c;
+    }
+    if (world_camera < 0) {
+      ThrowInputError("world frame camera '{}' is not one of the cameras",
+                      options.world.camera);
+    }
+  }
+  if (options.world.floor_view >= nv) {
+    ThrowInputError("floor view {} does not exist ({} views)", options.world.floor_view,
+                    nv);
+  }
+  CalibrationResult result;
+  CalibrationSummary& summary = result.summary;
+  summary.num_views = nv;
+  summary.cameras.resize(nc);
+
+  // 1. Intrinsics of each camera on its own (Zhang 2000).
+  auto t0 = Clock::now();
+  std::vector<IntrinsicsResult> intr(nc);
+  InArena(options.num_threads, [&] {
+    tbb::parallel_for(0, nc, [&](int c) {
+      const CameraDetections& d = detections.cameras[c];
+      IntrinsicsInput input{d.name, d.width, d.height, detections.view_names, d.views};
+      intr[c] = CalibrateIntrinsics(board, input, options.intrinsics);
+    });
+  });
+  summary.intrinsics_seconds = Seconds(t0);
+  for (int c = 0; c < nc; ++c) {
+    spdlog::debug("{}", intr[c].report);
+    CameraSummary& s = summary.cameras[c];
+    s.name = detections.cameras[c].name;
+    s.views_detected = intr[c].views_detected;
+    s.intrinsics_rms_px = intr[c].rms_px;
+    s.dropped = intr[c].dropped;
+  }
+
+  // 2. Camera graph: maximum spanning tree over shared views (Prim), so that
+  // each camera is reached through its strongest link; a camera that shares
+  // nothing with the root (the top camera and some of the ring) is reached
+  // through others.
+  std::vector<std::vector<int>> shared(nc, std::vector<int>(nc, 0));
+  for (int a = 0; a < nc; ++a) {
+    for (int b = a + 1; b < nc; ++b) {
+      for (int v = 0; v < nv; ++v) shared[a][b] += intr[a].used[v] && intr[b].used[v];
+      shared[b][a] = shared[a][b];
+    }
+  }
+  int root = world_camera;
+  if (root < 0) {
+    int best = -1;
+    for (int c = 0; c < nc; ++c) {
+      const int total = std::accumulate(shared[c].begin(), shared[c].end(), 0);
+      if (total > best) best = total, root = c;
+    }
+  }
+  std::vector<int> parent(nc, -1);
+  std::vector<char> in_tree(nc, 0);
+  in_tree[root] = 1;
+  std::vector<Pose> cam_from_root(nc);
+  const double scale = board.square * std::max(board.cols, board.rows);
+  for (int added = 1; added < nc; ++added) {
+    int best_a = -1, best_b = -1, best_w = options.min_shared_views - 1;
+    for (int a = 0; a < nc; ++a) {
+      if (!in_tree[a]) continue;
+      for (int b = 0; b < nc; ++b) {
+        if (!in_tree[b] && shared[a][b] > best_w)
+          best_w = shared[a][b], best_a = a, best_b = b;
+      }
+    }
+    if (best_b < 0) {
+      std::vector<std::string> missing;
+      for (int c = 0; c < nc; ++c) {
+        if (!in_tree[c]) missing.push_back(detections.cameras[c].name);
+      }
+      ThrowInputError(
+          "camera {} is not connected to the others: it shares no board view (at least "
+          "{}) with "
+          "camera {} or any camera linked to it; show the board to it together with at "
+          "least "
+          "one other camera",
+          fmt::join(missing, ", "), options.min_shared_views,
+          detections.cameras[root].name);
+    }
+    std::vector<Pose> estimates;
+    for (int v = 0; v < nv; ++v) {
+      if (intr[best_a].used[v] && intr[best_b].used[v]) {
+        estimates.push_back(intr[best_b].cam_from_board[v] *
+                            intr[best_a].cam_from_board[v].Inverse());
+      }
+    }
+    cam_from_root[best_b] = RobustMeanPose(estimates, scale) * cam_from_root[best_a];
+    parent[best_b] = best_a;
+    in_tree[best_b] = 1;
+    summary.cameras[best_b].parent = detections.cameras[best_a].name;
+    summary.cameras[best_b].shared_with_parent = best_w;
+  }
+
+  // 3. Board poses in the root frame: robust mean over the cameras that saw it.
+  std::vector<Pose> root_from_board(nv);
+  std::vector<int> seen_by(nv, 0);
+  for (int v = 0; v < nv; ++v) {
+    std::vector<Pose> estimates;
+    for (int c = 0; c < nc; ++c) {
+      if (intr[c].used[v])
+        estimates.push_back(cam_from_root[c].Inverse() * intr[c].cam_from_board[v]);
+    }
+    seen_by[v] = static_cast<int>(estimates.size());
+    if (!estimates.empty()) root_from_board[v] = RobustMeanPose(estimates, scale);
+  }
+
+  // 4. World frame.
+  Pose root_from_world;
+  int floor_view = -1;
+  if (options.world.kind == WorldFrameOptions::Kind::kFloorBoard &&
+      (nc > 1 || options.world.floor_view >= 0)) {
+    floor_view = options.world.floor_view;
+    if (floor_view < 0) {
+      // The floor: every camera and every other board on its front side.
+      int best_score = -1;
+      for (int v = 0; v < nv; ++v) {
+        if (seen_by[v] == 0) continue;
+        const Eigen::Vector3d n = root_from_board[v].R.col(2);  // into the board
+        const Eigen::Vector3d p0 = root_from_board[v] * board.Centre();
+        int score = 0;
+        for (int c = 0; c < nc; ++c) {
+          score += -n.dot(cam_from_root[c].Inverse().t - p0) > 0.5 * board.square;
+        }
+        for (int w = 0; w < nv; ++w) {
+          if (w != v && seen_by[w] > 0) {
+            score +=
+                -n.dot(root_from_board[w] * board.Centre() - p0) > 0.5 * board.square;
+          }
+        }
+        score = score * (nc + 1) + seen_by[v];
+        if (score >= best_score) best_score = score, floor_view = v;
+      }
+    }
+    if (floor_view < 0 || seen_by[floor_view] == 0) {
+      ThrowInputError(
+          "the world-frame board (view {}) was not detected by any camera; lay the board "
+          "flat on "
+          "the floor at the centre and take one view that several cameras see",
+          floor_view < 0 ? std::string("none") : detections.view_names[floor_view]);
+    }
+    // Board frame (Z into the board, down) to world (Z up): X kept, Y and Z
+    // negated, origin at the grid centre.
+    Pose world_from_board;
+    world_from_board.R = Eigen::Vector3d(1, -1, -1).asDiagonal();
+    world_from_board.t = -(world_from_board.R * board.Centre());
+    root_from_world = root_from_board[floor_view] * world_from_board.Inverse();
+    summary.world_frame = fmt::format(
+        "board on the floor in view {} (seen by {} cameras): origin at its centre, X "
+        "along its "
+        "columns, Z up",
+        detections.view_names[floor_view], seen_by[floor_view]);
+  } else if (world_camera >= 0) {
+    root_from_world = Pose{};  // root is the world camera
+    summary.world_frame =
+        fmt::format("frame of camera {}", detections.cameras[world_camera].name);
+  } else {
+    summary.world_frame =
+        fmt::format("frame of camera {}", detections.cameras[root].name);
+  }
+
+  // 5. Bundle adjustment of everything, the gauge held by the world frame.
+  BundleProblem problem;
+  problem.board = board;
+  problem.cameras.resize(nc);
+  for (int c = 0; c < nc; ++c) {
+    core::Camera cam = intr[c].camera;
+    const Pose cw = cam_from_root[c] * root_from_world;
+    cam.R = cw.R;
+    cam.t = cw.t;
+    problem.cameras[c] = cam;
+  }
+  problem.boards.resize(nv);
+  for (int v = 0; v < nv; ++v)
+    problem.boards[v] = root_from_world.Inverse() * root_from_board[v];
+  problem.camera_pose_fixed.assign(nc, 0);
+  problem.board_fixed.assign(nv, 0);
+  if (floor_view >= 0) {
+    problem.board_fixed[floor_view] = 1;
+  } else {
+    problem.camera_pose_fixed[world_camera >= 0 ? world_camera : root] = 1;
+  }
+  std::vector<std::vector<char>> active(nc, std::vector<char>(nv, 0));
+  for (int c = 0; c < nc; ++c) {
+    for (int v = 0; v < nv; ++v) active[c][v] = intr[c].used[v];
+  }
+  BundleOptions bundle_options = options.bundle;
+  bundle_options.num_threads = ThreadCount(options.num_threads);
+  t0 = Clock::now();
+  BundleSummary bundle;
+  for (int round = 0; round < 3; ++round) {
+    problem.observations.clear();
+    for (int c = 0; c < nc; ++c) {
+      for (int v = 0; v < nv; ++v) {
+        if (active[c][v])
+          problem.observations.push_back({c, v, detections.cameras[c].views[v]});
+      }
+    }
+    bundle = SolveBundle(bundle_options, &problem);
+    if (round == 0) summary.bundle_initial_rms_px = bundle.initial_rms_px;
+    summary.bundle_iterations += bundle.iterations;
+    const std::vector<double> rms = ObservationRms(problem);
+    const double threshold =
+        std::max(options.outlier_factor * Median(rms), options.outlier_floor_px);
+    std::map<int, std::vector<std::string>> dropped;
+    for (size_t i = 0; i < rms.size(); ++i) {
+      const auto& o = problem.observations[i];
+      // The floor view holds the gauge: never dropped.
+      if (rms[i] <= threshold || o.view == floor_view) continue;
+      active[o.camera][o.view] = 0;
+      dropped[o.camera].push_back(
+          fmt::format("{} ({:.2f} px)", detections.view_names[o.view], rms[i]));
+      summary.cameras[o.camera].dropped.push_back(detections.view_names[o.view]);
+    }
+    if (dropped.empty()) break;
+    for (const auto& [c, names] : dropped) {
+      spdlog::warn(
+          "camera {}: dropped outlier views {} after the rig adjustment (threshold "
+          "{:.2f} px)",
+          detections.cameras[c].name, fmt::join(names, ", "), threshold);
+    }
+  }
+  summary.bundle_seconds = Seconds(t0);
+  summary.bundle_report = bundle.report;
+  if (!bundle.converged) {
+    spdlog::warn("the rig adjustment stopped before converging ({} iterations)",
+                 bundle.iterations);
+  }
+
+  // 6. Results and per-camera figures.
+  const std::vector<double> rms = ObservationRms(problem);
+  std::vector<double> sum_sq(nc, 0.0);
+  double total_sq = 0;
+  for (size_t i = 0; i < rms.size(); ++i) {
+    const int c = problem.observations[i].camera;
+    sum_sq[c] += rms[i] * rms[i];
+    ++summary.cameras[c].views_used;
+    total_sq += rms[i] * rms[i];
+  }
+  summary.rms_px = rms.empty() ? 0.0 : std::sqrt(total_sq / rms.size());
+  result.rig.rms_px = summary.rms_px;
+  for (int c = 0; c < nc; ++c) {
+    CameraSummary& s = summary.cameras[c];
+    core::Camera cam = problem.cameras[c];
+    if (s.views_used == 0) {
+      ThrowInputError("camera {}: no view left after dropping outliers", s.name);
+    }
+    s.rms_px = std::sqrt(sum_sq[c] / s.views_used);
+    s.fx = cam.fx();
+    s.fy = cam.fy();
+    s.k1 = cam.dist[0];
+    cam.rms_px = s.rms_px;
+    result.rig.cameras.push_back(cam);
+  }
+  try {
+    result.rig.Check();
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    ThrowInputError("the calibration produced an invalid rig: {}", e.what());
+  }
+  return result;
+}
+
+CalibrationResult Calibrate(const CalibrationImages& images,
+                            const CalibrateOptions& options) {
+  options.Check();
+  const auto t0 = Clock::now();
+  const RigDetections detections =
+      DetectRig(images, options.detector, options.num_threads);
+  const double detect_seconds = Seconds(t0);
+  for (const auto& c : detections.cameras) {
+    const int found = static_cast<int>(std::count_if(
+        c.views.begin(), c.views.end(), [](const auto& v) { return !v.empty(); }));
+    spdlog::info("camera {}: board found in {} of {} images", c.name, found,
+                 c.views.size());
+  }
+  CalibrationResult result = CalibrateRig(detections, options);
+  result.summary.detect_seconds = detect_seconds;
+  return result;
+}
+
+std::string CalibrationSummary::Table() const {
+  std::string out = fmt::format("{:<12} {:>11} {:>9} {:>10} {:>10} {:>9}\n", "camera",
+                                "views used", "RMS px", "fx", "fy", "k1");
+  for (const auto& c : cameras) {
+    out +=
+        fmt::format("{:<12} {:>5} / {:<3} {:>9.4f} {:>10.2f} {:>10.2f} {:>9.5f}\n",
+                    c.name, c.views_used, c.views_detected, c.rms_px, c.fx, c.fy, c.k1);
+  }
+  out += fmt::format("{:<12} {:>11} {:>9.4f}\n", "all", "", rms_px);
+  return out;
+}
+
+std::string CalibrationSummary::FullReport() const {
+  std::string out = Table();
+  out += fmt::format("\nviews: {}\nworld frame: {}\ncamera graph:\n", num_views,
+                     world_frame);
+  for (const auto& c : cameras) {
+    if (c.parent.empty()) {
+      out += fmt::format("  {} (root)\n", c.name);
+    } else {
+      out += fmt::format("  {} <- {} ({} shared views)\n", c.name, c.parent,
+                         c.shared_with_parent);
+    }
+  }
+  for (const auto& c : cameras) {
+    if (!c.dropped.empty()) {
+      out += fmt::format("dropped views of {}: {}\n", c.name, fmt::join(c.dropped, " "));
+    }
+    out += fmt::format("{}: RMS alone {:.4f} px, in the rig {:.4f} px\n", c.name,
+                       c.intrinsics_rms_px, c.rms_px);
+  }
+  out += fmt::format(
+      "bundle adjustment: RMS {:.4f} -> {:.4f} px in {} iterations\ntimes: detection "
+      "{:.2f} s, "
+      "intrinsics {:.2f} s, bundle adjustment {:.2f} s\n\n{}",
+      bundle_initial_rms_px, rms_px, bundle_iterations, detect_seconds,
+      intrinsics_seconds, bundle_seconds, bundle_report);
+  return out;
+}
+
+}  // namespace studio4d::calib

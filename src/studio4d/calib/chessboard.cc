@@ -1,0 +1,228 @@
+// Chessboard detection: coarse OpenCV search, full-resolution sub-pixel
+// refinement, validation and canonical corner order (see chessboard.h).
+#include "studio4d/calib/chessboard.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "studio4d/core/error.h"
+
+namespace studio4d::calib {
+
+void Board::Check() const {
+  S4D_CHECK(cols >= 2, "Board::cols must be >= 2, got {}", cols);
+  S4D_CHECK(rows >= 2, "Board::rows must be >= 2, got {}", rows);
+  S4D_CHECK(square > 0 && std::isfinite(square), "Board::square must be > 0, got {}",
+            square);
+}
+
+void DetectorOptions::Check() const {
+  S4D_CHECK(search_max_side_px >= 200,
+            "DetectorOptions::search_max_side_px must be >= 200, got {}",
+            search_max_side_px);
+  S4D_CHECK(window_fraction > 0 && window_fraction < 0.5,
+            "DetectorOptions::window_fraction must be in (0, 0.5), got {}",
+            window_fraction);
+  S4D_CHECK(min_window_px >= 2 && max_window_px >= min_window_px,
+            "DetectorOptions::min_window_px/max_window_px must satisfy 2 <= min <= max, "
+            "got {} {}",
+            min_window_px, max_window_px);
+  S4D_CHECK(border_margin_px >= 0,
+            "DetectorOptions::border_margin_px must be >= 0, got {}", border_margin_px);
+  S4D_CHECK(max_bend > 0, "DetectorOptions::max_bend must be > 0, got {}", max_bend);
+  S4D_CHECK(min_contrast >= 0, "DetectorOptions::min_contrast must be >= 0, got {}",
+            min_contrast);
+  S4D_CHECK(refine_iterations > 0,
+            "DetectorOptions::refine_iterations must be > 0, got {}", refine_iterations);
+  S4D_CHECK(refine_epsilon_px > 0,
+            "DetectorOptions::refine_epsilon_px must be > 0, got {}", refine_epsilon_px);
+}
+
+namespace {
+
+double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+// Mean grey level in a small disc-like square patch (clipped to the image).
+double PatchMean(const cv::Mat& gray, const Eigen::Vector2d& centre, int radius) {
+  const int x0 = std::max(0, static_cast<int>(std::lround(centre.x())) - radius);
+  const int x1 =
+      std::min(gray.cols - 1, static_cast<int>(std::lround(centre.x())) + radius);
+  const int y0 = std::max(0, static_cast<int>(std::lround(centre.y())) - radius);
+  const int y1 =
+      std::min(gray.rows - 1, static_cast<int>(std::lround(centre.y())) + radius);
+  double sum = 0;
+  int n = 0;
+  for (int y = y0; y <= y1; ++y) {
+    const uint8_t* row = gray.ptr<uint8_t>(y);
+    for (int x = x0; x <= x1; ++x) {
+      sum += row[x];
+      ++n;
+    }
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+double MinSpacing(const std::vector<Eigen::Vector2d>& c, const Board& board) {
+  double best = 1e300;
+  for (int j = 0; j < board.rows; ++j) {
+    for (int i = 0; i < board.cols; ++i) {
+      const int k = j * board.cols + i;
+      if (i + 1 < board.cols) best = std::min(best, (c[k + 1] - c[k]).norm());
+      if (j + 1 < board.rows) best = std::min(best, (c[k + board.cols] - c[k]).norm());
+    }
+  }
+  return best;
+}
+
+// Rows and columns must be smooth curves: a wrong correspondence (two corners
+// swapped, a row matched to the wrong edge) shows up as a sharp bend.
+bool GridIsRegular(const std::vector<Eigen::Vector2d>& c, const Board& board,
+                   double max_bend) {
+  auto check = [&](int a, int m, int b) {
+    const Eigen::Vector2d chord = c[b] - c[a];
+    const double len = chord.norm();
+    if (len <= 0) return false;
+    return (c[a] + c[b] - 2.0 * c[m]).norm() <= max_bend * len;
+  };
+  for (int j = 0; j < board.rows; ++j) {
+    for (int i = 0; i < board.cols; ++i) {
+      const int k = j * board.cols + i;
+      if (i > 0 && i + 1 < board.cols && !check(k - 1, k, k + 1)) return false;
+      if (j > 0 && j + 1 < board.rows && !check(k - board.cols, k, k + board.cols))
+        return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+bool CanonicalizeCorners(const cv::Mat& gray, const Board& board,
+                         const DetectorOptions& options,
+                         std::vector<Eigen::Vector2d>* corners, std::string* reason) {
+  auto& c = *corners;
+  const int cols = board.cols, rows = board.rows;
+  S4D_CHECK(static_cast<int>(c.size()) == board.num_corners(),
+            "expected {} corners, got {}", board.num_corners(), c.size());
+  // Handedness: summed over all cells, so that one distorted cell cannot flip it.
+  double cross = 0;
+  for (int j = 0; j + 1 < rows; ++j) {
+    for (int i = 0; i + 1 < cols; ++i) {
+      const int k = j * cols + i;
+      cross += Cross(c[k + 1] - c[k], c[k + cols] - c[k]);
+    }
+  }
+  if (cross == 0) {
+    *reason = "degenerate grid";
+    return false;
+  }
+  if (cross < 0) {  // mirrored traversal: reverse each row
+    for (int j = 0; j < rows; ++j) {
+      std::reverse(c.begin() + j * cols, c.begin() + (j + 1) * cols);
+    }
+  }
+  // Colour: mean grey of the two parities of inner squares.
+  const int radius = std::max(1, static_cast<int>(0.15 * MinSpacing(c, board)));
+  double sum[2] = {0, 0};
+  int count[2] = {0, 0};
+  for (int j = 0; j + 1 < rows; ++j) {
+    for (int i = 0; i + 1 < cols; ++i) {
+      const int k = j * cols + i;
+      const Eigen::Vector2d centre =
+          0.25 * (c[k] + c[k + 1] + c[k + cols] + c[k + cols + 1]);
+      sum[(i + j) % 2] += PatchMean(gray, centre, radius);
+      ++count[(i + j) % 2];
+    }
+  }
+  const double even = sum[0] / std::max(1, count[0]);
+  const double odd = count[1] > 0 ? sum[1] / count[1] : even;
+  if (std::abs(even - odd) < options.min_contrast) {
+    *reason = "ambiguous colour";
+    return false;
+  }
+  if (board.Unambiguous()) {
+    // Square (0, 0) must be dark; a 180-degree turn swaps the parities.
+    if (even > odd) std::reverse(c.begin(), c.end());
+  } else if (c.front().y() > c.back().y()) {
+    // No colour cue: corner 0 nearer the top of the image (consistent within
+    // one camera only).
+    std::reverse(c.begin(), c.end());
+  }
+  return true;
+}
+
+Detection DetectChessboard(const cv::Mat& image, const Board& board,
+                           const DetectorOptions& options) {
+  board.Check();
+  options.Check();
+  S4D_CHECK(!image.empty() && image.depth() == CV_8U &&
+                (image.channels() == 1 || image.channels() == 3),
+            "DetectChessboard needs an 8-bit grey or BGR image");
+  cv::Mat gray;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  } else {
+    gray = image;
+  }
+  Detection result;
+  const int longer = std::max(gray.cols, gray.rows);
+  double scale = 1.0;
+  cv::Mat search = gray;
+  if (longer > options.search_max_side_px) {
+    scale = static_cast<double>(options.search_max_side_px) / longer;
+    cv::resize(gray, search, cv::Size(), scale, scale, cv::INTER_AREA);
+    // The true factor after rounding of the size.
+    scale = static_cast<double>(search.cols) / gray.cols;
+  }
+  std::vector<cv::Point2f> found;
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
+                    cv::CALIB_CB_FAST_CHECK;
+  if (!cv::findChessboardCorners(search, cv::Size(board.cols, board.rows), found,
+                                 flags) ||
+      static_cast<int>(found.size()) != board.num_corners()) {
+    result.reason = "no board";
+    return result;
+  }
+  // Pixel centres at integers in both images: x_full = (x_small + 0.5) / s - 0.5.
+  std::vector<cv::Point2f> refined(found.size());
+  for (size_t k = 0; k < found.size(); ++k) {
+    refined[k] = cv::Point2f(static_cast<float>((found[k].x + 0.5) / scale - 0.5),
+                             static_cast<float>((found[k].y + 0.5) / scale - 0.5));
+  }
+  std::vector<Eigen::Vector2d> corners(found.size());
+  for (size_t k = 0; k < found.size(); ++k) corners[k] = {refined[k].x, refined[k].y};
+  const double spacing = MinSpacing(corners, board);
+  const int window =
+      std::clamp(static_cast<int>(std::lround(options.window_fraction * spacing)),
+                 options.min_window_px, options.max_window_px);
+  cv::cornerSubPix(
+      gray, refined, cv::Size(window, window), cv::Size(-1, -1),
+      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                       options.refine_iterations, options.refine_epsilon_px));
+  for (size_t k = 0; k < found.size(); ++k) corners[k] = {refined[k].x, refined[k].y};
+  const double margin =
+      std::max(options.border_margin_px, static_cast<double>(window) * 0.5);
+  for (const auto& p : corners) {
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || p.x() < margin ||
+        p.y() < margin || p.x() > gray.cols - 1 - margin ||
+        p.y() > gray.rows - 1 - margin) {
+      result.reason = "partial (corner at the image border)";
+      return result;
+    }
+  }
+  if (!GridIsRegular(corners, board, options.max_bend)) {
+    result.reason = "irregular grid";
+    return result;
+  }
+  if (!CanonicalizeCorners(gray, board, options, &corners, &result.reason)) return result;
+  result.found = true;
+  result.corners = std::move(corners);
+  return result;
+}
+
+}  // namespace studio4d::calib
