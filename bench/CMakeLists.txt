@@ -11,3 +11,4 @@ function(studio4d_add_bench name)
 endfunction()
 
 # One line per benchmark program (keep sorted).
+studio4d_add_bench(mesh_io_bench DEPS studio4d::mesh)

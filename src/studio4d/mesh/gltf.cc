@@ -22,6 +22,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/mesh/file_bytes.h"
 
 namespace studio4d::mesh {
 
@@ -737,7 +738,7 @@ class GltfMeshReader {
 Mesh ReadGltf(const fs::path& path, const GltfReadOptions& options) {
   options.Check();
   const std::string file = path.string();
-  const std::string data = core::ReadTextFile(path);
+  const std::string data = internal::ReadFileBytes(path);
   tinygltf::TinyGLTF loader;
   tinygltf::Model model;
   std::string error, warning;

@@ -49,10 +49,11 @@ struct GlbWriteOptions {
   // stay float so that the bounds stay exact and no dequantisation transform
   // is needed.
   bool quantize = false;
-  // zlib level of the embedded PNG, 0 (fastest, largest) to 9 (default 3: a
-  // sequence writes thousands of frames, and higher levels cost several
-  // times the time for a few percent of size).
-  int png_compression = 3;
+  // zlib level of the embedded PNG, 0 (fastest, largest) to 9 (default 1: a
+  // sequence writes thousands of frames; on a 1024x1024 texture level 1
+  // took 30% less time than 3 and 3x less than 9, for files under 1% larger,
+  // see docs/BENCHMARKS.md).
+  int png_compression = 1;
   // Name of the node and mesh (e.g. "frame_000042"; default "studio4d").
   std::string name = "studio4d";
   // Render both faces (default false: our meshes are closed surfaces).

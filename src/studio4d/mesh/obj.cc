@@ -18,6 +18,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/mesh/file_bytes.h"
 
 namespace studio4d::mesh {
 
@@ -151,7 +152,7 @@ class ObjParser {
   explicit ObjParser(const fs::path& path) : path_(path), file_(path.string()) {}
 
   Mesh Parse() {
-    const std::string text = core::ReadTextFile(path_);
+    const std::string text = internal::ReadFileBytes(path_);
     if (text.find('\0') != std::string::npos) {
       ThrowInputError("{}: not an OBJ file (it holds binary data)", file_);
     }

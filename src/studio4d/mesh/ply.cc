@@ -14,6 +14,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/mesh/file_bytes.h"
 
 namespace studio4d::mesh {
 
@@ -519,7 +520,7 @@ void WritePly(const fs::path& path, const Mesh& mesh, const PlyWriteOptions& opt
 }
 
 Mesh ReadPly(const fs::path& path) {
-  const std::string data = core::ReadTextFile(path);
+  const std::string data = internal::ReadFileBytes(path);
   const Header header = ParseHeader(path, data);
   Mesh mesh = header.format == Format::kAscii
                   ? ReadBody(path, header, AsciiSource(data, header.body_offset))
