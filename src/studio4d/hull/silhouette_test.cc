@@ -1,0 +1,140 @@
+// Silhouette tests: the float point test agrees with the double camera model,
+// the cell verdicts are conservative (checked by sampling points inside random
+// cells), and the lens polynomial's fold cannot bring far points into view.
+#include "studio4d/hull/silhouette.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace studio4d::hull {
+namespace {
+
+core::Camera TestCamera(double k1, double k2) {
+  core::Camera cam;
+  cam.name = "cam";
+  cam.width = 320;
+  cam.height = 240;
+  cam.K << 210, 0, 159.5, 0, 210, 119.5, 0, 0, 1;
+  cam.dist = {k1, k2, 0.001, -0.002, 0};
+  const Eigen::Vector3d centre(2.0, 0.5, 1.2);
+  cam.R = core::LookAtRotation(centre, Eigen::Vector3d(0, 0, 0.8));
+  cam.t = -cam.R * centre;
+  return cam;
+}
+
+cv::Mat BlobMask(int width, int height, uint32_t seed) {
+  cv::Mat mask(height, width, CV_8UC1, cv::Scalar(0));
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> x(0, width - 1), y(0, height - 1), r(3, 40);
+  for (int i = 0; i < 25; ++i)
+    cv::circle(mask, {x(rng), y(rng)}, r(rng), cv::Scalar(255), -1);
+  return mask;
+}
+
+TEST(SilhouetteTest, PointTestMatchesCameraModel) {
+  const core::Camera cam = TestCamera(-0.15, 0.02);
+  const cv::Mat mask = BlobMask(cam.width, cam.height, 3);
+  CameraSilhouette s(cam);
+  s.SetMask(mask);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> coord(-1.5, 1.5);
+  int seen = 0, fg = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Eigen::Vector3d p(coord(rng), coord(rng), coord(rng) + 0.8);
+    Eigen::Vector2d px;
+    PointView expected = PointView::kUnseen;
+    if (cam.Project(p, &px) && cam.InImage(px)) {
+      const int ix = static_cast<int>(std::floor(px.x() + 0.5));
+      const int iy = static_cast<int>(std::floor(px.y() + 0.5));
+      // Skip points within float noise of a pixel boundary.
+      if (std::abs(px.x() + 0.5 - std::round(px.x() + 0.5)) < 1e-3 ||
+          std::abs(px.y() + 0.5 - std::round(px.y() + 0.5)) < 1e-3) {
+        continue;
+      }
+      expected = mask.at<uint8_t>(iy, ix) > 127 ? PointView::kForeground
+                                                : PointView::kBackground;
+    }
+    const PointView got = s.TestPoint(p.cast<float>());
+    EXPECT_EQ(static_cast<int>(got), static_cast<int>(expected)) << p.transpose();
+    seen += expected != PointView::kUnseen;
+    fg += expected == PointView::kForeground;
+  }
+  EXPECT_GT(seen, 2000);
+  EXPECT_GT(fg, 200);
+}
+
+// Every verdict must hold for every point of the cell.
+TEST(SilhouetteTest, CellVerdictsAreConservative) {
+  for (double k1 : {0.0, -0.25, 0.15}) {
+    const core::Camera cam = TestCamera(k1, k1 < 0 ? 0.05 : 0.0);
+    CameraSilhouette s(cam);
+    const cv::Mat mask = BlobMask(cam.width, cam.height, 11);
+    s.SetMask(mask);
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> coord(-1.6f, 1.6f), unit(0.0f, 1.0f);
+    std::uniform_int_distribution<int> size_exp(0, 6);
+    std::array<int, 6> verdicts{};
+    for (int trial = 0; trial < 3000; ++trial) {
+      const Eigen::Vector3f origin(coord(rng), coord(rng), coord(rng) + 0.8f);
+      const float size = 0.01f * static_cast<float>(1 << size_exp(rng));
+      std::array<ProjectedPoint, 8> corners;
+      s.ProjectLattice(origin, size, 1, corners.data());
+      const ProjectedPoint* ptrs[8];
+      for (int c = 0; c < 8; ++c) ptrs[c] = &corners[c];
+      const CellView verdict = s.TestCell(ptrs);
+      ++verdicts[static_cast<int>(verdict)];
+      if (verdict == CellView::kMixed) continue;
+      for (int i = 0; i < 300; ++i) {
+        const Eigen::Vector3f p =
+            origin + size * Eigen::Vector3f(unit(rng), unit(rng), unit(rng));
+        const PointView v = s.TestPoint(p);
+        switch (verdict) {
+          case CellView::kCarve:
+            ASSERT_EQ(static_cast<int>(v), static_cast<int>(PointView::kBackground));
+            break;
+          case CellView::kKeepSeen:
+            ASSERT_EQ(static_cast<int>(v), static_cast<int>(PointView::kForeground));
+            break;
+          case CellView::kUnseen:
+            ASSERT_EQ(static_cast<int>(v), static_cast<int>(PointView::kUnseen));
+            break;
+          case CellView::kKeepPartial:
+            ASSERT_NE(static_cast<int>(v), static_cast<int>(PointView::kBackground));
+            break;
+          case CellView::kCarvePartial:
+            ASSERT_NE(static_cast<int>(v), static_cast<int>(PointView::kForeground));
+            break;
+          case CellView::kMixed:
+            break;
+        }
+      }
+    }
+    // The test exercises every verdict.
+    for (int v = 0; v < 4; ++v)
+      EXPECT_GT(verdicts[v], 10) << "k1 " << k1 << " verdict " << v;
+  }
+}
+
+TEST(SilhouetteTest, FarPointsDoNotFoldIntoTheImage) {
+  core::Camera cam = TestCamera(-0.1, 0.0);
+  cam.R = Eigen::Matrix3d::Identity();
+  cam.t = Eigen::Vector3d::Zero();
+  CameraSilhouette s(cam);
+  s.SetMask(cv::Mat(cam.height, cam.width, CV_8UC1, cv::Scalar(255)));
+  // Normalised radius 3.3: 1 - 0.1 * 3.3^2 < 0, the polynomial mirrors it back.
+  const Eigen::Vector3d far(3.3, 0.0, 1.0);
+  Eigen::Vector2d px;
+  ASSERT_TRUE(cam.Project(far, &px));
+  ASSERT_TRUE(cam.InImage(px)) << "the test needs a point the raw polynomial folds back";
+  EXPECT_EQ(static_cast<int>(s.TestPoint(far.cast<float>())),
+            static_cast<int>(PointView::kUnseen));
+  EXPECT_EQ(static_cast<int>(s.TestPoint(Eigen::Vector3f(0.1f, 0.1f, 1.0f))),
+            static_cast<int>(PointView::kForeground));
+  EXPECT_EQ(static_cast<int>(s.TestPoint(Eigen::Vector3f(0.1f, 0.1f, -1.0f))),
+            static_cast<int>(PointView::kUnseen));
+}
+
+}  // namespace
+}  // namespace studio4d::hull

@@ -1,0 +1,660 @@
+// Visual hull: octree carving to border blocks, then corner labels, edge
+// bisection and marching cubes over the blocks (see visual_hull.h).
+#include "studio4d/hull/visual_hull.h"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "studio4d/core/error.h"
+#include "studio4d/hull/silhouette.h"
+#include "studio4d/mesh/marching_cubes.h"
+
+namespace studio4d::hull {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// An octree cell: its lowest corner on the fine grid and what the cameras
+// decided about its parent (decided cameras stay decided for the children).
+struct CellRec {
+  int32_t x, y, z;
+  uint64_t undecided;  // cameras still to test (kMixed or kKeepPartial so far)
+  uint8_t carve;       // decided cameras that carve every point
+  uint8_t seen;        // decided cameras that see every point
+};
+
+// Grid corners are stored in bricks of 8^3 owned corners: a dense table of
+// bricks over the grid, allocated only where blocks are tested.
+constexpr int kBrickShift = 3;
+constexpr int kBrickSize = 1 << kBrickShift;
+constexpr int kBrickCorners = kBrickSize * kBrickSize * kBrickSize;
+struct Brick {
+  // Bits 0-1: 0 unknown, 1 inside, 2 outside; bit 2 + axis: vertex[axis] set.
+  uint8_t state[kBrickCorners];
+  int32_t vertex[3 * kBrickCorners];
+  // For outside corners: the undecided cameras that see the corner as
+  // background, the only ones that can end the hull along its edges.
+  uint64_t background[kBrickCorners];
+};
+constexpr uint8_t kInside = 1, kOutside = 2, kLabelMask = 3;
+// Offset in the 3x3x3 block lattice of one step along each axis.
+constexpr int kAxisStep[3] = {1, 3, 9};
+
+}  // namespace
+
+void HullOptions::Check() const {
+  S4D_CHECK(voxel_size > 0 && std::isfinite(voxel_size),
+            "HullOptions::voxel_size must be > 0, got {}", voxel_size);
+  S4D_CHECK(auto_voxel_size > 0 && std::isfinite(auto_voxel_size),
+            "HullOptions::auto_voxel_size must be > 0, got {}", auto_voxel_size);
+  S4D_CHECK(!bbox || bbox->valid(),
+            "HullOptions::bbox must have min < max on every axis");
+  S4D_CHECK(max_missing >= 0, "HullOptions::max_missing must be >= 0, got {}",
+            max_missing);
+  S4D_CHECK(min_views >= 1, "HullOptions::min_views must be >= 1, got {}", min_views);
+  S4D_CHECK(refine_steps >= 0 && refine_steps <= 24,
+            "HullOptions::refine_steps must be in [0, 24], got {}", refine_steps);
+  S4D_CHECK(top_cell_size > 0, "HullOptions::top_cell_size must be > 0, got {}",
+            top_cell_size);
+  S4D_CHECK(min_edge_fraction >= 0 && min_edge_fraction < 0.5f,
+            "HullOptions::min_edge_fraction must be in [0, 0.5), got {}",
+            min_edge_fraction);
+}
+
+std::string HullSummary::ToString() const {
+  std::string levels_text;
+  for (const auto& l : levels) {
+    levels_text += fmt::format(" {:.3g}m:{}/{}", l.cell_size, l.border, l.visited);
+  }
+  return fmt::format(
+      "grid {}x{}x{} @ {:.4g} m, border/visited per level{}, {} blocks, {} point tests, "
+      "{} surface cells, {} vertices, {} triangles{}{}, {:.1f} ms (prepare {:.1f}, carve "
+      "{:.1f}, "
+      "surface {:.1f})",
+      grid.x(), grid.y(), grid.z(), voxel_size, levels_text, border_blocks, point_tests,
+      surface_cells, vertices, triangles, empty ? ", EMPTY" : "",
+      touches_bbox ? ", cut by the box" : "", total_ms, prepare_ms, carve_ms, surface_ms);
+}
+
+struct VisualHull::Impl {
+  HullOptions options;
+  std::vector<CameraSilhouette> cameras;
+  int num_cameras = 0;
+  bool masks_set = false;
+  // The automatic box: a camera that does not see a cell carves it, so the
+  // box bounds the intersection of the silhouette cones themselves.
+  bool strict = false;
+
+  // Per run.
+  Eigen::Vector3f origin;
+  float voxel = 0;
+  Eigen::Vector3i n;  // voxels per axis; corners 0..n
+  HullSummary* summary = nullptr;
+  std::vector<ProjectedPoint> projected;  // per camera, a 27-point lattice
+  // Bricks.
+  Eigen::Vector3i brick_dims;
+  std::vector<int32_t> brick_table;
+  std::vector<int32_t> used_table_slots;
+  std::vector<std::unique_ptr<Brick>> brick_pool;
+  int bricks_used = 0;
+
+  Eigen::Vector3f Corner(int i, int j, int k) const {
+    return origin + voxel * Eigen::Vector3f(static_cast<float>(i), static_cast<float>(j),
+                                            static_cast<float>(k));
+  }
+
+  bool PointInside(const Eigen::Vector3f& p, uint64_t undecided, int carve,
+                   int seen) const {
+    int background = carve, views = seen;
+    for (uint64_t m = undecided; m; m &= m - 1) {
+      const PointView v = cameras[std::countr_zero(m)].TestPoint(p);
+      if (v == PointView::kUnseen) continue;
+      ++views;
+      if (v == PointView::kBackground && ++background > options.max_missing) return false;
+    }
+    return views >= options.min_views;
+  }
+
+  // PointInside for a corner, also returning the cameras that call it background.
+  bool CornerInside(const Eigen::Vector3f& p, uint64_t undecided, int carve, int seen,
+                    uint64_t* background_cameras) const {
+    int background = carve, views = seen;
+    uint64_t mask = 0;
+    for (uint64_t m = undecided; m; m &= m - 1) {
+      const int c = std::countr_zero(m);
+      const PointView v = cameras[c].TestPoint(p);
+      if (v == PointView::kUnseen) continue;
+      ++views;
+      if (v == PointView::kBackground) {
+        ++background;
+        mask |= uint64_t{1} << c;
+      }
+    }
+    *background_cameras = mask;
+    return background <= options.max_missing && views >= options.min_views;
+  }
+
+  // Bisection predicate on an edge whose outside end is carved by `carvers`:
+  // the hull ends where those cameras start to carve.
+  bool InsideAgainst(const Eigen::Vector3f& p, uint64_t carvers, int carve) const {
+    int background = carve;
+    for (uint64_t m = carvers; m; m &= m - 1) {
+      if (cameras[std::countr_zero(m)].TestPoint(p) == PointView::kBackground &&
+          ++background > options.max_missing) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  void ResetBricks() {
+    for (int32_t slot : used_table_slots) brick_table[slot] = -1;
+    used_table_slots.clear();
+    bricks_used = 0;
+    brick_dims = (n.array() + kBrickSize) / kBrickSize;  // corners 0..n
+    const size_t cells =
+        static_cast<size_t>(brick_dims.x()) * brick_dims.y() * brick_dims.z();
+    if (brick_table.size() != cells) brick_table.assign(cells, -1);
+  }
+
+  // The brick owning corner (i, j, k), created on first use.
+  Brick* GetBrick(int i, int j, int k) {
+    const size_t slot =
+        (static_cast<size_t>(k >> kBrickShift) * brick_dims.y() + (j >> kBrickShift)) *
+            brick_dims.x() +
+        (i >> kBrickShift);
+    int32_t& id = brick_table[slot];
+    if (id < 0) {
+      if (bricks_used == static_cast<int>(brick_pool.size())) {
+        brick_pool.push_back(std::make_unique<Brick>());
+      }
+      id = bricks_used++;
+      std::fill(std::begin(brick_pool[id]->state), std::end(brick_pool[id]->state), 0);
+      used_table_slots.push_back(static_cast<int32_t>(slot));
+    }
+    return brick_pool[id].get();
+  }
+  static int Local(int i, int j, int k) {
+    return ((k & (kBrickSize - 1)) * kBrickSize + (j & (kBrickSize - 1))) * kBrickSize +
+           (i & (kBrickSize - 1));
+  }
+
+  // Splits `parent` (edge `size` voxels) into sub^3 children of edge size/sub
+  // and classifies each; sub = 1 classifies the cell itself.
+  template <typename Emit>
+  void Classify(const CellRec& parent, int size, int sub, HullLevel* level, Emit&& emit) {
+    const int child = size / sub;
+    const int lattice = sub + 1;
+    const Eigen::Vector3f base = Corner(parent.x, parent.y, parent.z);
+    for (uint64_t m = parent.undecided; m; m &= m - 1) {
+      const int c = std::countr_zero(m);
+      cameras[c].ProjectLattice(base, voxel * child, sub, &projected[c * 27]);
+    }
+    for (int cz = 0; cz < sub; ++cz) {
+      for (int cy = 0; cy < sub; ++cy) {
+        for (int cx = 0; cx < sub; ++cx) {
+          CellRec rec{parent.x + cx * child, parent.y + cy * child,
+                      parent.z + cz * child, 0,
+                      parent.carve,          parent.seen};
+          if (rec.x >= n.x() || rec.y >= n.y() || rec.z >= n.z())
+            continue;  // beyond the grid
+          ++level->visited;
+          int mixed = 0;
+          for (uint64_t m = parent.undecided; m; m &= m - 1) {
+            const int c = std::countr_zero(m);
+            const ProjectedPoint* lp = &projected[c * 27];
+            const ProjectedPoint* corners[8];
+            for (int k = 0; k < 8; ++k) {
+              corners[k] = lp +
+                           ((cz + (k >> 2)) * lattice + cy + ((k >> 1) & 1)) * lattice +
+                           cx + (k & 1);
+            }
+            ++summary->cell_tests;
+            switch (cameras[c].TestCell(corners)) {
+              case CellView::kCarve:
+                ++rec.carve;
+                ++rec.seen;
+                break;
+              case CellView::kKeepSeen:
+                ++rec.seen;
+                break;
+              case CellView::kUnseen:
+                if (strict) {
+                  ++rec.carve;
+                  ++rec.seen;
+                }
+                break;
+              case CellView::kKeepPartial:
+                rec.undecided |= uint64_t{1} << c;
+                mixed += strict;
+                break;
+              case CellView::kCarvePartial:
+                if (strict) {
+                  ++rec.carve;
+                  ++rec.seen;
+                  break;
+                }
+                [[fallthrough]];
+              case CellView::kMixed:
+                rec.undecided |= uint64_t{1} << c;
+                ++mixed;
+                break;
+            }
+          }
+          const int possible_views = rec.seen + std::popcount(rec.undecided);
+          if (rec.carve > options.max_missing || possible_views < options.min_views) {
+            ++level->outside;
+            continue;
+          }
+          const bool on_grid_border = rec.x == 0 || rec.y == 0 || rec.z == 0 ||
+                                      rec.x + child >= n.x() || rec.y + child >= n.y() ||
+                                      rec.z + child >= n.z();
+          if (rec.carve + mixed <= options.max_missing && rec.seen >= options.min_views &&
+              !on_grid_border) {
+            ++level->inside;
+            emit(rec, child, true);
+            continue;
+          }
+          ++level->border;
+          emit(rec, child, false);
+        }
+      }
+    }
+  }
+
+  // Octree from the top cells down to border blocks of 2 voxels. Calls
+  // on_inside(rec, size) for decided inside cells; returns the border blocks.
+  template <typename OnInside>
+  std::vector<CellRec> Carve(const Box& box, double voxel_size, OnInside&& on_inside) {
+    voxel = static_cast<float>(voxel_size);
+    const Eigen::Vector3d extent = box.size() / voxel_size;
+    for (int a = 0; a < 3; ++a) {
+      // Whole voxels inside the box, centred in it: the mesh never leaves the box.
+      const double cells = std::floor(extent[a] + 1e-6);
+      if (cells > (1 << 20)) {
+        ThrowInputError(
+            "visual hull: {:.3g} m voxels make {} cells along axis {} of the box; use a "
+            "larger "
+            "voxel or a smaller box",
+            voxel_size, cells, a);
+      }
+      n[a] = std::max(2, static_cast<int>(cells));
+    }
+    origin = (box.min + 0.5 * (box.size() - voxel_size * n.cast<double>())).cast<float>();
+    summary->bbox =
+        Box{origin.cast<double>(), origin.cast<double>() + voxel_size * n.cast<double>()};
+    summary->grid = n;
+    summary->voxel_size = voxel_size;
+    int levels = std::max(
+        1, static_cast<int>(std::floor(std::log2(options.top_cell_size / voxel_size))));
+    while (levels > 1 && (1 << (levels - 1)) >= n.maxCoeff()) --levels;
+    const int top = 1 << levels;
+    projected.assign(static_cast<size_t>(num_cameras) * 27, ProjectedPoint{});
+
+    std::vector<CellRec> current, next;
+    const uint64_t all =
+        num_cameras == 64 ? ~uint64_t{0} : (uint64_t{1} << num_cameras) - 1;
+    uint64_t seeing = 0;
+    summary->levels.assign(levels, HullLevel{});
+    for (int l = 0; l < levels; ++l)
+      summary->levels[l].cell_size = voxel_size * (top >> l);
+    // Top level: every camera against every top cell.
+    for (int z = 0; z < n.z(); z += top) {
+      for (int y = 0; y < n.y(); y += top) {
+        for (int x = 0; x < n.x(); x += top) {
+          const CellRec root{x, y, z, all, 0, 0};
+          // Cameras that see any of the cell: any verdict but kUnseen.
+          for (int c = 0; c < num_cameras; ++c) {
+            if (seeing >> c & 1) continue;
+            cameras[c].ProjectLattice(Corner(x, y, z), voxel * top, 1,
+                                      &projected[c * 27]);
+            const ProjectedPoint* corners[8];
+            for (int k = 0; k < 8; ++k) corners[k] = &projected[c * 27 + k];
+            if (cameras[c].TestCell(corners) != CellView::kUnseen)
+              seeing |= uint64_t{1} << c;
+          }
+          Classify(root, top, 1, &summary->levels[0],
+                   [&](const CellRec& r, int size, bool in) {
+                     if (in) {
+                       on_inside(r, size);
+                     } else {
+                       current.push_back(r);
+                     }
+                   });
+        }
+      }
+    }
+    if (seeing != all && !options.allow_blind_cameras) {
+      std::string blind;
+      for (int c = 0; c < num_cameras; ++c) {
+        if (!(seeing >> c & 1))
+          blind += (blind.empty() ? "" : ", ") + cameras[c].camera().name;
+      }
+      ThrowInputError(
+          "visual hull: camera(s) {} see none of the box "
+          "[{:.3f},{:.3f},{:.3f}]..[{:.3f},{:.3f},"
+          "{:.3f}]; check the calibration or the box",
+          blind, box.min.x(), box.min.y(), box.min.z(), box.max.x(), box.max.y(),
+          box.max.z());
+    }
+    for (int l = 1; l < levels; ++l) {
+      next.clear();
+      const int size = top >> (l - 1);
+      for (const CellRec& cell : current) {
+        Classify(cell, size, 2, &summary->levels[l],
+                 [&](const CellRec& r, int s, bool in) {
+                   if (in) {
+                     on_inside(r, s);
+                   } else {
+                     next.push_back(r);
+                   }
+                 });
+      }
+      std::swap(current, next);
+    }
+    return current;  // border cells of 2 voxels
+  }
+
+  void Surface(const std::vector<CellRec>& blocks, mesh::Mesh* mesh) {
+    ResetBricks();
+    const auto& table = mesh::McCaseTable();
+    const float lo = options.min_edge_fraction, hi = 1.0f - options.min_edge_fraction;
+    summary->border_blocks = static_cast<int64_t>(blocks.size());
+    for (const CellRec& block : blocks) {
+      // Labels of the 27 lattice corners.
+      uint8_t label[27];
+      Brick* brick[27];
+      int local[27];
+      for (int k = 0; k < 3; ++k) {
+        for (int j = 0; j < 3; ++j) {
+          for (int i = 0; i < 3; ++i) {
+            const int gi = block.x + i, gj = block.y + j, gk = block.z + k;
+            const int li = (k * 3 + j) * 3 + i;
+            if (gi <= 0 || gj <= 0 || gk <= 0 || gi >= n.x() || gj >= n.y() ||
+                gk >= n.z()) {
+              // The box's faces close the mesh. Corners beyond index n never
+              // end a crossing edge (both ends are outside), so need no brick.
+              label[li] = kOutside;
+              brick[li] = nullptr;
+              local[li] = 0;
+              if (gi <= n.x() && gj <= n.y() && gk <= n.z()) {
+                brick[li] = GetBrick(gi, gj, gk);
+                local[li] = Local(gi, gj, gk);
+                brick[li]->background[local[li]] = 0;  // no camera ends it: the face does
+              }
+              continue;
+            }
+            brick[li] = GetBrick(gi, gj, gk);
+            local[li] = Local(gi, gj, gk);
+            uint8_t& state = brick[li]->state[local[li]];
+            if ((state & kLabelMask) == 0) {
+              summary->point_tests += std::popcount(block.undecided);
+              ++summary->corner_labels;
+              uint64_t carvers = 0;
+              state |= CornerInside(Corner(gi, gj, gk), block.undecided, block.carve,
+                                    block.seen, &carvers)
+                           ? kInside
+                           : kOutside;
+              brick[li]->background[local[li]] = carvers;
+            }
+            label[li] = state & kLabelMask;
+          }
+        }
+      }
+      // Marching cubes over the block's 8 voxels.
+      for (int sz = 0; sz < 2; ++sz) {
+        for (int sy = 0; sy < 2; ++sy) {
+          for (int sx = 0; sx < 2; ++sx) {
+            int index = 0;
+            for (int c = 0; c < 8; ++c) {
+              const int li =
+                  ((sz + (c >> 2)) * 3 + sy + ((c >> 1) & 1)) * 3 + sx + (c & 1);
+              if (label[li] == kInside) index |= 1 << c;
+            }
+            if (index == 0 || index == 255) continue;
+            ++summary->surface_cells;
+            const mesh::McCase& cell = table[index];
+            int slot[16];
+            for (const auto& cycle : cell.cycles) {
+              for (uint8_t e : cycle) {
+                const int c0 = mesh::kMcEdgeCorners[e][0], axis = mesh::kMcEdgeAxis[e];
+                const int li =
+                    ((sz + (c0 >> 2)) * 3 + sy + ((c0 >> 1) & 1)) * 3 + sx + (c0 & 1);
+                Brick* b = brick[li];
+                S4D_CHECK(b != nullptr, "visual hull: crossing edge outside the grid");
+                uint8_t& state = b->state[local[li]];
+                int32_t& vid = b->vertex[3 * local[li] + axis];
+                if (!(state >> (2 + axis) & 1)) {
+                  const int gi = block.x + sx + (c0 & 1),
+                            gj = block.y + sy + ((c0 >> 1) & 1),
+                            gk = block.z + sz + (c0 >> 2);
+                  const Eigen::Vector3f p0 = Corner(gi, gj, gk);
+                  Eigen::Vector3f p1 = p0;
+                  p1[axis] += voxel;
+                  // Bisect from the inside end towards the outside one, against
+                  // the cameras that carve the outside end (all undecided
+                  // ones when it is outside for lack of views or on the
+                  // box's faces).
+                  const bool lower_inside = label[li] == kInside;
+                  const int out_li = lower_inside ? li + kAxisStep[axis] : li;
+                  const Brick* out_brick = brick[out_li];
+                  const uint64_t carvers =
+                      out_brick ? out_brick->background[local[out_li]] : uint64_t{0};
+                  const bool by_carvers =
+                      block.carve + std::popcount(carvers) > options.max_missing;
+                  const Eigen::Vector3f a = lower_inside ? p0 : p1,
+                                        d = (lower_inside ? p1 : p0) - a;
+                  float in_t = 0, out_t = 1;
+                  for (int s = 0; s < options.refine_steps; ++s) {
+                    const float mid = 0.5f * (in_t + out_t);
+                    const Eigen::Vector3f q = a + mid * d;
+                    bool inside;
+                    if (by_carvers) {
+                      summary->point_tests += std::popcount(carvers);
+                      inside = InsideAgainst(q, carvers, block.carve);
+                    } else {
+                      summary->point_tests += std::popcount(block.undecided);
+                      inside = PointInside(q, block.undecided, block.carve, block.seen);
+                    }
+                    if (inside) {
+                      in_t = mid;
+                    } else {
+                      out_t = mid;
+                    }
+                  }
+                  float t = 0.5f * (in_t + out_t);
+                  if (!lower_inside) t = 1.0f - t;
+                  t = std::clamp(t, lo, hi);
+                  Eigen::Vector3f p = p0;
+                  p[axis] += t * voxel;
+                  vid = mesh->num_vertices();
+                  mesh->positions.push_back(p);
+                  state |= static_cast<uint8_t>(1 << (2 + axis));
+                  ++summary->crossing_edges;
+                }
+                slot[e] = vid;
+              }
+            }
+            if (cell.uses_centroids) {
+              for (size_t p = 0; p < cell.cycles.size(); ++p) {
+                if (!cell.cycle_uses_centroid[p]) continue;
+                Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+                for (uint8_t e : cell.cycles[p]) centre += mesh->positions[slot[e]];
+                slot[12 + p] = mesh->num_vertices();
+                mesh->positions.push_back(centre /
+                                          static_cast<float>(cell.cycles[p].size()));
+              }
+            }
+            for (const auto& t : cell.triangles) {
+              mesh->triangles.emplace_back(slot[t[0]], slot[t[1]], slot[t[2]]);
+            }
+          }
+        }
+      }
+    }
+  }
+
+  void SetMasks(const std::vector<cv::Mat>& masks) {
+    if (static_cast<int>(masks.size()) != num_cameras) {
+      ThrowInputError("visual hull: {} masks for {} cameras; give one mask per camera",
+                      masks.size(), num_cameras);
+    }
+    for (int c = 0; c < num_cameras; ++c) {
+      const core::Camera& cam = cameras[c].camera();
+      const cv::Mat& mask = masks[c];
+      if (mask.empty()) ThrowInputError("visual hull: camera '{}' has no mask", cam.name);
+      if (mask.type() != CV_8UC1) {
+        ThrowInputError(
+            "visual hull: the mask of camera '{}' must be 8-bit single-channel, got {} "
+            "channel(s) of depth {}",
+            cam.name, mask.channels(), mask.depth());
+      }
+      if (mask.cols != cam.width || mask.rows != cam.height) {
+        ThrowInputError(
+            "visual hull: the mask of camera '{}' is {}x{} but the camera is {}x{}; "
+            "masks must "
+            "have the calibrated image size",
+            cam.name, mask.cols, mask.rows, cam.width, cam.height);
+      }
+      cameras[c].SetMask(mask);
+    }
+    masks_set = true;
+  }
+
+  Box InitialBox() const {
+    Eigen::Vector3d lo =
+        Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d hi = -lo;
+    for (const auto& c : cameras) {
+      lo = lo.cwiseMin(c.camera().CentreInWorld());
+      hi = hi.cwiseMax(c.camera().CentreInWorld());
+    }
+    const double pad = std::max(0.5 * (hi - lo).maxCoeff(), 1.0);
+    return Box{lo - Eigen::Vector3d::Constant(pad), hi + Eigen::Vector3d::Constant(pad)};
+  }
+
+  Box AutoBox(HullSummary* s) {
+    summary = s;
+    Eigen::Vector3i lo = Eigen::Vector3i::Constant(std::numeric_limits<int>::max());
+    Eigen::Vector3i hi = Eigen::Vector3i::Constant(std::numeric_limits<int>::min());
+    const auto grow = [&](const CellRec& r, int size) {
+      lo = lo.cwiseMin(Eigen::Vector3i(r.x, r.y, r.z));
+      hi = hi.cwiseMax(Eigen::Vector3i(r.x + size, r.y + size, r.z + size));
+    };
+    const Box initial = InitialBox();
+    strict = true;
+    std::vector<CellRec> blocks;
+    try {
+      blocks = Carve(initial, options.auto_voxel_size, grow);
+    } catch (...) {
+      strict = false;
+      throw;
+    }
+    strict = false;
+    for (const CellRec& b : blocks) grow(b, 2);
+    if (lo.x() > hi.x()) return Box{};
+    const float v = voxel;
+    Box box{(origin + v * (lo.cast<float>().array() - 1).matrix()).cast<double>(),
+            (origin + v * (hi.cast<float>().array() + 1).matrix()).cast<double>()};
+    box.min = box.min.cwiseMax(initial.min);
+    box.max = box.max.cwiseMin(initial.max);
+    return box;
+  }
+};
+
+VisualHull::VisualHull(const core::Rig& rig, const HullOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  try {
+    rig.Check();
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    ThrowInputError("visual hull: bad rig: {}", e.what());
+  }
+  if (rig.size() == 0) ThrowInputError("visual hull: the rig has no cameras");
+  if (rig.size() > 64) {
+    ThrowInputError("visual hull: {} cameras; at most 64 are supported", rig.size());
+  }
+  impl_->options = options;
+  impl_->num_cameras = rig.size();
+  impl_->cameras.reserve(rig.size());
+  for (const auto& camera : rig.cameras) impl_->cameras.emplace_back(camera);
+}
+
+VisualHull::~VisualHull() = default;
+
+Box VisualHull::AutoBoundingBox(const std::vector<cv::Mat>& masks) {
+  impl_->SetMasks(masks);
+  HullSummary scratch;
+  return impl_->AutoBox(&scratch);
+}
+
+bool VisualHull::IsInside(const Eigen::Vector3f& point) const {
+  S4D_CHECK(impl_->masks_set, "VisualHull::IsInside needs masks (call Compute first)");
+  const uint64_t all =
+      impl_->num_cameras == 64 ? ~uint64_t{0} : (uint64_t{1} << impl_->num_cameras) - 1;
+  return impl_->PointInside(point, all, 0, 0);
+}
+
+HullResult VisualHull::Compute(const std::vector<cv::Mat>& masks) {
+  const auto start = Clock::now();
+  HullResult result;
+  HullSummary& s = result.summary;
+  impl_->SetMasks(masks);
+  s.prepare_ms = MsSince(start);
+  const auto carve_start = Clock::now();
+  Box box;
+  if (impl_->options.bbox) {
+    box = *impl_->options.bbox;
+  } else {
+    HullSummary scratch;
+    box = impl_->AutoBox(&scratch);
+  }
+  if (!box.valid()) {
+    s.empty = true;
+    s.total_ms = MsSince(start);
+    return result;
+  }
+  impl_->summary = &s;
+  const std::vector<CellRec> blocks =
+      impl_->Carve(box, impl_->options.voxel_size, [](const CellRec&, int) {});
+  s.carve_ms = MsSince(carve_start);
+  const auto surface_start = Clock::now();
+  impl_->Surface(blocks, &result.mesh);
+  if (impl_->options.compute_normals) result.mesh.ComputeNormals();
+  s.surface_ms = MsSince(surface_start);
+  s.vertices = result.mesh.num_vertices();
+  s.triangles = result.mesh.num_triangles();
+  s.empty = s.triangles == 0;
+  // A vertex within the last bisection step of the grid's faces means the
+  // hull was cut there.
+  const float tol =
+      impl_->voxel *
+      static_cast<float>(std::ldexp(1.0, -impl_->options.refine_steps) + 1e-3);
+  const Eigen::Vector3f lo = impl_->origin;
+  const Eigen::Vector3f hi = impl_->origin + impl_->voxel * impl_->n.cast<float>();
+  for (const auto& p : result.mesh.positions) {
+    if (((p - lo).array() < tol).any() || ((hi - p).array() < tol).any()) {
+      s.touches_bbox = true;
+      break;
+    }
+  }
+  s.total_ms = MsSince(start);
+  return result;
+}
+
+HullResult ComputeVisualHull(const core::Rig& rig, const std::vector<cv::Mat>& masks,
+                             const HullOptions& options) {
+  return VisualHull(rig, options).Compute(masks);
+}
+
+}  // namespace studio4d::hull

@@ -1,0 +1,146 @@
+// The visual hull of a set of silhouettes (Laurentini, "The visual hull
+// concept for silhouette-based image understanding", IEEE PAMI 1994) by octree
+// carving (in the spirit of Szeliski, "Rapid octree construction from image
+// sequences", CVGIP 1993), turned into a closed triangle mesh by marching
+// cubes whose vertices sit on the hull's true boundary.
+//
+// A point is inside the hull when at most `max_missing` of the cameras that see
+// it call it background and at least `min_views` cameras see it. Cells are
+// decided from coarse to fine: each camera projects a cell and looks at the
+// mask over its conservative footprint (silhouette.h). A cell every point of
+// which is carved, or one that no camera can carve, is decided at once; only
+// border cells are split, down to blocks of 2x2x2 voxels, where the 27 lattice
+// points are tested one by one, and only against the cameras still undecided
+// for that block. Each grid edge whose ends disagree is then bisected against
+// those cameras, so the marching-cubes vertex lands where the hull boundary
+// actually crosses the edge (to 2^-refine_steps of a voxel), not at the
+// midpoint: no staircase.
+//
+// Everything works on in-memory masks and returns the mesh with a summary;
+// VisualHull keeps what depends on the rig only, so the pipeline (and live
+// mode) builds it once and calls Compute() per frame.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "studio4d/core/rig.h"
+#include "studio4d/mesh/mesh.h"
+
+namespace studio4d::hull {
+
+// An axis-aligned box in the world frame (metres).
+struct Box {
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+  bool valid() const {
+    return (max.array() > min.array()).all() && min.allFinite() && max.allFinite();
+  }
+  Eigen::Vector3d size() const { return max - min; }
+};
+
+struct HullOptions {
+  // Edge of the finest voxel (metres). Default 1 cm.
+  double voxel_size = 0.01;
+  // Volume to carve. When absent it is found from the silhouette cones (a
+  // coarse carve of the space the cameras see, see auto_voxel_size).
+  std::optional<Box> bbox;
+  // Voxel size of the coarse carve that finds the box automatically. Default 4 cm.
+  double auto_voxel_size = 0.04;
+  // Robustness to segmentation errors: a point survives when at most this many
+  // of the cameras that see it call it background. Default 0 (the exact hull).
+  int max_missing = 0;
+  // A point must be seen by at least this many cameras to be inside (a point
+  // seen by one camera is unconstrained along its ray). Default 2.
+  int min_views = 2;
+  // Bisection steps per crossing edge: the boundary is located to
+  // 2^-refine_steps voxel (then bounded by the masks' pixels). Default 6.
+  int refine_steps = 6;
+  // The coarsest octree cells are at most this large (metres). Default 0.32.
+  double top_cell_size = 0.32;
+  // Crossing points stay this fraction of an edge away from corners so no
+  // triangle has zero area. Default 1e-3, in [0, 0.5).
+  float min_edge_fraction = 1e-3f;
+  // A camera that sees none of the box is an error (a wrong calibration or a
+  // wrong box) unless this is set. Default false.
+  bool allow_blind_cameras = false;
+  // Vertex normals from the triangles. Default true.
+  bool compute_normals = true;
+  void Check() const;
+};
+
+// Cells of one octree level: visited, and decided inside, outside, or border.
+struct HullLevel {
+  double cell_size = 0;  // metres
+  int64_t visited = 0;
+  int64_t inside = 0;
+  int64_t outside = 0;
+  int64_t border = 0;
+};
+
+struct HullSummary {
+  Box bbox;                                        // the box carved
+  Eigen::Vector3i grid = Eigen::Vector3i::Zero();  // voxels per axis
+  double voxel_size = 0;
+  // Coarse to fine; the last level is that of the 2x2x2-voxel blocks.
+  std::vector<HullLevel> levels;
+  int64_t border_blocks = 0;   // blocks whose 27 points were tested
+  int64_t point_tests = 0;     // point-against-camera tests (corners and bisection)
+  int64_t cell_tests = 0;      // cell-against-camera footprint tests
+  int64_t corner_labels = 0;   // distinct grid corners labelled
+  int64_t surface_cells = 0;   // voxels with a surface (marching cubes cells)
+  int64_t crossing_edges = 0;  // bisected grid edges = vertices on edges
+  int vertices = 0;
+  int triangles = 0;
+  bool empty = true;          // no surface at all
+  bool touches_bbox = false;  // the hull reaches the box, so the mesh is cut there
+  double prepare_ms = 0;      // masks -> integral images
+  double carve_ms = 0;        // octree down to the border blocks
+  double surface_ms = 0;      // corner tests, bisection, marching cubes
+  double total_ms = 0;
+  std::string ToString() const;  // one line for the log
+};
+
+struct HullResult {
+  mesh::Mesh mesh;
+  HullSummary summary;
+};
+
+class VisualHull {
+ public:
+  // Checks the rig and the options; precomputes the per-camera lens data.
+  VisualHull(const core::Rig& rig, const HullOptions& options);
+  ~VisualHull();
+  VisualHull(const VisualHull&) = delete;
+  VisualHull& operator=(const VisualHull&) = delete;
+
+  // One frame: one mask per camera, in the rig's order, CV_8U (foreground >
+  // 127) of the camera's size. InputError naming the camera on a missing or
+  // wrong mask, or a camera that sees none of the box. An empty hull is not
+  // an error: the result has no triangles and summary.empty is set.
+  HullResult Compute(const std::vector<cv::Mat>& masks);
+
+  // The box the silhouette cones allow (what Compute() uses when options.bbox
+  // is absent); masks as for Compute(). Empty (invalid) when nothing survives.
+  Box AutoBoundingBox(const std::vector<cv::Mat>& masks);
+
+  // The exact point test of the hull, as Compute() applies it (for tests and
+  // evaluation); masks must have been set by Compute() or AutoBoundingBox().
+  bool IsInside(const Eigen::Vector3f& point) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One-shot convenience: VisualHull(rig, options).Compute(masks).
+HullResult ComputeVisualHull(const core::Rig& rig, const std::vector<cv::Mat>& masks,
+                             const HullOptions& options);
+
+}  // namespace studio4d::hull
