@@ -9,6 +9,7 @@ packages=(
   libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
   libtinygltf-dev libstb-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  opencv-doc  # OpenCV's sample chessboard photos: calib/real_images_test
 )
 
 missing=()
