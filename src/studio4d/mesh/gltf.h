@@ -50,8 +50,8 @@ struct GlbWriteOptions {
   // is needed.
   bool quantize = false;
   // zlib level of the embedded PNG, 0 (fastest, largest) to 9 (default 1: a
-  // sequence writes thousands of frames; on a 1024x1024 texture level 1
-  // took 30% less time than 3 and 3x less than 9, for files under 1% larger,
+  // sequence writes thousands of frames; on a 1024x1024 test texture level 1
+  // took a third less time than 3 and a fifth of 9's, for files 0.6% larger;
   // see docs/BENCHMARKS.md).
   int png_compression = 1;
   // Name of the node and mesh (e.g. "frame_000042"; default "studio4d").
