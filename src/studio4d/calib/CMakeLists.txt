@@ -2,7 +2,7 @@
 # bundle adjustment (Ceres), world frame, exports.
 studio4d_add_library(NAME calib
   SRCS chessboard.cc bundle.cc intrinsics.cc calibrate.cc export.cc
-  PUBLIC_DEPS studio4d::core opencv_core
+  PUBLIC_DEPS studio4d::core studio4d::capture opencv_core
   PRIVATE_DEPS opencv_calib3d opencv_imgproc opencv_imgcodecs Ceres::ceres TBB::tbb
 )
 

@@ -26,6 +26,8 @@ namespace studio4d::calib {
 void WorldFrameOptions::Check() const {
   S4D_CHECK(floor_view >= -1, "WorldFrameOptions::floor_view must be >= -1, got {}",
             floor_view);
+  S4D_CHECK(std::isfinite(board_height_m),
+            "WorldFrameOptions::board_height_m must be finite, got {}", board_height_m);
   S4D_CHECK(kind != Kind::kCamera || !camera.empty(),
             "WorldFrameOptions::camera must name a camera when kind is kCamera");
 }
@@ -113,6 +115,24 @@ Pose RobustMeanPose(const std::vector<Pose>& poses, double scale_m) {
 }
 
 }  // namespace
+
+CalibrationImages ImagesFromCapture(const capture::CaptureInfo& capture) {
+  CalibrationImages out;
+  out.board = Board{capture.board.cols, capture.board.rows, capture.board.square};
+  if (capture.calibration_indices.empty()) {
+    ThrowInputError("{}: no calibration images (calibration/<camera>/NNNNNN.png)",
+                    capture.root.string());
+  }
+  for (int index : capture.calibration_indices) out.view_names.push_back(fmt::format("{:06d}", index));
+  for (int c = 0; c < capture.num_cameras(); ++c) {
+    CameraImages camera{capture.cameras[c], {}};
+    for (int index : capture.calibration_indices) {
+      camera.images.push_back(capture.CalibrationPath(c, index));
+    }
+    out.cameras.push_back(std::move(camera));
+  }
+  return out;
+}
 
 CalibrationImages ImagesFromGlobs(
     const Board& board, const std::vector<std::pair<std::string, std::string>>& globs) {
@@ -380,7 +400,8 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
     // negated, origin at the grid centre.
     Pose world_from_board;
     world_from_board.R = Eigen::Vector3d(1, -1, -1).asDiagonal();
-    world_from_board.t = -(world_from_board.R * board.Centre());
+    world_from_board.t = -(world_from_board.R * board.Centre()) +
+                         Eigen::Vector3d(0, 0, options.world.board_height_m);
     root_from_world = root_from_board[floor_view] * world_from_board.Inverse();
     summary.world_frame = fmt::format(
         "board on the floor in view {} (seen by {} cameras): origin at its centre, X "

@@ -6,9 +6,10 @@
 //
 // World frame (DESIGN.md: Z up, origin on the floor at the centre):
 //  - kFloorBoard (default): one view shows the board lying flat on the floor,
-//    printed face up. Origin at the centre of its corner grid, X along its
-//    columns (from corner 0 towards corner 1, corner 0 at the dark square, see
-//    chessboard.h), Z up (towards the cameras), Y = Z x X. That board's pose
+//    printed face up. Origin at the centre of its corner grid (lowered by
+//    board_height_m to the floor), X along its rows of `cols` corners, from
+//    corner 0 (the corner next to a dark outer square, chessboard.h) towards
+//    corner 1, Z up (towards the cameras), Y = Z x X. That board's pose
 //    is held fixed in the bundle adjustment, which fixes the gauge. The view
 //    is found automatically (the one board plane that has every camera and
 //    every other board on its front side) or given by index.
@@ -23,6 +24,7 @@
 #include "studio4d/calib/bundle.h"
 #include "studio4d/calib/chessboard.h"
 #include "studio4d/calib/intrinsics.h"
+#include "studio4d/capture/capture.h"
 #include "studio4d/core/rig.h"
 
 namespace studio4d::calib {
@@ -57,6 +59,9 @@ struct WorldFrameOptions {
   Kind kind = Kind::kFloorBoard;
   // kFloorBoard: index of the floor view in view_names; -1 finds it.
   int floor_view = -1;
+  // kFloorBoard: height of the printed face above the floor (the thickness of
+  // the plate it is printed on), so that Z = 0 is the floor itself.
+  double board_height_m = 0.0;
   // kCamera: the camera whose frame becomes the world.
   std::string camera;
   void Check() const;
@@ -129,6 +134,10 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
 // DetectRig then CalibrateRig (detect_seconds filled in).
 CalibrationResult Calibrate(const CalibrationImages& images,
                             const CalibrateOptions& options);
+
+// The calibration images of a capture folder (capture.json's board, the
+// calibration/ folders; view names are the frame indices, "000012").
+CalibrationImages ImagesFromCapture(const capture::CaptureInfo& capture);
 
 // Views of `images` from sorted globs: the k-th file of every camera's glob
 // is view k. InputError if a glob matches nothing or the counts differ.

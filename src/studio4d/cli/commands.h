@@ -26,5 +26,7 @@ const std::vector<Command>& Commands();
 int ParseCommandLine(CLI::App& app, int argc, char** argv);
 
 int RunImportCalib(int argc, char** argv);
+int RunSynth(int argc, char** argv);
+int RunCalibrate(int argc, char** argv);
 
 }  // namespace studio4d::cli

@@ -17,8 +17,11 @@ namespace studio4d::cli {
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
+      {"synth", "render a synthetic capture of the virtual studio with ground truth", RunSynth},
       {"import-calib", "convert P-matrix lists or OpenCV YAML intrinsics to calib.json",
        RunImportCalib},
+      {"calibrate", "calibrate the rig from chessboard images (calib.json, OpenCV YAML, COLMAP)",
+       RunCalibrate},
   };
   return commands;
 }
