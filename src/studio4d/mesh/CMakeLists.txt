@@ -8,13 +8,14 @@ find_package(TinyGLTF REQUIRED GLOBAL)
 find_package(meshoptimizer REQUIRED GLOBAL)
 
 studio4d_add_library(NAME mesh
-  SRCS mesh.cc cleanup.cc gltf.cc obj.cc ply.cc marching_cubes.cc topology.cc
+  SRCS mesh.cc cleanup.cc gltf.cc mesh_io.cc obj.cc ply.cc marching_cubes.cc topology.cc
   PUBLIC_DEPS studio4d::core opencv_core
   PRIVATE_DEPS opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json
                TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer
 )
 
 studio4d_add_test(mesh cleanup_test DEPS studio4d::mesh)
+studio4d_add_test(mesh mesh_io_test DEPS studio4d::mesh)
 studio4d_add_test(mesh ply_test DEPS studio4d::mesh)
 studio4d_add_test(mesh obj_test DEPS studio4d::mesh)
 studio4d_add_test(mesh gltf_test DEPS studio4d::mesh TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)

@@ -76,6 +76,7 @@ struct GltfReadOptions {
   // Mesh colours should be sRGB: convert COLOR_0 from linear (default true).
   bool colors_to_srgb = true;
 
+  // Booleans cannot be wrong; here so that every options struct reads alike.
   void Check() const {}
 };
 

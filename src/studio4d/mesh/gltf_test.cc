@@ -252,6 +252,29 @@ TEST(GltfTest, TexturedSphereSplitsVerticesAtUvSeams) {
   ExpectSameImage(sphere.texture, read.texture);
 }
 
+TEST(GltfTest, ReadsGltfJsonWithEmbeddedBuffers) {
+  TempDir dir;
+  const Mesh sphere = MakeUvSphere(8, 16, /*colors=*/true, /*texture=*/true);
+  const auto glb = dir.path() / "s.glb";
+  WriteGlb(glb, sphere);
+  // tinygltf re-saves it as .gltf: JSON with base64 data URIs.
+  const tinygltf::Model model = LoadWithTinygltf(glb);
+  const auto gltf = dir.path() / "s.gltf";
+  tinygltf::TinyGLTF saver;
+  ASSERT_TRUE(saver.WriteGltfSceneToFile(&model, gltf.string(), /*embedImages=*/true,
+                                         /*embedBuffers=*/true, /*prettyPrint=*/true,
+                                         /*writeBinary=*/false));
+  ASSERT_EQ(core::ReadTextFile(gltf).substr(0, 1), "{");
+  const Mesh from_glb = ReadGltf(glb);
+  const Mesh from_gltf = ReadGltf(gltf);
+  ExpectMeshesNear(from_glb, from_gltf, 0, 0, 0);
+  ExpectUvsNear(from_glb.corner_uvs, from_gltf.corner_uvs, 0);
+  ExpectSameImage(from_glb.texture, from_gltf.texture);
+
+  core::WriteFileAtomic(gltf, "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": [");
+  ExpectInputError([&] { ReadGltf(gltf); }, gltf.string() + ": invalid glTF");
+}
+
 TEST(GltfTest, QuantizedAttributesStayWithinTheirStep) {
   TempDir dir;
   const Mesh sphere = MakeUvSphere(16, 32, /*colors=*/true, /*texture=*/true);
