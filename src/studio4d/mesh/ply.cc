@@ -104,6 +104,7 @@ struct Header {
   Format format = Format::kAscii;
   std::vector<Element> elements;
   size_t body_offset = 0;
+  std::string texture_file;  // from "comment TextureFile <name>" (MeshLab)
 };
 
 std::vector<std::string_view> SplitWords(std::string_view line) {
@@ -148,6 +149,12 @@ Header ParseHeader(const fs::path& path, std::string_view data) {
       header.body_offset = pos;
       break;
     } else if (keyword == "comment" || keyword == "obj_info") {
+      if (words.size() >= 3 && words[0] == "comment" && words[1] == "TextureFile") {
+        // The name may hold spaces: everything after the keyword.
+        const size_t at = line.find("TextureFile") + 11;
+        const size_t start = line.find_first_not_of(" \t", at);
+        header.texture_file = std::string(line.substr(start));
+      }
       continue;
     } else if (keyword == "format") {
       if (words.size() != 3) bad("expected 'format <type> 1.0'");
@@ -407,11 +414,14 @@ Mesh ReadBody(const fs::path& path, const Header& header, Source source) {
         ThrowInputError(
             "{}: bad PLY header: the face element comes before the vertex element", file);
       }
-      int indices_property = -1;
+      int indices_property = -1, texcoord_property = -1;
       for (size_t i = 0; i < element.properties.size(); ++i) {
         const Property& p = element.properties[i];
         if (p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index")) {
           indices_property = static_cast<int>(i);
+        }
+        if (p.is_list && p.name == "texcoord" && IsFloat(p.type)) {
+          texcoord_property = static_cast<int>(i);
         }
       }
       if (indices_property < 0) {
@@ -424,12 +434,14 @@ Mesh ReadBody(const fs::path& path, const Header& header, Source source) {
       }
       const double num_vertices = static_cast<double>(mesh.positions.size());
       mesh.triangles.reserve(mesh.triangles.size() + element.count);
-      std::vector<double> polygon;
+      std::vector<double> polygon, texcoords;
       for (int64_t f = 0; f < element.count; ++f) {
         for (size_t i = 0; i < element.properties.size(); ++i) {
           const Property& p = element.properties[i];
           if (static_cast<int>(i) == indices_property) {
             read_list(p, f, &polygon);
+          } else if (static_cast<int>(i) == texcoord_property) {
+            read_list(p, f, &texcoords);
           } else if (p.is_list) {
             read_list(p, f, nullptr);
           } else {
@@ -446,10 +458,21 @@ Mesh ReadBody(const fs::path& path, const Header& header, Source source) {
         // A fan from the first corner: exact for the convex polygons PLY
         // writers produce; lines and points (fewer than 3 corners) carry no
         // surface and are dropped.
+        if (texcoord_property >= 0 && polygon.size() >= 3 &&
+            texcoords.size() != 2 * polygon.size()) {
+          ThrowInputError("{}: PLY face {} has {} texcoord values for {} corners", file,
+                          f, texcoords.size(), polygon.size());
+        }
         for (size_t k = 2; k < polygon.size(); ++k) {
           mesh.triangles.emplace_back(static_cast<int>(polygon[0]),
                                       static_cast<int>(polygon[k - 1]),
                                       static_cast<int>(polygon[k]));
+          if (texcoord_property < 0) continue;
+          // MeshLab's v grows upwards (OpenGL); ours downwards.
+          for (size_t c : {size_t{0}, k - 1, k}) {
+            mesh.corner_uvs.emplace_back(static_cast<float>(texcoords[2 * c]),
+                                         static_cast<float>(1.0 - texcoords[2 * c + 1]));
+          }
         }
       }
     } else {
@@ -487,21 +510,27 @@ void WritePly(const fs::path& path, const Mesh& mesh, const PlyWriteOptions& opt
   mesh.Check();
   const bool normals = options.write_normals && mesh.has_normals();
   const bool colors = options.write_colors && mesh.has_colors();
+  const bool uvs = options.write_texture && !mesh.corner_uvs.empty();
+  const bool textured = uvs && !mesh.texture.empty();
+  const std::string texture_name = path.stem().string() + ".png";
 
   std::string header =
       "ply\nformat binary_little_endian 1.0\ncomment written by studio4d\n";
   if (!options.comment.empty()) header += "comment " + options.comment + "\n";
+  if (textured) header += "comment TextureFile " + texture_name + "\n";
   header += "element vertex " + std::to_string(mesh.num_vertices()) + "\n";
   header += "property float x\nproperty float y\nproperty float z\n";
   if (normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
   if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   header += "element face " + std::to_string(mesh.num_triangles()) + "\n";
-  header += "property list uchar int vertex_indices\nend_header\n";
+  header += "property list uchar int vertex_indices\n";
+  if (uvs) header += "property list uchar float texcoord\n";
+  header += "end_header\n";
 
   const size_t vertex_size = 12 + (normals ? 12 : 0) + (colors ? 3 : 0);
   std::string data;
   data.reserve(header.size() + vertex_size * mesh.positions.size() +
-               13 * mesh.triangles.size());
+               (13 + (uvs ? 25 : 0)) * mesh.triangles.size());
   data += header;
   for (int v = 0; v < mesh.num_vertices(); ++v) {
     for (int k = 0; k < 3; ++k) Append<float>(&data, mesh.positions[v][k]);
@@ -512,10 +541,20 @@ void WritePly(const fs::path& path, const Mesh& mesh, const PlyWriteOptions& opt
       for (int k = 0; k < 3; ++k) Append<uint8_t>(&data, ToByte(mesh.colors[v][k]));
     }
   }
-  for (const Eigen::Vector3i& t : mesh.triangles) {
+  for (int t = 0; t < mesh.num_triangles(); ++t) {
     Append<uint8_t>(&data, 3);
-    for (int k = 0; k < 3; ++k) Append<int32_t>(&data, t[k]);
+    for (int k = 0; k < 3; ++k) Append<int32_t>(&data, mesh.triangles[t][k]);
+    if (uvs) {
+      Append<uint8_t>(&data, 6);
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector2f& uv = mesh.corner_uvs[3 * t + k];
+        Append<float>(&data, uv.x());
+        Append<float>(&data, 1.0f - uv.y());
+      }
+    }
   }
+  // The texture first: once the PLY exists, what it names exists too.
+  if (textured) core::WriteImage(path.parent_path() / texture_name, mesh.texture);
   core::WriteFileAtomic(path, data);
 }
 
@@ -525,6 +564,14 @@ Mesh ReadPly(const fs::path& path) {
   Mesh mesh = header.format == Format::kAscii
                   ? ReadBody(path, header, AsciiSource(data, header.body_offset))
                   : ReadBody(path, header, BinarySource(data, header.body_offset));
+  if (!header.texture_file.empty() && !mesh.corner_uvs.empty()) {
+    try {
+      mesh.texture = core::ReadColorImage(path.parent_path() / header.texture_file);
+    } catch (const InputError& e) {
+      ThrowInputError("{}: TextureFile: {}", path.string(), e.what());
+    }
+  }
+  mesh.Check();
   return mesh;
 }
 

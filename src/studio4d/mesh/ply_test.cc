@@ -39,15 +39,47 @@ TEST(PlyTest, RoundTripsColouredSphereToEightBits) {
   EXPECT_EQ(text.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
 }
 
-TEST(PlyTest, TexturedMeshKeepsGeometryButNotUvs) {
+TEST(PlyTest, RoundTripsTexturedSphereMeshLabStyle) {
   TempDir dir;
   const Mesh textured = MakeUvSphere(8, 16, false, /*texture=*/true);
   ASSERT_TRUE(textured.has_texture());
   WritePly(dir.path() / "t.ply", textured);
+  const std::string text = core::ReadTextFile(dir.path() / "t.ply");
+  EXPECT_NE(text.find("comment TextureFile t.png\n"), std::string::npos);
+  EXPECT_NE(text.find("property list uchar float texcoord\n"), std::string::npos);
   const Mesh read = ReadPly(dir.path() / "t.ply");
   ExpectMeshesNear(textured, read, 0, 0, 0);
-  EXPECT_TRUE(read.corner_uvs.empty());
-  EXPECT_TRUE(read.texture.empty());
+  // 1 - (1 - v) is exact up to one float rounding.
+  testing::ExpectUvsNear(textured.corner_uvs, read.corner_uvs, 6e-8f);
+  testing::ExpectSameImage(textured.texture, read.texture);
+
+  // Without the image the UVs stay, and the missing file is named.
+  std::filesystem::remove(dir.path() / "t.png");
+  ExpectInputError([&] { ReadPly(dir.path() / "t.ply"); }, "t.ply: TextureFile: ");
+  PlyWriteOptions no_texture;
+  no_texture.write_texture = false;
+  WritePly(dir.path() / "plain.ply", textured, no_texture);
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "plain.png"));
+  EXPECT_TRUE(ReadPly(dir.path() / "plain.ply").corner_uvs.empty());
+}
+
+TEST(PlyTest, ReadsTexcoordsOfPolygonsAndChecksTheirCount) {
+  TempDir dir;
+  const auto path = dir.path() / "quad.ply";
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+      "property list uchar float texcoord\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
+  core::WriteFileAtomic(path, head + "4 0 1 2 3 8 0 0 1 0 1 1 0 1\n");
+  const Mesh m = ReadPly(path);
+  ASSERT_EQ(m.num_triangles(), 2);
+  // Fan corners (0, 2, 3) of the second triangle, v flipped.
+  ASSERT_EQ(m.corner_uvs.size(), 6u);
+  EXPECT_EQ(m.corner_uvs[3], Eigen::Vector2f(0, 1));
+  EXPECT_EQ(m.corner_uvs[4], Eigen::Vector2f(1, 0));
+  EXPECT_EQ(m.corner_uvs[5], Eigen::Vector2f(0, 0));
+  core::WriteFileAtomic(path, head + "4 0 1 2 3 6 0 0 1 0 1 1\n");
+  ExpectInputError([&] { ReadPly(path); }, "face 0 has 6 texcoord values for 4 corners");
 }
 
 TEST(PlyTest, OptionsLeaveOutNormalsAndColours) {
