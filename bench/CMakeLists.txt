@@ -4,6 +4,12 @@
 # studio4d_add_bench(<name> DEPS ...): builds <name>.cc into build/bench/<name>.
 function(studio4d_add_bench name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  # Skip benchmarks of modules left out by STUDIO4D_ONLY_MODULES.
+  foreach(dep IN LISTS ARG_DEPS)
+    if(dep MATCHES "^studio4d::" AND NOT TARGET ${dep})
+      return()
+    endif()
+  endforeach()
   add_executable(${name} ${name}.cc)
   target_compile_options(${name} PRIVATE ${STUDIO4D_WARNINGS})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
@@ -12,3 +18,4 @@ endfunction()
 
 # One line per benchmark program (keep sorted).
 studio4d_add_bench(mesh_io_bench DEPS studio4d::mesh)
+studio4d_add_bench(render_bench DEPS studio4d::render)

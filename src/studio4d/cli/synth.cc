@@ -1,0 +1,74 @@
+// `studio4d synth`: writes a synthetic capture with full ground truth.
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "studio4d/cli/commands.h"
+#include "studio4d/core/error.h"
+#include "studio4d/synth/studio.h"
+
+namespace studio4d::cli {
+
+int RunSynth(int argc, char** argv) {
+  CLI::App app(
+      "Render a synthetic capture of the virtual 13-camera studio: calibration board, "
+      "empty "
+      "studio and a take of a moving actor, with ground truth (calib, masks, meshes) in "
+      "truth/.",
+      "synth");
+  std::string out, preset = "small", motion = "mixed", format = "png";
+  synth::SynthOptions options;
+  app.add_option("--out", out,
+                 "capture folder to write (replaced only if it is a capture)")
+      ->required();
+  app.add_option("--preset", preset,
+                 "tiny (5 cams, 320x240), small (13, 406x309) or studio "
+                 "(13, 1624x1236)")
+      ->capture_default_str();
+  app.add_option("--frames", options.frames, "frames of the take at 25 fps")
+      ->capture_default_str();
+  app.add_option("--seed", options.seed,
+                 "random seed (rig variation, board poses, noise)")
+      ->capture_default_str();
+  app.add_option("--motion", motion, "walk, dance, touch or mixed")
+      ->capture_default_str();
+  app.add_option("--format", format, "png, jpg or bayer (raw RGGB mosaic in PNG)")
+      ->capture_default_str();
+  app.add_option("--calibration-frames", options.calibration_frames,
+                 "chessboard poses, the floor pose included")
+      ->capture_default_str();
+  app.add_option("--background-frames", options.background_frames,
+                 "frames of the empty studio")
+      ->capture_default_str();
+  app.add_option("--noise", options.noise_sigma, "sensor noise sigma in 8-bit levels")
+      ->capture_default_str();
+  if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
+  options.preset = synth::ParsePreset(preset);
+  options.motion = synth::ParseMotion(motion);
+  options.format = synth::ParseImageFormat(format);
+  if (options.frames < 1)
+    ThrowInputError("--frames must be at least 1, got {}", options.frames);
+  if (options.background_frames < 1) {
+    ThrowInputError("--background-frames must be at least 1, got {}",
+                    options.background_frames);
+  }
+  if (options.calibration_frames < 0)
+    ThrowInputError("--calibration-frames must be >= 0");
+  if (options.noise_sigma < 0 || options.noise_sigma >= 50) {
+    ThrowInputError("--noise must be in [0, 50), got {}", options.noise_sigma);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const synth::SyntheticStudio studio(options);
+  spdlog::info(
+      "synth: preset {} ({} cameras), {} frames of '{}', {} board poses, seed {}",
+      synth::PresetName(options.preset), studio.num_cameras(), options.frames,
+      synth::MotionName(options.motion), options.calibration_frames, options.seed);
+  studio.WriteCapture(out);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  spdlog::info("synth: wrote {} in {:.1f} s", out, seconds);
+  return 0;
+}
+
+}  // namespace studio4d::cli
