@@ -3,7 +3,6 @@
 studio4d_add_library(NAME hull
   SRCS silhouette.cc visual_hull.cc
   PUBLIC_DEPS studio4d::core studio4d::mesh opencv_core
-  PRIVATE_DEPS opencv_imgproc
 )
 studio4d_add_library(NAME hull_scenes
   SRCS scene.cc
@@ -12,3 +11,8 @@ studio4d_add_library(NAME hull_scenes
 
 studio4d_add_test(hull silhouette_test DEPS studio4d::hull_scenes studio4d::hull)
 studio4d_add_test(hull visual_hull_test DEPS studio4d::hull_scenes studio4d::hull)
+
+# The lattice projection is branch-free float code; GCC if-converts (and so
+# vectorises) float comparisons only when it may assume they do not trap.
+# studio4d never enables floating-point exceptions, so results are unchanged.
+set_source_files_properties(silhouette.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

@@ -2,9 +2,12 @@
 #include "studio4d/hull/silhouette.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
-#include <opencv2/imgproc.hpp>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "studio4d/core/error.h"
 
@@ -128,55 +131,169 @@ void CameraSilhouette::SetMask(const cv::Mat& mask) {
       mask.type() == CV_8UC1 && mask.cols == camera_.width && mask.rows == camera_.height,
       "camera '{}': mask must be CV_8U {}x{}", camera_.name, camera_.width,
       camera_.height);
-  mask_ = mask;
-  const cv::Rect box = cv::boundingRect(mask);
+  // Bounding box of the foreground (high bit set): an OR over each row first,
+  // which vectorises, then the ends of the rows that have any.
+  box_x0_ = mask.cols;
+  box_y0_ = mask.rows;
+  box_x1_ = box_y1_ = -1;
+  for (int y = 0; y < mask.rows; ++y) {
+    const uint8_t* row = mask.ptr<uint8_t>(y);
+    uint8_t any = 0;
+    for (int x = 0; x < mask.cols; ++x) any |= row[x];
+    if (!(any & 0x80)) continue;
+    box_y0_ = std::min(box_y0_, y);
+    box_y1_ = y;
+    int first = 0, last = mask.cols - 1;
+    while (!(row[first] & 0x80)) ++first;
+    while (!(row[last] & 0x80)) --last;
+    box_x0_ = std::min(box_x0_, first);
+    box_x1_ = std::max(box_x1_, last);
+  }
   foreground_pixels_ = 0;
-  if (box.area() == 0) {
+  bits_.clear();
+  if (box_y1_ < 0) {
     box_x0_ = box_y0_ = 0;
     box_x1_ = box_y1_ = -1;
-    integral_.clear();
     return;
   }
-  box_x0_ = box.x;
-  box_y0_ = box.y;
-  box_x1_ = box.x + box.width - 1;
-  box_y1_ = box.y + box.height - 1;
-  integral_stride_ = box.width + 1;
-  integral_.assign(static_cast<size_t>(integral_stride_) * (box.height + 1), 0);
-  for (int y = 0; y < box.height; ++y) {
-    const uint8_t* row = mask.ptr<uint8_t>(box.y + y) + box.x;
-    const int32_t* above = integral_.data() + static_cast<size_t>(y) * integral_stride_;
-    int32_t* out = integral_.data() + static_cast<size_t>(y + 1) * integral_stride_;
-    int32_t sum = 0;
-    for (int x = 0; x < box.width; ++x) {
-      sum += row[x] > 127 ? 1 : 0;
-      out[x + 1] = above[x + 1] + sum;
+  const int width = box_x1_ - box_x0_ + 1, height = box_y1_ - box_y0_ + 1;
+  words_per_row_ = (width + 63) / 64;
+  bits_.assign(static_cast<size_t>(words_per_row_) * height, 0);
+  for (int y = 0; y < height; ++y) {
+    const uint8_t* row = mask.ptr<uint8_t>(box_y0_ + y) + box_x0_;
+    uint64_t* out = bits_.data() + static_cast<size_t>(y) * words_per_row_;
+    for (int w = 0; w < words_per_row_; ++w) {
+      const int n = std::min(64, width - 64 * w);
+      const uint8_t* src = row + 64 * w;
+      uint64_t word = 0;
+      int b = 0;
+#if defined(__SSE2__)
+      // The high bit of each byte is the foreground bit: movemask packs 16.
+      for (; b + 16 <= n; b += 16) {
+        const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + b));
+        word |=
+            static_cast<uint64_t>(static_cast<uint32_t>(_mm_movemask_epi8(v)) & 0xffffu)
+            << b;
+      }
+#endif
+      for (; b < n; ++b) word |= static_cast<uint64_t>(src[b] >> 7) << b;
+      out[w] = word;
+      foreground_pixels_ += std::popcount(word);
     }
   }
-  foreground_pixels_ = integral_.back();
 }
 
-int64_t CameraSilhouette::CountForeground(int x0, int y0, int x1, int y1) const {
-  x0 = std::max(x0, box_x0_);
-  y0 = std::max(y0, box_y0_);
-  x1 = std::min(x1, box_x1_);
-  y1 = std::min(y1, box_y1_);
-  if (x0 > x1 || y0 > y1) return 0;
-  x0 -= box_x0_;
-  x1 -= box_x0_ - 1;
-  y0 -= box_y0_;
-  y1 -= box_y0_ - 1;
-  const int32_t* I = integral_.data();
-  const size_t s = integral_stride_;
-  return static_cast<int64_t>(I[y1 * s + x1]) - I[y0 * s + x1] - I[y1 * s + x0] +
-         I[y0 * s + x0];
+void CameraSilhouette::ScanRect(int x0, int y0, int x1, int y1, bool* any_foreground,
+                                bool* any_background) const {
+  // Pixels outside the foreground box are background.
+  bool fg = false;
+  bool bg = x0 < box_x0_ || y0 < box_y0_ || x1 > box_x1_ || y1 > box_y1_;
+  x0 = std::max(x0, box_x0_) - box_x0_;
+  y0 = std::max(y0, box_y0_) - box_y0_;
+  x1 = std::min(x1, box_x1_) - box_x0_;
+  y1 = std::min(y1, box_y1_) - box_y0_;
+  if (x0 <= x1 && y0 <= y1) {
+    const int w0 = x0 >> 6, w1 = x1 >> 6;
+    const uint64_t first = ~uint64_t{0} << (x0 & 63);
+    const uint64_t last = ~uint64_t{0} >> (63 - (x1 & 63));
+    for (int y = y0; y <= y1 && !(fg && bg); ++y) {
+      const uint64_t* row = bits_.data() + static_cast<size_t>(y) * words_per_row_;
+      for (int w = w0; w <= w1; ++w) {
+        uint64_t m = ~uint64_t{0};
+        if (w == w0) m &= first;
+        if (w == w1) m &= last;
+        const uint64_t v = row[w] & m;
+        fg |= v != 0;
+        bg |= v != m;
+      }
+    }
+  }
+  *any_foreground = fg;
+  *any_background = bg;
 }
 
-void CameraSilhouette::Finish(float xn, float yn, ProjectedPoint* out) const {
-  out->xn = xn;
-  out->yn = yn;
-  out->in_region = InRegion(xn, yn);
-  if (!out->in_region) return;
+namespace {
+
+// Lattice offsets (i, j, k) of the 2^3 and 3^3 lattices, i fastest.
+struct LatticeOffsets {
+  float i[Lattice::kMax], j[Lattice::kMax], k[Lattice::kMax];
+  explicit LatticeOffsets(int n) {
+    int p = 0;
+    for (int c = 0; c <= n; ++c) {
+      for (int b = 0; b <= n; ++b) {
+        for (int a = 0; a <= n; ++a, ++p) {
+          i[p] = static_cast<float>(a);
+          j[p] = static_cast<float>(b);
+          k[p] = static_cast<float>(c);
+        }
+      }
+    }
+    for (; p < Lattice::kMax; ++p) i[p] = j[p] = k[p] = 0;
+  }
+};
+const LatticeOffsets kOffsets2(1);
+const LatticeOffsets kOffsets3(2);
+
+}  // namespace
+
+void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
+                                      Lattice* out) const {
+  S4D_CHECK(n == 1 || n == 2, "ProjectLattice supports n = 1 or 2, got {}", n);
+  const LatticeOffsets& o = n == 1 ? kOffsets2 : kOffsets3;
+  const int count = n == 1 ? 8 : 27;
+  const float bx = r_[0] * origin.x() + r_[1] * origin.y() + r_[2] * origin.z() + t_[0];
+  const float by = r_[3] * origin.x() + r_[4] * origin.y() + r_[5] * origin.z() + t_[1];
+  const float bz = r_[6] * origin.x() + r_[7] * origin.y() + r_[8] * origin.z() + t_[2];
+  // Columns of R scaled by the step: the camera-frame offsets along x, y, z.
+  const float dx0 = r_[0] * step, dx1 = r_[3] * step, dx2 = r_[6] * step;
+  const float dy0 = r_[1] * step, dy1 = r_[4] * step, dy2 = r_[7] * step;
+  const float dz0 = r_[2] * step, dz1 = r_[5] * step, dz2 = r_[8] * step;
+  const float rx0 = region_[0], ry0 = region_[1], rx1 = region_[2], ry1 = region_[3];
+  const float k1 = distorted_ ? k1_ : 0, k2 = distorted_ ? k2_ : 0,
+              k3 = distorted_ ? k3_ : 0;
+  const float p1 = distorted_ ? p1_ : 0, p2 = distorted_ ? p2_ : 0;
+  const float fx = fx_, fy = fy_, cx = cx_, cy = cy_, skew = skew_;
+  // Locals and a restrict pointer: stores into *out cannot alias the model,
+  // so the loop vectorises.
+  float* __restrict ou = out->u;
+  float* __restrict ov = out->v;
+  float* __restrict oxn = out->xn;
+  float* __restrict oyn = out->yn;
+  int32_t* __restrict ofront = out->front;
+  int32_t* __restrict oregion = out->region;
+  // Branch-free so that it vectorises: points behind the camera are
+  // projected from the near plane and masked by `front`.
+  for (int p = 0; p < count; ++p) {
+    const float x = bx + o.i[p] * dx0 + o.j[p] * dy0 + o.k[p] * dz0;
+    const float y = by + o.i[p] * dx1 + o.j[p] * dy1 + o.k[p] * dz1;
+    const float z = bz + o.i[p] * dx2 + o.j[p] * dy2 + o.k[p] * dz2;
+    const int32_t front = z > kNearZ;
+    const float inv = 1.0f / std::max(z, kNearZ);
+    const float xn = x * inv, yn = y * inv;
+    const int32_t region =
+        front & static_cast<int32_t>(xn >= rx0) & static_cast<int32_t>(xn <= rx1) &
+        static_cast<int32_t>(yn >= ry0) & static_cast<int32_t>(yn <= ry1);
+    const float r2 = xn * xn + yn * yn;
+    const float radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const float xd = xn * radial + 2.0f * p1 * xn * yn + p2 * (r2 + 2.0f * xn * xn);
+    const float yd = yn * radial + p1 * (r2 + 2.0f * yn * yn) + 2.0f * p2 * xn * yn;
+    oxn[p] = xn;
+    oyn[p] = yn;
+    ou[p] = fx * xd + skew * yd + cx;
+    ov[p] = fy * yd + cy;
+    ofront[p] = front;
+    oregion[p] = region;
+  }
+}
+
+PointView CameraSilhouette::TestPoint(const Eigen::Vector3f& p) const {
+  const float x = r_[0] * p.x() + r_[1] * p.y() + r_[2] * p.z() + t_[0];
+  const float y = r_[3] * p.x() + r_[4] * p.y() + r_[5] * p.z() + t_[1];
+  const float z = r_[6] * p.x() + r_[7] * p.y() + r_[8] * p.z() + t_[2];
+  if (!(z > kNearZ)) return PointView::kUnseen;
+  const float inv = 1.0f / z;
+  const float xn = x * inv, yn = y * inv;
+  if (!InRegion(xn, yn)) return PointView::kUnseen;
   float xd = xn, yd = yn;
   if (distorted_) {
     const float r2 = xn * xn + yn * yn;
@@ -184,73 +301,23 @@ void CameraSilhouette::Finish(float xn, float yn, ProjectedPoint* out) const {
     xd = xn * radial + 2.0f * p1_ * xn * yn + p2_ * (r2 + 2.0f * xn * xn);
     yd = yn * radial + p1_ * (r2 + 2.0f * yn * yn) + 2.0f * p2_ * xn * yn;
   }
-  out->u = fx_ * xd + skew_ * yd + cx_;
-  out->v = fy_ * yd + cy_;
+  return ViewOfPixel(fx_ * xd + skew_ * yd + cx_, fy_ * yd + cy_);
 }
 
-void CameraSilhouette::Project(const Eigen::Vector3f& p, ProjectedPoint* out) const {
-  const float x = r_[0] * p.x() + r_[1] * p.y() + r_[2] * p.z() + t_[0];
-  const float y = r_[3] * p.x() + r_[4] * p.y() + r_[5] * p.z() + t_[1];
-  const float z = r_[6] * p.x() + r_[7] * p.y() + r_[8] * p.z() + t_[2];
-  out->in_front = z > kNearZ;
-  out->in_region = false;
-  if (!out->in_front) return;
-  const float inv = 1.0f / z;
-  Finish(x * inv, y * inv, out);
-}
-
-void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
-                                      ProjectedPoint* out) const {
-  const float base[3] = {
-      r_[0] * origin.x() + r_[1] * origin.y() + r_[2] * origin.z() + t_[0],
-      r_[3] * origin.x() + r_[4] * origin.y() + r_[5] * origin.z() + t_[1],
-      r_[6] * origin.x() + r_[7] * origin.y() + r_[8] * origin.z() + t_[2]};
-  // Columns of R scaled by the step: the camera-frame offsets along x, y, z.
-  const float dx[3] = {r_[0] * step, r_[3] * step, r_[6] * step};
-  const float dy[3] = {r_[1] * step, r_[4] * step, r_[7] * step};
-  const float dz[3] = {r_[2] * step, r_[5] * step, r_[8] * step};
-  for (int k = 0; k <= n; ++k) {
-    for (int j = 0; j <= n; ++j) {
-      for (int i = 0; i <= n; ++i, ++out) {
-        const float x = base[0] + i * dx[0] + j * dy[0] + k * dz[0];
-        const float y = base[1] + i * dx[1] + j * dy[1] + k * dz[1];
-        const float z = base[2] + i * dx[2] + j * dy[2] + k * dz[2];
-        out->in_front = z > kNearZ;
-        out->in_region = false;
-        if (!out->in_front) continue;
-        const float inv = 1.0f / z;
-        Finish(x * inv, y * inv, out);
-      }
-    }
-  }
-}
-
-PointView CameraSilhouette::TestPoint(const Eigen::Vector3f& point) const {
-  ProjectedPoint p;
-  Project(point, &p);
-  if (!p.in_region) return PointView::kUnseen;
-  const int px = static_cast<int>(std::floor(p.u + 0.5f));
-  const int py = static_cast<int>(std::floor(p.v + 0.5f));
-  if (px < 0 || py < 0 || px >= camera_.width || py >= camera_.height)
-    return PointView::kUnseen;
-  return mask_.ptr<uint8_t>(py)[px] > 127 ? PointView::kForeground
-                                          : PointView::kBackground;
-}
-
-CellView CameraSilhouette::TestCell(const ProjectedPoint* const corners[8]) const {
+CellView CameraSilhouette::TestCell(const Lattice& l, const int corners[8]) const {
   int front = 0, in_region = 0;
   for (int c = 0; c < 8; ++c) {
-    front += corners[c]->in_front;
-    in_region += corners[c]->in_region;
+    front += l.front[corners[c]];
+    in_region += l.region[corners[c]];
   }
   if (front == 0) return CellView::kUnseen;
   if (front < 8) return CellView::kMixed;
-  float bx0 = corners[0]->xn, bx1 = bx0, by0 = corners[0]->yn, by1 = by0;
+  float bx0 = l.xn[corners[0]], bx1 = bx0, by0 = l.yn[corners[0]], by1 = by0;
   for (int c = 1; c < 8; ++c) {
-    bx0 = std::min(bx0, corners[c]->xn);
-    bx1 = std::max(bx1, corners[c]->xn);
-    by0 = std::min(by0, corners[c]->yn);
-    by1 = std::max(by1, corners[c]->yn);
+    bx0 = std::min(bx0, l.xn[corners[c]]);
+    bx1 = std::max(bx1, l.xn[corners[c]]);
+    by0 = std::min(by0, l.yn[corners[c]]);
+    by1 = std::max(by1, l.yn[corners[c]]);
   }
   // The pinhole image of a convex cell in front is the hull of its corners.
   if (bx1 < image_box_[0] || bx0 > image_box_[2] || by1 < image_box_[1] ||
@@ -258,12 +325,12 @@ CellView CameraSilhouette::TestCell(const ProjectedPoint* const corners[8]) cons
     return CellView::kUnseen;
   }
   if (in_region < 8) return CellView::kMixed;
-  float u0 = corners[0]->u, u1 = u0, v0 = corners[0]->v, v1 = v0;
+  float u0 = l.u[corners[0]], u1 = u0, v0 = l.v[corners[0]], v1 = v0;
   for (int c = 1; c < 8; ++c) {
-    u0 = std::min(u0, corners[c]->u);
-    u1 = std::max(u1, corners[c]->u);
-    v0 = std::min(v0, corners[c]->v);
-    v1 = std::max(v1, corners[c]->v);
+    u0 = std::min(u0, l.u[corners[c]]);
+    u1 = std::max(u1, l.u[corners[c]]);
+    v0 = std::min(v0, l.v[corners[c]]);
+    v1 = std::max(v1, l.v[corners[c]]);
   }
   const float diam2 = (bx1 - bx0) * (bx1 - bx0) + (by1 - by0) * (by1 - by0);
   const float margin = 0.5f * curvature_ * diam2 * pixel_scale_ + kRoundingSlackPx;
@@ -277,10 +344,10 @@ CellView CameraSilhouette::TestCell(const ProjectedPoint* const corners[8]) cons
   const bool whole = x0 >= 0 && y0 >= 0 && x1 < w && y1 < h;
   const int cx0 = std::max(x0, 0), cy0 = std::max(y0, 0);
   const int cx1 = std::min(x1, w - 1), cy1 = std::min(y1, h - 1);
-  const int64_t area = static_cast<int64_t>(cx1 - cx0 + 1) * (cy1 - cy0 + 1);
-  const int64_t count = CountForeground(cx0, cy0, cx1, cy1);
-  if (count == 0) return whole ? CellView::kCarve : CellView::kCarvePartial;
-  if (count == area) return whole ? CellView::kKeepSeen : CellView::kKeepPartial;
+  bool fg, bg;
+  ScanRect(cx0, cy0, cx1, cy1, &fg, &bg);
+  if (!fg) return whole ? CellView::kCarve : CellView::kCarvePartial;
+  if (!bg) return whole ? CellView::kKeepSeen : CellView::kKeepPartial;
   return CellView::kMixed;
 }
 

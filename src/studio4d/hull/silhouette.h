@@ -8,12 +8,14 @@
 // projection of the cell away from that rectangle: for a twice differentiable
 // map D with |second directional derivative| <= H, any convex combination x
 // of corners c_i satisfies |D(x) - sum l_i D(c_i)| <= H/2 * diam^2 (Taylor with
-// remainder about x). The rectangle is then tested with an integral image of
-// the mask (Crow, "Summed-area tables for texture mapping", SIGGRAPH 1984), so
-// a cell costs eight projections and four look-ups per camera, whatever its
-// size.
+// remainder about x). The rectangle is then scanned in a bit-packed copy of
+// the mask's foreground bounding box, 64 pixels per word, stopping at the
+// first row that holds both foreground and background; the packed copy of a
+// person's silhouette is a few tens of kilobytes, so the point and cell tests
+// of all cameras stay in cache (the 8-bit masks of 13 cameras are 26 MB).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -41,13 +43,16 @@ enum class CellView : uint8_t {
   kCarvePartial = 5,  // no point foreground; some points may be unseen
 };
 
-// A projected point, as the cell test needs it.
-struct ProjectedPoint {
-  float u = 0, v = 0;    // distorted pixel coordinates (valid when in_region)
-  float xn = 0, yn = 0;  // undistorted normalised coordinates (valid when in_front)
-  bool in_front = false;
-  bool in_region =
-      false;  // in front and inside the region where the lens model is trusted
+// Up to 27 lattice points projected into one camera, as structure of arrays
+// so that the projection vectorises. Flags are 0 or 1.
+struct Lattice {
+  static constexpr int kMax = 28;
+  alignas(16) float u[kMax];  // distorted pixels (meaningful where region)
+  alignas(16) float v[kMax];
+  alignas(16) float xn[kMax];  // undistorted normalised (meaningful where front)
+  alignas(16) float yn[kMax];
+  alignas(16) int32_t front[kMax];   // in front of the camera
+  alignas(16) int32_t region[kMax];  // in front and where the lens model is trusted
 };
 
 class CameraSilhouette {
@@ -55,31 +60,53 @@ class CameraSilhouette {
   // Precomputes what depends on the camera only (once per rig).
   explicit CameraSilhouette(const core::Camera& camera);
 
-  // Per frame: the mask (CV_8U, the camera's size; the caller checks). Keeps a
-  // shallow reference to it and builds the integral image over the bounding
-  // rectangle of its foreground.
+  // Per frame: the mask (CV_8U, the camera's size, foreground > 127; the
+  // caller checks). Packs its foreground bounding box into bits; keeps no
+  // reference to the mask.
   void SetMask(const cv::Mat& mask);
 
   const core::Camera& camera() const { return camera_; }
   // Foreground pixels of the current mask.
   int64_t foreground_pixels() const { return foreground_pixels_; }
 
-  void Project(const Eigen::Vector3f& point, ProjectedPoint* out) const;
-  // Projects the (n+1)^3 lattice origin + step * (i, j, k), i fastest.
+  // Projects the (n+1)^3 lattice origin + step * (i, j, k), i fastest, for
+  // n = 1 or 2.
   void ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
-                      ProjectedPoint* out) const;
+                      Lattice* out) const;
 
   PointView TestPoint(const Eigen::Vector3f& point) const;
-  // The verdict on the closed cell whose eight corners projected to `corners`.
-  CellView TestCell(const ProjectedPoint* const corners[8]) const;
+  // The same for point p of a projected lattice.
+  PointView TestLatticePoint(const Lattice& lattice, int p) const {
+    if (!lattice.region[p]) return PointView::kUnseen;
+    return ViewOfPixel(lattice.u[p], lattice.v[p]);
+  }
+  // The verdict on the closed cell whose eight corners are points `corners`
+  // of the lattice.
+  CellView TestCell(const Lattice& lattice, const int corners[8]) const;
 
  private:
   bool InRegion(float xn, float yn) const {
     return xn >= region_[0] && xn <= region_[2] && yn >= region_[1] && yn <= region_[3];
   }
-  void Finish(float xn, float yn, ProjectedPoint* out) const;
-  // Foreground pixels in the inclusive rectangle (already clipped to the image).
-  int64_t CountForeground(int x0, int y0, int x1, int y1) const;
+  PointView ViewOfPixel(float u, float v) const {
+    const int px = static_cast<int>(std::floor(u + 0.5f));
+    const int py = static_cast<int>(std::floor(v + 0.5f));
+    if (px < 0 || py < 0 || px >= camera_.width || py >= camera_.height) {
+      return PointView::kUnseen;
+    }
+    return Foreground(px, py) ? PointView::kForeground : PointView::kBackground;
+  }
+  // Whether the inclusive rectangle (clipped to the image) holds foreground
+  // and whether it holds background pixels, scanning until both are found.
+  void ScanRect(int x0, int y0, int x1, int y1, bool* any_foreground,
+                bool* any_background) const;
+  bool Foreground(int x, int y) const {
+    if (x < box_x0_ || x > box_x1_ || y < box_y0_ || y > box_y1_) return false;
+    const int lx = x - box_x0_;
+    return (bits_[static_cast<size_t>(y - box_y0_) * words_per_row_ + (lx >> 6)] >>
+            (lx & 63)) &
+           1;
+  }
 
   core::Camera camera_;
   // Float copies of the model for the hot loops.
@@ -96,11 +123,11 @@ class CameraSilhouette {
   float curvature_;
   float pixel_scale_;
 
-  cv::Mat mask_;
-  // Integral image of (mask > 127) over [box_x0_, box_x1_] x [box_y0_, box_y1_].
+  // Foreground bits over [box_x0_, box_x1_] x [box_y0_, box_y1_], row-major,
+  // bit x of a row in word x / 64; outside the box everything is background.
   int box_x0_ = 0, box_y0_ = 0, box_x1_ = -1, box_y1_ = -1;
-  int integral_stride_ = 0;
-  std::vector<int32_t> integral_;
+  int words_per_row_ = 0;
+  std::vector<uint64_t> bits_;
   int64_t foreground_pixels_ = 0;
 };
 

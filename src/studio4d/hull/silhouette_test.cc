@@ -65,6 +65,31 @@ TEST(SilhouetteTest, PointTestMatchesCameraModel) {
   EXPECT_GT(fg, 200);
 }
 
+// The vectorised lattice projection agrees with the scalar point test.
+TEST(SilhouetteTest, LatticeMatchesPointTest) {
+  const core::Camera cam = TestCamera(-0.2, 0.03);
+  CameraSilhouette s(cam);
+  s.SetMask(BlobMask(cam.width, cam.height, 8));
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> coord(-2.0f, 2.0f);
+  int differing = 0, seen = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::Vector3f origin(coord(rng), coord(rng), coord(rng) + 0.8f);
+    const float step = 0.05f;
+    Lattice lattice;
+    s.ProjectLattice(origin, step, 2, &lattice);
+    for (int p = 0; p < 27; ++p) {
+      const Eigen::Vector3f q =
+          origin + step * Eigen::Vector3f(p % 3, (p / 3) % 3, p / 9);
+      const PointView a = s.TestLatticePoint(lattice, p), b = s.TestPoint(q);
+      differing += a != b;  // only at float ties on a pixel border
+      seen += b != PointView::kUnseen;
+    }
+  }
+  EXPECT_LE(differing, 2);
+  EXPECT_GT(seen, 5000);
+}
+
 // Every verdict must hold for every point of the cell.
 TEST(SilhouetteTest, CellVerdictsAreConservative) {
   for (double k1 : {0.0, -0.25, 0.15}) {
@@ -79,11 +104,10 @@ TEST(SilhouetteTest, CellVerdictsAreConservative) {
     for (int trial = 0; trial < 3000; ++trial) {
       const Eigen::Vector3f origin(coord(rng), coord(rng), coord(rng) + 0.8f);
       const float size = 0.01f * static_cast<float>(1 << size_exp(rng));
-      std::array<ProjectedPoint, 8> corners;
-      s.ProjectLattice(origin, size, 1, corners.data());
-      const ProjectedPoint* ptrs[8];
-      for (int c = 0; c < 8; ++c) ptrs[c] = &corners[c];
-      const CellView verdict = s.TestCell(ptrs);
+      Lattice lattice;
+      s.ProjectLattice(origin, size, 1, &lattice);
+      const int corners[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+      const CellView verdict = s.TestCell(lattice, corners);
       ++verdicts[static_cast<int>(verdict)];
       if (verdict == CellView::kMixed) continue;
       for (int i = 0; i < 300; ++i) {

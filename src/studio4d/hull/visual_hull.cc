@@ -98,7 +98,8 @@ struct VisualHull::Impl {
   float voxel = 0;
   Eigen::Vector3i n;  // voxels per axis; corners 0..n
   HullSummary* summary = nullptr;
-  std::vector<ProjectedPoint> projected;  // per camera, a 27-point lattice
+  std::vector<Lattice> projected;  // per camera
+  Lattice lattice;                 // scratch for the blocks
   // Bricks.
   Eigen::Vector3i brick_dims;
   std::vector<int32_t> brick_table;
@@ -121,25 +122,6 @@ struct VisualHull::Impl {
       if (v == PointView::kBackground && ++background > options.max_missing) return false;
     }
     return views >= options.min_views;
-  }
-
-  // PointInside for a corner, also returning the cameras that call it background.
-  bool CornerInside(const Eigen::Vector3f& p, uint64_t undecided, int carve, int seen,
-                    uint64_t* background_cameras) const {
-    int background = carve, views = seen;
-    uint64_t mask = 0;
-    for (uint64_t m = undecided; m; m &= m - 1) {
-      const int c = std::countr_zero(m);
-      const PointView v = cameras[c].TestPoint(p);
-      if (v == PointView::kUnseen) continue;
-      ++views;
-      if (v == PointView::kBackground) {
-        ++background;
-        mask |= uint64_t{1} << c;
-      }
-    }
-    *background_cameras = mask;
-    return background <= options.max_missing && views >= options.min_views;
   }
 
   // Bisection predicate on an edge whose outside end is carved by `carvers`:
@@ -196,7 +178,7 @@ struct VisualHull::Impl {
     const Eigen::Vector3f base = Corner(parent.x, parent.y, parent.z);
     for (uint64_t m = parent.undecided; m; m &= m - 1) {
       const int c = std::countr_zero(m);
-      cameras[c].ProjectLattice(base, voxel * child, sub, &projected[c * 27]);
+      cameras[c].ProjectLattice(base, voxel * child, sub, &projected[c]);
     }
     for (int cz = 0; cz < sub; ++cz) {
       for (int cy = 0; cy < sub; ++cy) {
@@ -210,15 +192,13 @@ struct VisualHull::Impl {
           int mixed = 0;
           for (uint64_t m = parent.undecided; m; m &= m - 1) {
             const int c = std::countr_zero(m);
-            const ProjectedPoint* lp = &projected[c * 27];
-            const ProjectedPoint* corners[8];
+            int corners[8];
             for (int k = 0; k < 8; ++k) {
-              corners[k] = lp +
-                           ((cz + (k >> 2)) * lattice + cy + ((k >> 1) & 1)) * lattice +
+              corners[k] = +((cz + (k >> 2)) * lattice + cy + ((k >> 1) & 1)) * lattice +
                            cx + (k & 1);
             }
             ++summary->cell_tests;
-            switch (cameras[c].TestCell(corners)) {
+            switch (cameras[c].TestCell(projected[c], corners)) {
               case CellView::kCarve:
                 ++rec.carve;
                 ++rec.seen;
@@ -297,7 +277,7 @@ struct VisualHull::Impl {
         1, static_cast<int>(std::floor(std::log2(options.top_cell_size / voxel_size))));
     while (levels > 1 && (1 << (levels - 1)) >= n.maxCoeff()) --levels;
     const int top = 1 << levels;
-    projected.assign(static_cast<size_t>(num_cameras) * 27, ProjectedPoint{});
+    projected.resize(num_cameras);
 
     std::vector<CellRec> current, next;
     const uint64_t all =
@@ -314,11 +294,9 @@ struct VisualHull::Impl {
           // Cameras that see any of the cell: any verdict but kUnseen.
           for (int c = 0; c < num_cameras; ++c) {
             if (seeing >> c & 1) continue;
-            cameras[c].ProjectLattice(Corner(x, y, z), voxel * top, 1,
-                                      &projected[c * 27]);
-            const ProjectedPoint* corners[8];
-            for (int k = 0; k < 8; ++k) corners[k] = &projected[c * 27 + k];
-            if (cameras[c].TestCell(corners) != CellView::kUnseen)
+            cameras[c].ProjectLattice(Corner(x, y, z), voxel * top, 1, &projected[c]);
+            constexpr int kCorners[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+            if (cameras[c].TestCell(projected[c], kCorners) != CellView::kUnseen)
               seeing |= uint64_t{1} << c;
           }
           Classify(root, top, 1, &summary->levels[0],
@@ -373,6 +351,8 @@ struct VisualHull::Impl {
       uint8_t label[27];
       Brick* brick[27];
       int local[27];
+      int unknown[27];
+      int num_unknown = 0;
       for (int k = 0; k < 3; ++k) {
         for (int j = 0; j < 3; ++j) {
           for (int i = 0; i < 3; ++i) {
@@ -394,19 +374,43 @@ struct VisualHull::Impl {
             }
             brick[li] = GetBrick(gi, gj, gk);
             local[li] = Local(gi, gj, gk);
-            uint8_t& state = brick[li]->state[local[li]];
-            if ((state & kLabelMask) == 0) {
-              summary->point_tests += std::popcount(block.undecided);
-              ++summary->corner_labels;
-              uint64_t carvers = 0;
-              state |= CornerInside(Corner(gi, gj, gk), block.undecided, block.carve,
-                                    block.seen, &carvers)
-                           ? kInside
-                           : kOutside;
-              brick[li]->background[local[li]] = carvers;
-            }
-            label[li] = state & kLabelMask;
+            label[li] = brick[li]->state[local[li]] & kLabelMask;
+            if (label[li] == 0) unknown[num_unknown++] = li;
           }
+        }
+      }
+      if (num_unknown > 0) {
+        // Point tests of the unknown corners, camera by camera over the
+        // block's lattice (the projection vectorises).
+        int background[27], views[27];
+        uint64_t carvers[27];
+        for (int u = 0; u < num_unknown; ++u) {
+          background[u] = block.carve;
+          views[u] = block.seen;
+          carvers[u] = 0;
+        }
+        const Eigen::Vector3f base = Corner(block.x, block.y, block.z);
+        for (uint64_t m = block.undecided; m; m &= m - 1) {
+          const int c = std::countr_zero(m);
+          cameras[c].ProjectLattice(base, voxel, 2, &lattice);
+          for (int u = 0; u < num_unknown; ++u) {
+            const PointView v = cameras[c].TestLatticePoint(lattice, unknown[u]);
+            views[u] += v != PointView::kUnseen;
+            if (v == PointView::kBackground) {
+              ++background[u];
+              carvers[u] |= uint64_t{1} << c;
+            }
+          }
+        }
+        summary->point_tests += num_unknown * std::popcount(block.undecided);
+        summary->corner_labels += num_unknown;
+        for (int u = 0; u < num_unknown; ++u) {
+          const int li = unknown[u];
+          const bool inside =
+              background[u] <= options.max_missing && views[u] >= options.min_views;
+          label[li] = inside ? kInside : kOutside;
+          brick[li]->state[local[li]] |= label[li];
+          brick[li]->background[local[li]] = carvers[u];
         }
       }
       // Marching cubes over the block's 8 voxels.

@@ -60,8 +60,9 @@ struct HullOptions {
   // seen by one camera is unconstrained along its ray). Default 2.
   int min_views = 2;
   // Bisection steps per crossing edge: the boundary is located to
-  // 2^-refine_steps voxel (then bounded by the masks' pixels). Default 6.
-  int refine_steps = 6;
+  // 2^-refine_steps voxel (finer than the masks' pixels at the usual voxel
+  // sizes, which then bound the accuracy). Default 5.
+  int refine_steps = 5;
   // The coarsest octree cells are at most this large (metres). Default 0.32.
   double top_cell_size = 0.32;
   // Crossing points stay this fraction of an edge away from corners so no
