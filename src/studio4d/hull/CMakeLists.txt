@@ -1,8 +1,9 @@
 # The hull module: octree visual hull with sub-voxel surface crossings, and the
 # analytic capsule scenes its tests and benchmarks use.
 studio4d_add_library(NAME hull
-  SRCS silhouette.cc visual_hull.cc
+  SRCS reconstruct.cc silhouette.cc visual_hull.cc
   PUBLIC_DEPS studio4d::core studio4d::mesh opencv_core
+  PRIVATE_DEPS studio4d::capture nlohmann_json::nlohmann_json TBB::tbb
 )
 studio4d_add_library(NAME hull_scenes
   SRCS scene.cc

@@ -1,0 +1,256 @@
+// Per-frame reconstruction over a capture folder: read, hull, clean, write.
+#include "studio4d/hull/reconstruct.h"
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <nlohmann/json.hpp>
+
+#include "studio4d/capture/capture.h"
+#include "studio4d/core/error.h"
+#include "studio4d/core/file_io.h"
+#include "studio4d/core/logging.h"
+#include "studio4d/core/rig.h"
+#include "studio4d/mesh/cleanup.h"
+#include "studio4d/mesh/gltf.h"
+#include "studio4d/mesh/ply.h"
+
+namespace studio4d::hull {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// The capture's own volume, if capture.json declares one.
+std::optional<Box> CaptureVolume(const fs::path& capture_dir) {
+  const fs::path path = capture_dir / "capture.json";
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(core::ReadTextFile(path));
+  } catch (const nlohmann::json::exception& e) {
+    ThrowInputError("{}: not valid JSON ({})", path.string(), e.what());
+  }
+  if (!j.contains("volume")) return std::nullopt;
+  try {
+    Box box;
+    for (int a = 0; a < 3; ++a) {
+      box.min[a] = j["volume"]["min"].at(a).get<double>();
+      box.max[a] = j["volume"]["max"].at(a).get<double>();
+    }
+    if (!box.valid())
+      ThrowInputError("{}: \"volume\" needs min < max on every axis", path.string());
+    return box;
+  } catch (const nlohmann::json::exception& e) {
+    ThrowInputError(
+        "{}: \"volume\" must be {{\"min\": [x, y, z], \"max\": [x, y, z]}} ({})",
+        path.string(), e.what());
+  }
+}
+
+nlohmann::json SummaryJson(const HullSummary& s) {
+  nlohmann::json levels = nlohmann::json::array();
+  for (const auto& l : s.levels) {
+    levels.push_back({{"cell_size", l.cell_size},
+                      {"visited", l.visited},
+                      {"inside", l.inside},
+                      {"outside", l.outside},
+                      {"border", l.border}});
+  }
+  return {{"bbox",
+           {{"min", {s.bbox.min.x(), s.bbox.min.y(), s.bbox.min.z()}},
+            {"max", {s.bbox.max.x(), s.bbox.max.y(), s.bbox.max.z()}}}},
+          {"grid", {s.grid.x(), s.grid.y(), s.grid.z()}},
+          {"voxel_size", s.voxel_size},
+          {"levels", levels},
+          {"border_blocks", s.border_blocks},
+          {"point_tests", s.point_tests},
+          {"cell_tests", s.cell_tests},
+          {"surface_cells", s.surface_cells},
+          {"vertices", s.vertices},
+          {"triangles", s.triangles},
+          {"touches_bbox", s.touches_bbox},
+          {"prepare_ms", s.prepare_ms},
+          {"carve_ms", s.carve_ms},
+          {"surface_ms", s.surface_ms},
+          {"total_ms", s.total_ms}};
+}
+
+}  // namespace
+
+void ReconstructOptions::Check() const {
+  hull.Check();
+  S4D_CHECK(min_component_area_fraction >= 0 && min_component_area_fraction < 1,
+            "ReconstructOptions::min_component_area_fraction must be in [0, 1), got {}",
+            min_component_area_fraction);
+  S4D_CHECK(smooth_iterations >= 0,
+            "ReconstructOptions::smooth_iterations must be >= 0, got {}",
+            smooth_iterations);
+  S4D_CHECK(target_triangles >= 0,
+            "ReconstructOptions::target_triangles must be >= 0, got {}",
+            target_triangles);
+  S4D_CHECK(threads >= 0, "ReconstructOptions::threads must be >= 0, got {}", threads);
+}
+
+Box ParseBox(const std::string& text) {
+  std::stringstream in(text);
+  std::vector<double> v;
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      ThrowInputError("--bbox must be x0,y0,z0,x1,y1,z1 in metres, got '{}'", text);
+    }
+  }
+  if (v.size() != 6)
+    ThrowInputError("--bbox must be x0,y0,z0,x1,y1,z1 in metres, got '{}'", text);
+  Box box{Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5])};
+  if (!box.valid())
+    ThrowInputError("--bbox needs x0 < x1, y0 < y1 and z0 < z1, got '{}'", text);
+  return box;
+}
+
+ReconstructReport Reconstruct(const ReconstructOptions& options) {
+  options.Check();
+  const auto start = Clock::now();
+  capture::OpenCaptureOptions open_options;
+  open_options.check_all_sizes = false;  // only the masks are read here
+  const capture::CaptureInfo capture =
+      capture::OpenCapture(options.capture_dir, open_options);
+  const core::Rig calib = core::ReadCalibJson(options.calib_path);
+  // The rig in the capture's camera order.
+  core::Rig rig;
+  rig.rms_px = calib.rms_px;
+  for (const auto& name : capture.cameras) rig.cameras.push_back(calib.Get(name));
+  const std::vector<int> frames =
+      capture::SelectFrames(capture.frame_indices, options.frames);
+  if (frames.empty()) {
+    ThrowInputError("{}: no frames in range '{}' (the capture has {})",
+                    options.capture_dir.string(), options.frames,
+                    capture.frame_indices.size());
+  }
+  HullOptions hull_options = options.hull;
+  if (!hull_options.bbox) hull_options.bbox = CaptureVolume(options.capture_dir);
+  if (hull_options.bbox) {
+    spdlog::info("hull box [{:.2f},{:.2f},{:.2f}]..[{:.2f},{:.2f},{:.2f}] m, voxel {} m",
+                 hull_options.bbox->min.x(), hull_options.bbox->min.y(),
+                 hull_options.bbox->min.z(), hull_options.bbox->max.x(),
+                 hull_options.bbox->max.y(), hull_options.bbox->max.z(),
+                 hull_options.voxel_size);
+  } else {
+    spdlog::info("hull box from the silhouette cones, voxel {} m",
+                 hull_options.voxel_size);
+  }
+  const fs::path mesh_dir = options.out_dir / "meshes";
+  fs::create_directories(mesh_dir);
+
+  ReconstructReport report;
+  report.frames.resize(frames.size());
+  tbb::enumerable_thread_specific<std::unique_ptr<VisualHull>> hulls;
+  core::Progress progress("reconstruct", static_cast<int>(frames.size()));
+  std::unique_ptr<tbb::global_control> limit;
+  if (options.threads > 0) {
+    limit = std::make_unique<tbb::global_control>(
+        tbb::global_control::max_allowed_parallelism, options.threads);
+  }
+  tbb::parallel_for(size_t{0}, frames.size(), [&](size_t f) {
+    auto& hull = hulls.local();
+    if (!hull) hull = std::make_unique<VisualHull>(rig, hull_options);
+    const int index = frames[f];
+    FrameReport& fr = report.frames[f];
+    fr.index = index;
+    std::vector<cv::Mat> masks;
+    for (const auto& name : capture.cameras) {
+      masks.push_back(core::ReadGrayImage(options.masks_dir / name /
+                                          fmt::format("{:06d}.png", index)));
+    }
+    HullResult result;
+    try {
+      result = hull->Compute(masks);
+    } catch (const InputError& e) {
+      ThrowInputError("frame {}: {}", index, e.what());
+    }
+    fr.hull = result.summary;
+    mesh::Mesh& mesh = result.mesh;
+    const auto cleanup_start = Clock::now();
+    if (options.min_component_area_fraction > 0 && mesh.num_triangles() > 0) {
+      mesh::ComponentFilterOptions filter;
+      filter.min_area_fraction = options.min_component_area_fraction;
+      const mesh::ComponentFilterStats stats = mesh::RemoveSmallComponents(&mesh, filter);
+      fr.components_removed = stats.components_removed;
+      fr.triangles_removed = stats.triangles_removed;
+    }
+    if (options.smooth_iterations > 0 && mesh.num_triangles() > 0) {
+      mesh::TaubinOptions taubin;
+      taubin.iterations = options.smooth_iterations;
+      mesh::TaubinSmooth(&mesh, taubin);
+    }
+    if (options.target_triangles > 0 && mesh.num_triangles() > options.target_triangles) {
+      mesh::DecimateOptions decimate;
+      decimate.target_triangles = options.target_triangles;
+      mesh::Decimate(&mesh, decimate);
+      if (mesh.has_normals()) mesh.ComputeNormals();
+    }
+    fr.triangles_after_decimation = mesh.num_triangles();
+    fr.topology = mesh::AnalyzeTopology(mesh);
+    fr.cleanup_ms = MsSince(cleanup_start);
+    fr.empty = mesh.num_triangles() == 0;
+    const auto write_start = Clock::now();
+    if (!fr.empty) {
+      const std::string stem = fmt::format("{:06d}", index);
+      mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
+      if (options.write_glb) mesh::WriteGlb(mesh_dir / (stem + ".glb"), mesh);
+    } else {
+      spdlog::warn("frame {}: empty visual hull (no camera agreement); no mesh written",
+                   index);
+    }
+    fr.write_ms = MsSince(write_start);
+    spdlog::debug(
+        "frame {}: {}; removed {} components ({} triangles); {} triangles written, {}",
+        index, fr.hull.ToString(), fr.components_removed, fr.triangles_removed,
+        fr.triangles_after_decimation,
+        fr.topology.IsClosedManifold() ? "watertight" : fr.topology.ToString());
+    progress.Tick();
+  });
+  progress.Finish();
+
+  nlohmann::json frames_json = nlohmann::json::array();
+  for (const FrameReport& fr : report.frames) {
+    report.empty_frames += fr.empty;
+    report.non_watertight_frames += !fr.empty && !fr.topology.IsClosedManifold();
+    frames_json.push_back({{"index", fr.index},
+                           {"empty", fr.empty},
+                           {"hull", SummaryJson(fr.hull)},
+                           {"components_removed", fr.components_removed},
+                           {"triangles_removed", fr.triangles_removed},
+                           {"triangles", fr.triangles_after_decimation},
+                           {"watertight", fr.topology.IsClosedManifold()},
+                           {"components", fr.topology.components},
+                           {"genus", fr.topology.genus},
+                           {"cleanup_ms", fr.cleanup_ms},
+                           {"write_ms", fr.write_ms}});
+  }
+  report.seconds = MsSince(start) / 1000.0;
+  const nlohmann::json j = {{"voxel_size", hull_options.voxel_size},
+                            {"max_missing", hull_options.max_missing},
+                            {"min_views", hull_options.min_views},
+                            {"frames", frames_json},
+                            {"empty_frames", report.empty_frames},
+                            {"non_watertight_frames", report.non_watertight_frames},
+                            {"seconds", report.seconds}};
+  core::WriteFileAtomic(options.out_dir / "reconstruct.json", j.dump(2) + "\n");
+  return report;
+}
+
+}  // namespace studio4d::hull

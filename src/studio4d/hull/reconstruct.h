@@ -1,0 +1,74 @@
+// `studio4d reconstruct` as a library function: for each frame of a capture,
+// masks -> visual hull -> marching cubes (visual_hull.h) -> cleanup
+// (mesh/cleanup.h: small components, optional Taubin smoothing, optional
+// decimation) -> meshes/NNNNNN.ply and .glb, plus reconstruct.json with the
+// per-frame counts, timings and whether each mesh is watertight.
+//
+// Frames run in parallel (TBB), one VisualHull per worker; each frame itself
+// runs on one core.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "studio4d/hull/visual_hull.h"
+#include "studio4d/mesh/topology.h"
+
+namespace studio4d::hull {
+
+struct ReconstructOptions {
+  std::filesystem::path capture_dir;  // capture.json and the camera names
+  std::filesystem::path calib_path;   // calib.json
+  std::filesystem::path masks_dir;    // <cam>/NNNNNN.png, CV_8U 0/255
+  std::filesystem::path out_dir;      // meshes/ and reconstruct.json go here
+  // Frame range "A:B" (B exclusive), "A:" or "" for all frames of the capture.
+  std::string frames;
+  // The hull. When hull.bbox is absent, the capture's "volume" (capture.json:
+  // {"volume": {"min": [x, y, z], "max": [x, y, z]}}) is used if present,
+  // otherwise the box is found from the silhouette cones.
+  HullOptions hull;
+  // Cleanup: components below this fraction of the mesh's area go (default
+  // 0.01; 0 keeps everything).
+  double min_component_area_fraction = 0.01;
+  // Taubin smoothing iterations (default 0: off; the sub-voxel crossings
+  // leave no staircase to remove).
+  int smooth_iterations = 0;
+  // Decimate to at most this many triangles (default 0: off).
+  int target_triangles = 0;
+  // Write the GLB next to the PLY (default true).
+  bool write_glb = true;
+  // Worker threads over frames (default 0: all cores).
+  int threads = 0;
+  void Check() const;
+};
+
+struct FrameReport {
+  int index = 0;
+  bool empty = false;  // no surface: no mesh file is written
+  HullSummary hull;
+  int components_removed = 0;
+  int triangles_removed = 0;
+  int triangles_after_decimation = 0;
+  mesh::TopologyReport topology;  // of the mesh as written
+  double cleanup_ms = 0;
+  double write_ms = 0;
+};
+
+struct ReconstructReport {
+  std::vector<FrameReport> frames;
+  int empty_frames = 0;
+  int non_watertight_frames = 0;
+  double seconds = 0;
+};
+
+// InputError on a missing or malformed capture, calibration or mask (naming
+// the file and the camera), masks of the wrong size, a camera of the capture
+// missing from the calibration, or a camera that sees none of the box.
+ReconstructReport Reconstruct(const ReconstructOptions& options);
+
+// "x0,y0,z0,x1,y1,z1" -> Box; InputError if malformed or empty.
+Box ParseBox(const std::string& text);
+
+}  // namespace studio4d::hull
