@@ -27,7 +27,6 @@ int ParseCommandLine(CLI::App& app, int argc, char** argv);
 
 int RunImportCalib(int argc, char** argv);
 int RunSynth(int argc, char** argv);
-int RunDemo(int argc, char** argv);
 int RunCalibrate(int argc, char** argv);
 int RunReconstruct(int argc, char** argv);
 
