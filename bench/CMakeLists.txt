@@ -19,3 +19,4 @@ endfunction()
 # One line per benchmark program (keep sorted).
 studio4d_add_bench(mesh_io_bench DEPS studio4d::mesh)
 studio4d_add_bench(render_bench DEPS studio4d::render)
+studio4d_add_bench(segment_bench DEPS studio4d::segment opencv_imgproc TBB::tbb)

@@ -1,0 +1,135 @@
+// Segmentation speed at the reference studio's resolution (1624x1236), one
+// core: each step of the paper's spherical method (PAPER.md 3.2) in ns/pixel,
+// the whole method per image, and the two baselines beside it. The bar is the
+// whole spherical method within 10 ms per image on one core.
+// Run: taskset -c 0 build/bench/segment_bench
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+#include <opencv2/core.hpp>
+
+#include "studio4d/segment/morphology.h"
+#include "studio4d/segment/segmenter.h"
+#include "studio4d/segment/spherical.h"
+#include "studio4d/segment/test_scene.h"
+
+namespace studio4d::segment {
+namespace {
+
+const testing::Scene& StudioScene() {
+  static const testing::Scene scene = [] {
+    testing::SceneOptions o;
+    o.width = 1624;
+    o.height = 1236;
+    return testing::MakeScene(o);
+  }();
+  return scene;
+}
+
+void SetPerPixel(benchmark::State& state) {
+  const double pixels = static_cast<double>(StudioScene().frame.total());
+  // Seconds per pixel (the table shows it as e.g. "1.5n" = 1.5 ns/pixel).
+  state.counters["per_pixel"] =
+      benchmark::Counter(pixels, benchmark::Counter::kIsIterationInvariantRate |
+                                     benchmark::Counter::kInvert);
+}
+
+void BM_Step1_ToSpherical(benchmark::State& state) {
+  const cv::Mat& frame = StudioScene().frame;
+  SphericalPlanes planes;
+  ToSpherical(frame, &planes);  // builds the tables once
+  for (auto _ : state) {
+    ToSpherical(frame, &planes);
+    benchmark::DoNotOptimize(planes.phi.data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_Step1_ToSpherical)->Unit(benchmark::kMillisecond);
+
+struct Prepared {
+  SphericalOptions options;
+  SphericalPlanes frame, background;
+  cv::Mat diff, mask;
+  RobustThreshold threshold;
+  Prepared() {
+    ToSpherical(StudioScene().frame, &frame);
+    ToSpherical(StudioScene().background[0], &background);
+    SphericalDifference(frame, background, options, &diff);
+    threshold = ComputeRobustThreshold(diff, options);
+    ThresholdDifference(diff, threshold.threshold, &mask);
+  }
+};
+const Prepared& GetPrepared() {
+  static const Prepared p;
+  return p;
+}
+
+void BM_Step2_Difference(benchmark::State& state) {
+  const Prepared& p = GetPrepared();
+  cv::Mat diff;
+  for (auto _ : state) {
+    SphericalDifference(p.frame, p.background, p.options, &diff);
+    benchmark::DoNotOptimize(diff.data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_Step2_Difference)->Unit(benchmark::kMillisecond);
+
+void BM_Step3_Medians(benchmark::State& state) {
+  const Prepared& p = GetPrepared();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ComputeRobustThreshold(p.diff, p.options));
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_Step3_Medians)->Unit(benchmark::kMillisecond);
+
+void BM_Step4_Threshold(benchmark::State& state) {
+  const Prepared& p = GetPrepared();
+  cv::Mat mask;
+  for (auto _ : state) {
+    ThresholdDifference(p.diff, p.threshold.threshold, &mask);
+    benchmark::DoNotOptimize(mask.data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_Step4_Threshold)->Unit(benchmark::kMillisecond);
+
+void BM_Step5_Morphology(benchmark::State& state) {
+  const Prepared& p = GetPrepared();
+  const CleanOptions clean;
+  cv::Mat mask;
+  for (auto _ : state) {
+    p.mask.copyTo(mask);
+    CleanMask(clean, &mask);
+    benchmark::DoNotOptimize(mask.data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_Step5_Morphology)->Unit(benchmark::kMillisecond);
+
+void BM_Whole(benchmark::State& state, Method method) {
+  SegmentOptions options;
+  options.method = method;
+  auto segmenter = MakeSegmenter(StudioScene().background, options);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(segmenter->Segment(StudioScene().frame).data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK_CAPTURE(BM_Whole, spherical, Method::kSpherical)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Whole, rgb, Method::kRgb)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Whole, mog2, Method::kMog2)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace studio4d::segment
+
+int main(int argc, char** argv) {
+  // Single-core figures: OpenCV's own threads off, TBB limited to one.
+  cv::setNumThreads(1);
+  tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

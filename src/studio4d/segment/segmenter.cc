@@ -1,0 +1,199 @@
+// The three segmentation methods behind Segmenter (see segmenter.h).
+#include "studio4d/segment/segmenter.h"
+
+#include <algorithm>
+#include <cstdint>
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <opencv2/video/background_segm.hpp>
+
+#include "studio4d/core/error.h"
+#include "studio4d/segment/background_model.h"
+
+namespace studio4d::segment {
+
+const char* MethodName(Method method) {
+  switch (method) {
+    case Method::kSpherical:
+      return "spherical";
+    case Method::kRgb:
+      return "rgb";
+    case Method::kMog2:
+      return "mog2";
+  }
+  return "?";
+}
+
+Method ParseMethod(const std::string& name) {
+  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2}) {
+    if (name == MethodName(m)) return m;
+  }
+  ThrowInputError("unknown segmentation method '{}'; use spherical, rgb or mog2", name);
+}
+
+void RgbOptions::Check() const {
+  S4D_CHECK(threshold >= 0 && threshold <= 255,
+            "rgb.threshold must be in [0, 255], got {}", threshold);
+  S4D_CHECK(noise_k >= 0 && noise_k <= 100, "rgb.noise_k must be in [0, 100], got {}",
+            noise_k);
+}
+
+void Mog2Options::Check() const {
+  S4D_CHECK(var_threshold > 0, "mog2.var_threshold must be > 0, got {}", var_threshold);
+  S4D_CHECK(seed_passes >= 1 && seed_passes <= 100,
+            "mog2.seed_passes must be in [1, 100], got {}", seed_passes);
+}
+
+void SegmentOptions::Check() const {
+  spherical.Check();
+  rgb.Check();
+  mog2.Check();
+  clean.Check();
+}
+
+cv::Mat Segmenter::Segment(const cv::Mat& frame, SegmentInfo* info) {
+  SegmentInfo local;
+  SegmentInfo* out = info ? info : &local;
+  *out = SegmentInfo{};
+  cv::Mat mask = RawMask(frame, out);
+  CleanMask(clean_, &mask);
+  out->foreground_fraction = static_cast<double>(cv::countNonZero(mask)) /
+                             (static_cast<double>(mask.rows) * mask.cols);
+  if (out->warning.empty() && out->foreground_fraction > 0.5) {
+    out->warning = fmt::format(
+        "{:.0f}% of the image is foreground; the background model may not match this "
+        "frame",
+        100 * out->foreground_fraction);
+  }
+  return mask;
+}
+
+namespace {
+
+class SphericalSegmenter : public Segmenter {
+ public:
+  SphericalSegmenter(const std::vector<cv::Mat>& frames, const SegmentOptions& options)
+      : Segmenter(options.clean),
+        options_(options.spherical),
+        background_(BackgroundModel::FromFrames(frames)) {
+    ToSpherical(background_.median(), &background_planes_);
+  }
+
+  cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
+    CheckFrameMatchesBackground(frame, background_, "frame");
+    SphericalDifference(frame, background_planes_, options_, &diff_, &histogram_);
+    const RobustThreshold t = RobustThresholdFromHistogram(histogram_, options_);
+    cv::Mat mask;
+    ThresholdDifference(diff_, t.threshold, &mask);
+    info->threshold = t.threshold;
+    if (t.fallback) {
+      info->warning = fmt::format(
+          "the median difference to the background is {:.1f} levels (above "
+          "max_background_median, {}): most of the image changed, so the threshold is "
+          "absolute; check the background frames and the lighting",
+          static_cast<double>(t.median) / kWeightScale, options_.max_background_median);
+    }
+    return mask;
+  }
+
+ private:
+  SphericalOptions options_;
+  BackgroundModel background_;
+  SphericalPlanes background_planes_;
+  cv::Mat diff_;
+  std::vector<uint32_t> histogram_;
+};
+
+class RgbSegmenter : public Segmenter {
+ public:
+  RgbSegmenter(const std::vector<cv::Mat>& frames, const SegmentOptions& options)
+      : Segmenter(options.clean),
+        options_(options.rgb),
+        background_(BackgroundModel::FromFrames(frames)) {}
+
+  cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
+    CheckFrameMatchesBackground(frame, background_, "frame");
+    cv::Mat mask(frame.size(), CV_8UC1);
+    const bool per_pixel = options_.noise_k > 0;
+    const float noise_k = static_cast<float>(options_.noise_k);
+    const float global = static_cast<float>(options_.threshold);
+    for (int y = 0; y < frame.rows; ++y) {
+      const uint8_t* f = frame.ptr<uint8_t>(y);
+      const uint8_t* b = background_.median().ptr<uint8_t>(y);
+      const float* noise = background_.noise().ptr<float>(y);
+      uint8_t* m = mask.ptr<uint8_t>(y);
+      for (int x = 0; x < frame.cols; ++x) {
+        int d = 0;
+        for (int c = 0; c < 3; ++c)
+          d = std::max(d, std::abs(f[3 * x + c] - b[3 * x + c]));
+        const float t = per_pixel ? std::max(global, noise_k * noise[x]) : global;
+        m[x] = static_cast<float>(d) > t ? 255 : 0;
+      }
+    }
+    info->threshold = options_.threshold;
+    return mask;
+  }
+
+ private:
+  RgbOptions options_;
+  BackgroundModel background_;
+};
+
+class Mog2Segmenter : public Segmenter {
+ public:
+  Mog2Segmenter(const std::vector<cv::Mat>& frames, const SegmentOptions& options)
+      : Segmenter(options.clean) {
+    // Validates the frames with the same messages as the other methods.
+    const BackgroundModel model = BackgroundModel::FromFrames(frames);
+    size_ = model.size();
+    const int history = static_cast<int>(frames.size()) * options.mog2.seed_passes;
+    model_ = cv::createBackgroundSubtractorMOG2(history, options.mog2.var_threshold,
+                                                options.mog2.detect_shadows);
+    cv::Mat ignored;
+    for (int pass = 0; pass < options.mog2.seed_passes; ++pass) {
+      for (const cv::Mat& f : frames) model_->apply(f, ignored, -1);
+    }
+  }
+
+  cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
+    if (frame.empty()) ThrowInputError("frame is empty");
+    if (frame.type() != CV_8UC3) {
+      ThrowInputError("frame is not an 8-bit BGR image (type {})", frame.type());
+    }
+    if (frame.size() != size_) {
+      ThrowInputError(
+          "frame is {}x{} but the background of its camera is {}x{}; frames and "
+          "background "
+          "must come from the same camera at the same resolution",
+          frame.cols, frame.rows, size_.width, size_.height);
+    }
+    cv::Mat labels;
+    model_->apply(frame, labels, 0.0);
+    info->threshold = model_->getVarThreshold();
+    return labels == 255;  // 127 = shadow: background
+  }
+
+ private:
+  cv::Size size_;
+  cv::Ptr<cv::BackgroundSubtractorMOG2> model_;
+};
+
+}  // namespace
+
+std::unique_ptr<Segmenter> MakeSegmenter(const std::vector<cv::Mat>& background_frames,
+                                         const SegmentOptions& options) {
+  options.Check();
+  switch (options.method) {
+    case Method::kSpherical:
+      return std::make_unique<SphericalSegmenter>(background_frames, options);
+    case Method::kRgb:
+      return std::make_unique<RgbSegmenter>(background_frames, options);
+    case Method::kMog2:
+      return std::make_unique<Mog2Segmenter>(background_frames, options);
+  }
+  S4D_CHECK(false, "unknown method {}", static_cast<int>(options.method));
+  return nullptr;
+}
+
+}  // namespace studio4d::segment

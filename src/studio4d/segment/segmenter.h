@@ -1,0 +1,92 @@
+// Foreground segmentation behind one interface: the paper's spherical-colour
+// method (PAPER.md 3.2; spherical.h) and two baselines to compare it with, a
+// plain RGB difference threshold and OpenCV's BackgroundSubtractorMOG2
+// (Zivkovic 2004) seeded with the background frames. All three share the mask
+// cleaning of morphology.h, so a comparison measures the classifiers.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "studio4d/segment/morphology.h"
+#include "studio4d/segment/spherical.h"
+
+namespace studio4d::segment {
+
+enum class Method { kSpherical, kRgb, kMog2 };
+
+// "spherical", "rgb", "mog2".
+const char* MethodName(Method method);
+// InputError naming the valid names on anything else.
+Method ParseMethod(const std::string& name);
+
+struct RgbOptions {
+  // Object pixels: the largest channel difference to the background median
+  // is above this (grey levels).
+  int threshold = 40;
+  // When > 0, the threshold of a pixel is at least noise_k times its
+  // background noise (BackgroundModel::noise); 0 uses the global one only.
+  double noise_k = 0.0;
+
+  void Check() const;
+};
+
+struct Mog2Options {
+  // OpenCV's squared Mahalanobis threshold (its default is 16).
+  double var_threshold = 16.0;
+  // OpenCV marks shadows (darker, same chromaticity) as 127; they are
+  // background here.
+  bool detect_shadows = true;
+  // Times the background frames are fed to the model before the take; the
+  // model is frozen afterwards (learning rate 0) so the actor never fades in.
+  int seed_passes = 2;
+
+  void Check() const;
+};
+
+struct SegmentOptions {
+  Method method = Method::kSpherical;
+  SphericalOptions spherical;
+  RgbOptions rgb;
+  Mog2Options mog2;
+  CleanOptions clean;
+
+  void Check() const;
+};
+
+// What one call found besides the mask.
+struct SegmentInfo {
+  double threshold = 0;  // method units (spherical: 1/16 level; rgb: grey level)
+  double foreground_fraction = 0;  // after cleaning
+  // Non-empty when the result is defined but suspect (the caller logs it with
+  // the camera and frame): most of the image changed, or the robust threshold
+  // hit its cap.
+  std::string warning;
+};
+
+class Segmenter {
+ public:
+  virtual ~Segmenter() = default;
+  // Foreground mask (CV_8UC1, 0/255, the frame's size) of a BGR 8-bit frame.
+  // InputError if the frame is empty, not BGR 8-bit, or not the background's
+  // size. Not thread-safe: one segmenter per camera and thread.
+  cv::Mat Segment(const cv::Mat& frame, SegmentInfo* info = nullptr);
+  // The mask before cleaning (for tests and the benchmark).
+  virtual cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) = 0;
+
+ protected:
+  explicit Segmenter(const CleanOptions& clean) : clean_(clean) {}
+
+ private:
+  CleanOptions clean_;
+};
+
+// A segmenter for one camera from its background frames (BGR 8-bit, one
+// size). InputError if there are none or they disagree (background_model.h).
+std::unique_ptr<Segmenter> MakeSegmenter(const std::vector<cv::Mat>& background_frames,
+                                         const SegmentOptions& options);
+
+}  // namespace studio4d::segment

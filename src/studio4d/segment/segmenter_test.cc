@@ -1,0 +1,129 @@
+// The three methods behind Segmenter on painted scenes, the mask metrics, and
+// bad input (wrong sizes, no background, all-foreground and empty frames).
+#include "studio4d/segment/segmenter.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include "studio4d/core/test_util.h"
+#include "studio4d/segment/mask_metrics.h"
+#include "studio4d/segment/test_scene.h"
+
+namespace studio4d::segment {
+namespace {
+
+double F1Of(Method method, const testing::Scene& scene) {
+  SegmentOptions options;
+  options.method = method;
+  auto segmenter = MakeSegmenter(scene.background, options);
+  return CompareMasks(segmenter->Segment(scene.frame), scene.truth).f1;
+}
+
+TEST(Segmenter, MethodNamesRoundTrip) {
+  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2}) {
+    EXPECT_EQ(ParseMethod(MethodName(m)), m);
+  }
+  core::ExpectInputError([] { ParseMethod("grabcut"); }, "use spherical, rgb or mog2");
+}
+
+TEST(Segmenter, PaintedSceneSphericalBeatsTheBaselines) {
+  double spherical = 0, rgb = 0, mog2 = 0;
+  for (uint32_t seed = 1; seed <= 3; ++seed) {
+    testing::SceneOptions so;
+    so.seed = seed;
+    const testing::Scene scene = testing::MakeScene(so);
+    spherical += F1Of(Method::kSpherical, scene) / 3;
+    rgb += F1Of(Method::kRgb, scene) / 3;
+    mog2 += F1Of(Method::kMog2, scene) / 3;
+  }
+  RecordProperty("f1_spherical", std::to_string(spherical));
+  RecordProperty("f1_rgb", std::to_string(rgb));
+  RecordProperty("f1_mog2", std::to_string(mog2));
+  std::printf("painted scene F1: spherical %.4f rgb %.4f mog2 %.4f\n", spherical, rgb,
+              mog2);
+  EXPECT_GE(spherical, 0.98);
+  EXPECT_GT(spherical, rgb);
+  EXPECT_GT(spherical, mog2);
+}
+
+TEST(Segmenter, EveryMethodRefusesFramesOfAnotherSize) {
+  const testing::Scene scene = testing::MakeScene({});
+  const cv::Mat small(10, 10, CV_8UC3, cv::Scalar::all(0));
+  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2}) {
+    SegmentOptions options;
+    options.method = m;
+    auto segmenter = MakeSegmenter(scene.background, options);
+    core::ExpectInputError([&] { segmenter->Segment(small); },
+                           "frame is 10x10 but the background of its camera is 320x240");
+    core::ExpectInputError([&] { segmenter->Segment(cv::Mat()); }, "frame is empty");
+    core::ExpectInputError([&] { MakeSegmenter({}, options); }, "no background frames");
+  }
+}
+
+TEST(Segmenter, AnUnchangedFrameHasNoForeground) {
+  const testing::Scene scene = testing::MakeScene({});
+  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2}) {
+    SegmentOptions options;
+    options.method = m;
+    auto segmenter = MakeSegmenter(scene.background, options);
+    SegmentInfo info;
+    const cv::Mat mask = segmenter->Segment(scene.background[1], &info);
+    EXPECT_EQ(cv::countNonZero(mask), 0) << MethodName(m);
+    EXPECT_TRUE(info.warning.empty()) << info.warning;
+  }
+}
+
+TEST(Segmenter, AllForegroundFrameWarnsAndIsAllForeground) {
+  const testing::Scene scene = testing::MakeScene({});
+  // Someone stands in front of the lens: a skin-coloured frame.
+  const cv::Mat frame(scene.frame.size(), CV_8UC3, cv::Scalar(120, 150, 205));
+  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2}) {
+    SegmentOptions options;
+    options.method = m;
+    auto segmenter = MakeSegmenter(scene.background, options);
+    SegmentInfo info;
+    const cv::Mat mask = segmenter->Segment(frame, &info);
+    EXPECT_GT(cv::countNonZero(mask), 0.99 * mask.total()) << MethodName(m);
+    EXPECT_FALSE(info.warning.empty()) << MethodName(m);
+  }
+}
+
+TEST(Segmenter, UniformFramesAreDefined) {
+  // A flat background and a flat frame: zero difference everywhere, or a
+  // uniform change; neither may crash or divide by zero.
+  const std::vector<cv::Mat> background = {
+      cv::Mat(40, 50, CV_8UC3, cv::Scalar(50, 160, 60))};
+  SegmentOptions options;
+  auto segmenter = MakeSegmenter(background, options);
+  EXPECT_EQ(cv::countNonZero(segmenter->Segment(background[0])), 0);
+  const cv::Mat black(40, 50, CV_8UC3, cv::Scalar::all(0));
+  SegmentInfo info;
+  const cv::Mat mask = segmenter->Segment(black, &info);
+  EXPECT_EQ(mask.type(), CV_8UC1);
+  EXPECT_EQ(cv::countNonZero(mask), 40 * 50);  // the lights went out: everything changed
+  EXPECT_FALSE(info.warning.empty());
+}
+
+TEST(MaskMetrics, CountsAndRatios) {
+  cv::Mat mask = cv::Mat::zeros(10, 10, CV_8U), truth = cv::Mat::zeros(10, 10, CV_8U);
+  mask(cv::Rect(0, 0, 5, 4)).setTo(255);   // 20 px
+  truth(cv::Rect(0, 0, 5, 2)).setTo(1);    // 10 px, inside
+  truth(cv::Rect(9, 9, 1, 1)).setTo(255);  // 1 px, missed
+  const MaskScore s = CompareMasks(mask, truth);
+  EXPECT_EQ(s.true_positive, 10);
+  EXPECT_EQ(s.false_positive, 10);
+  EXPECT_EQ(s.false_negative, 1);
+  EXPECT_EQ(s.true_negative, 79);
+  EXPECT_DOUBLE_EQ(s.precision, 0.5);
+  EXPECT_DOUBLE_EQ(s.recall, 10.0 / 11);
+  EXPECT_DOUBLE_EQ(s.f1, 20.0 / 31);
+  EXPECT_DOUBLE_EQ(s.iou, 10.0 / 21);
+  const MaskScore empty =
+      CompareMasks(cv::Mat::zeros(3, 3, CV_8U), cv::Mat::zeros(3, 3, CV_8U));
+  EXPECT_EQ(empty.f1, 1.0);
+  core::ExpectInputError([&] { CompareMasks(mask, cv::Mat::zeros(3, 3, CV_8U)); },
+                         "mask is 10x10 but the true mask is 3x3");
+}
+
+}  // namespace
+}  // namespace studio4d::segment
