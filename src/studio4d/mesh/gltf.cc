@@ -453,8 +453,9 @@ class GltfMeshReader {
       Fail(
           fmt::format("{} accessor has {} components, expected {}", what, n, components));
     }
+    const Located at = Locate(a, what);
     std::vector<float> out(a.count * components);
-    ForEachComponent(a, what, [&](size_t element, int k, double value) {
+    ForEachComponent(a, at, what, [&](size_t element, int k, double value) {
       if (k < components) out[element * components + k] = static_cast<float>(value);
     });
     return out;
@@ -467,9 +468,10 @@ class GltfMeshReader {
          a.componentType != kUnsignedInt)) {
       Fail("indices accessor must be unsigned integer scalars");
     }
+    const Located at = Locate(a, "indices");
     std::vector<uint32_t> out(a.count);
     ForEachComponent(
-        a, "indices",
+        a, at, "indices",
         [&](size_t element, int, double value) {
           out[element] = static_cast<uint32_t>(value);
         },
@@ -487,25 +489,25 @@ class GltfMeshReader {
     return a;
   }
 
-  // Calls f(element, component, value) for every component of accessor `a`,
-  // after checking that its bytes lie inside its bufferView and buffer.
-  template <typename F>
-  void ForEachComponent(const tinygltf::Accessor& a, const char* what, F&& f,
-                        bool raw_integers = false) const {
-    const int components =
-        tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
-    const int size =
-        tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
-    if (components <= 0 || size <= 0)
+  // Where accessor `a`'s elements lie, after checking that they lie inside
+  // its bufferView and buffer (so that no count is taken on trust).
+  struct Located {
+    const unsigned char* base = nullptr;
+    size_t stride = 0;
+    int components = 0;
+    int size = 0;
+  };
+  Located Locate(const tinygltf::Accessor& a, const char* what) const {
+    Located at;
+    at.components = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
+    at.size = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
+    if (at.components <= 0 || at.size <= 0) {
       Fail(fmt::format("{} accessor has a bad type", what));
-    if (a.count == 0) return;
-    if (a.bufferView < 0) {
-      // No bufferView: all zeros, by the spec.
-      for (size_t e = 0; e < a.count; ++e) {
-        for (int k = 0; k < components; ++k) f(e, k, 0.0);
-      }
-      return;
     }
+    if (a.count == 0) return at;
+    // Without a bufferView an accessor is all zeros, which only makes sense
+    // as the base of a sparse accessor.
+    if (a.bufferView < 0) Fail(fmt::format("{} accessor has no bufferView", what));
     if (a.bufferView >= static_cast<int>(model_.bufferViews.size())) {
       Fail(fmt::format("{} accessor's bufferView out of range", what));
     }
@@ -514,14 +516,32 @@ class GltfMeshReader {
       Fail(fmt::format("{} bufferView's buffer out of range", what));
     }
     const std::vector<unsigned char>& data = model_.buffers[view.buffer].data;
-    const size_t element_size = static_cast<size_t>(components) * size;
-    const size_t stride = view.byteStride ? view.byteStride : element_size;
-    const size_t needed = a.byteOffset + stride * (a.count - 1) + element_size;
-    if (view.byteOffset + view.byteLength > data.size() || needed > view.byteLength) {
+    const size_t element_size = static_cast<size_t>(at.components) * at.size;
+    at.stride = view.byteStride ? view.byteStride : element_size;
+    // In that order, no product below can overflow.
+    const bool fits =
+        view.byteOffset <= data.size() &&
+        view.byteLength <= data.size() - view.byteOffset &&
+        a.byteOffset <= view.byteLength && a.count <= view.byteLength &&
+        at.stride <= view.byteLength &&
+        at.stride * (a.count - 1) + element_size <= view.byteLength - a.byteOffset;
+    if (!fits) {
       Fail(fmt::format("{} accessor reaches past the end of its buffer (file truncated?)",
                        what));
     }
-    const unsigned char* base = data.data() + view.byteOffset + a.byteOffset;
+    at.base = data.data() + view.byteOffset + a.byteOffset;
+    return at;
+  }
+
+  // Calls f(element, component, value) for every component of accessor `a`,
+  // located by Locate.
+  template <typename F>
+  void ForEachComponent(const tinygltf::Accessor& a, const Located& at, const char* what,
+                        F&& f, bool raw_integers = false) const {
+    const unsigned char* base = at.base;
+    const size_t stride = at.stride;
+    const int components = at.components;
+    const int size = at.size;
     const bool normalized = a.normalized && !raw_integers;
     for (size_t e = 0; e < a.count; ++e) {
       const unsigned char* p = base + e * stride;

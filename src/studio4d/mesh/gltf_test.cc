@@ -402,6 +402,16 @@ TEST(GltfTest, IndexOutOfRangeIsInputError) {
   ExpectInputError([&] { ReadGltf(path); }, "index 4 is vertex 8, out of range [0, 8)");
 }
 
+TEST(GltfTest, AccessorCountsAreNotTakenOnTrust) {
+  TempDir dir;
+  GlbParts parts = SplitGlb(EncodeGlb(MakeCube()));
+  // A POSITION count far beyond the buffer must not be allocated for.
+  parts.gltf["accessors"][0]["count"] = 4000000000u;
+  const auto path = dir.path() / "huge_count.glb";
+  core::WriteFileAtomic(path, JoinGlb(parts));
+  ExpectInputError([&] { ReadGltf(path); }, path.string());
+}
+
 TEST(GltfTest, OptionsCheckNamesTheField) {
   GlbWriteOptions options;
   options.png_compression = 12;
@@ -428,6 +438,15 @@ TEST(GltfTest, OptionsLeaveOutAttributes) {
   EXPECT_FALSE(read.has_texture());
   EXPECT_EQ(read.positions, sphere.positions);
   EXPECT_EQ(read.triangles, sphere.triangles);
+}
+
+TEST(GltfTest, DamagedFilesGiveInputErrorsOnly) {
+  TempDir dir;
+  const auto valid = dir.path() / "valid.glb";
+  WriteGlb(valid, MakeUvSphere(4, 8, /*colors=*/true, /*texture=*/true));
+  const auto damaged = dir.path() / "damaged.glb";
+  testing::ExpectDamageIsInputError(
+      core::ReadTextFile(valid), damaged, [&] { return ReadGltf(damaged); }, 200, 1);
 }
 
 }  // namespace

@@ -154,5 +154,14 @@ TEST(ObjTest, OptionsLeaveOutAttributes) {
   EXPECT_EQ(read.triangles, sphere.triangles);
 }
 
+TEST(ObjTest, DamagedFilesGiveInputErrorsOnly) {
+  TempDir dir;
+  const auto valid = dir.path() / "valid.obj";
+  WriteObj(valid, MakeUvSphere(4, 8, /*colors=*/true, /*texture=*/true));
+  const auto damaged = dir.path() / "damaged.obj";
+  testing::ExpectDamageIsInputError(
+      core::ReadTextFile(valid), damaged, [&] { return ReadObj(damaged); }, 200, 1);
+}
+
 }  // namespace
 }  // namespace studio4d::mesh

@@ -316,6 +316,31 @@ struct VertexLayout {
   double color_scale[3] = {1, 1, 1};
 };
 
+// Rejects element counts the body cannot hold before anything is allocated
+// for them: a damaged count must read as a truncated file, not as an
+// attempt to allocate gigabytes.
+void CheckCountsFit(const fs::path& path, const Header& header, size_t body_size) {
+  double needed = 0;
+  for (const Element& element : header.elements) {
+    double per_element = 0;
+    for (const Property& p : element.properties) {
+      // Binary: the scalar, or a list's count; ascii: a digit and a space.
+      per_element += header.format == Format::kAscii ? 2.0
+                     : p.is_list                     ? ScalarSize(p.count_type)
+                                                     : ScalarSize(p.type);
+    }
+    needed += per_element * static_cast<double>(element.count);
+  }
+  // The last ascii value needs no separator.
+  if (header.format == Format::kAscii && needed > 0) needed -= 1;
+  if (needed > static_cast<double>(body_size)) {
+    ThrowInputError(
+        "{}: PLY truncated: the header's element counts need at least {} bytes, the body "
+        "has {}",
+        path.string(), needed, body_size);
+  }
+}
+
 template <typename Source>
 Mesh ReadBody(const fs::path& path, const Header& header, Source source) {
   const std::string file = path.string();
@@ -561,6 +586,7 @@ void WritePly(const fs::path& path, const Mesh& mesh, const PlyWriteOptions& opt
 Mesh ReadPly(const fs::path& path) {
   const std::string data = internal::ReadFileBytes(path);
   const Header header = ParseHeader(path, data);
+  CheckCountsFit(path, header, data.size() - header.body_offset);
   Mesh mesh = header.format == Format::kAscii
                   ? ReadBody(path, header, AsciiSource(data, header.body_offset))
                   : ReadBody(path, header, BinarySource(data, header.body_offset));

@@ -158,7 +158,7 @@ TEST(PlyTest, TruncatedAsciiFileNamesFile) {
                         "property float y\nproperty float z\nelement face 1\n"
                         "property list uchar int vertex_indices\nend_header\n"
                         "0 0 0\n1 0 0\n0 1\n");
-  ExpectInputError([&] { ReadPly(path); }, path.string() + ": PLY body ends early");
+  ExpectInputError([&] { ReadPly(path); }, path.string() + ": PLY truncated");
 }
 
 TEST(PlyTest, GarbageFileNamesFile) {
@@ -210,6 +210,15 @@ TEST(PlyTest, FailedWriteLeavesNoFile) {
   broken.triangles.emplace_back(0, 1, 99);
   EXPECT_THROW(WritePly(dir.path() / "broken.ply", broken), Error);
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+TEST(PlyTest, DamagedFilesGiveInputErrorsOnly) {
+  TempDir dir;
+  const auto valid = dir.path() / "valid.ply";
+  WritePly(valid, MakeUvSphere(4, 8, /*colors=*/true, /*texture=*/true));
+  const auto damaged = dir.path() / "damaged.ply";
+  testing::ExpectDamageIsInputError(
+      core::ReadTextFile(valid), damaged, [&] { return ReadPly(damaged); }, 200, 1);
 }
 
 }  // namespace
