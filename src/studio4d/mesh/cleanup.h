@@ -39,7 +39,9 @@ struct ComponentFilterStats {
 
 // Removes the connected components (triangles connected through shared
 // vertices) that fail any of the options' limits, and the vertices only they
-// used. The order of what remains is kept.
+// used. The order of what remains is kept. A triangle soup (every triangle
+// with its own vertices) is all components of one triangle: WeldVertices
+// first.
 ComponentFilterStats RemoveSmallComponents(Mesh* mesh,
                                            const ComponentFilterOptions& options = {});
 
@@ -103,8 +105,10 @@ struct DecimateStats {
 
 // Edge-collapse simplification by meshoptimizer (quadric error metric). The
 // surviving vertices are a subset of the original ones, unmoved, so their
-// normals and colours are kept as they were. Precondition: no corner UVs
-// (decimate before texturing; a texture atlas would not survive collapses).
+// normals and colours are kept as they were. Duplicated vertices along a
+// seam count as an open border that cannot collapse, so weld first.
+// Precondition: no corner UVs (decimate before texturing; a texture atlas
+// would not survive collapses).
 DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options = {});
 
 // --- Welding ----------------------------------------------------------------

@@ -169,6 +169,8 @@ std::string EncodeGlb(const Mesh& mesh, const GlbWriteOptions& options) {
   gltf["asset"] = {{"version", "2.0"}, {"generator", "studio4d"}};
   gltf["scene"] = 0;
   json node = {{"name", options.name}};
+  // -90 degrees about x takes studio Z-up to glTF's Y-up (x, y, z -> x, z, -y).
+  if (options.y_up) node["rotation"] = {-std::sqrt(0.5), 0.0, 0.0, std::sqrt(0.5)};
   BufferBuilder buffer;
 
   // glTF forbids empty accessors: a mesh without triangles becomes a scene
@@ -385,15 +387,17 @@ class GltfMeshReader {
       : file_(path.string()), model_(model), options_(options) {}
 
   Mesh Read() {
+    // +90 degrees about x: glTF's Y-up world into studio Z-up.
+    Eigen::Affine3d root = Eigen::Affine3d::Identity();
+    if (options_.to_z_up) root.linear() << 1, 0, 0, 0, 0, -1, 0, 1, 0;
     if (!model_.scenes.empty()) {
       const int scene = model_.defaultScene >= 0 ? model_.defaultScene : 0;
       if (scene >= static_cast<int>(model_.scenes.size()))
         Fail("default scene out of range");
-      for (int node : model_.scenes[scene].nodes)
-        VisitNode(node, Eigen::Affine3d::Identity(), 0);
+      for (int node : model_.scenes[scene].nodes) VisitNode(node, root, 0);
     } else {
       for (size_t m = 0; m < model_.meshes.size(); ++m) {
-        AddMesh(static_cast<int>(m), Eigen::Affine3d::Identity());
+        AddMesh(static_cast<int>(m), root);
       }
     }
     if (!all_normals_) mesh_.normals.clear();
@@ -598,7 +602,17 @@ class GltfMeshReader {
     }
   }
 
-  void AddPrimitive(const tinygltf::Primitive& primitive, const Eigen::Affine3d& world) {
+  void AddPrimitive(const tinygltf::Primitive& primitive, Eigen::Affine3d world) {
+    // Our own files rotate to Y-up and back; the product is the identity up
+    // to round-off in the quaternion, which snapping restores exactly so that
+    // positions and normals read back bit for bit.
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        double& x = world.matrix()(i, j);
+        const double r = std::round(x);
+        if (std::abs(r) <= 1 && std::abs(x - r) < 1e-12) x = r;
+      }
+    }
     if (primitive.mode != -1 && primitive.mode != kModeTriangles) {
       Fail(fmt::format("primitive mode {} is unsupported (only triangles, mode 4)",
                        primitive.mode));

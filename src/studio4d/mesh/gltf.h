@@ -19,6 +19,9 @@
 // glTF defines COLOR_0 as linear, so the writer converts and the reader
 // converts back (switch off with colors_are_srgb = false).
 //
+// Axes: glTF is Y-up, the studio Z-up; the writer puts the mesh under a node
+// rotating one into the other and the reader undoes it (see y_up, to_z_up).
+//
 // Reader (tinygltf): .glb and also .gltf with embedded data; the triangle
 // primitives of all meshes in the default scene, with node transforms
 // applied, joined into one Mesh. Normals, colours and UVs are kept when every
@@ -58,6 +61,11 @@ struct GlbWriteOptions {
   std::string name = "studio4d";
   // Render both faces (default false: our meshes are closed surfaces).
   bool double_sided = false;
+  // glTF's world is Y-up, the studio's Z-up. On (default true), the node
+  // carries a -90 degree rotation about x, so every glTF viewer shows the
+  // actor standing, while the vertex data (and POSITION min/max, which are
+  // in the node's frame) stay in studio coordinates. Off: no rotation.
+  bool y_up = true;
 
   // Throws studio4d::Error naming the bad field.
   void Check() const;
@@ -75,6 +83,9 @@ std::string EncodeGlb(const Mesh& mesh, const GlbWriteOptions& options = {});
 struct GltfReadOptions {
   // Mesh colours should be sRGB: convert COLOR_0 from linear (default true).
   bool colors_to_srgb = true;
+  // Convert glTF's Y-up world into the studio's Z-up (default true): a file
+  // written with y_up reads back in studio coordinates.
+  bool to_z_up = true;
 
   // Booleans cannot be wrong; here so that every options struct reads alike.
   void Check() const {}

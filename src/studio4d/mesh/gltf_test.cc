@@ -348,10 +348,13 @@ TEST(GltfTest, ReaderAppliesNodeTransformsAndMirroring) {
   GlbParts parts = SplitGlb(EncodeGlb(cube));
   // Mirror x and move by (1, 2, 3): positions map, and the winding flips so
   // that triangles still face outwards.
+  parts.gltf["nodes"][0].erase("rotation");
   parts.gltf["nodes"][0]["matrix"] = {-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 1, 2, 3, 1};
   const auto path = dir.path() / "moved.glb";
   core::WriteFileAtomic(path, JoinGlb(parts));
-  const Mesh read = ReadGltf(path);
+  GltfReadOptions options;
+  options.to_z_up = false;
+  const Mesh read = ReadGltf(path, options);
   ASSERT_EQ(read.num_vertices(), cube.num_vertices());
   for (int v = 0; v < cube.num_vertices(); ++v) {
     const Eigen::Vector3f& p = cube.positions[v];
@@ -363,6 +366,37 @@ TEST(GltfTest, ReaderAppliesNodeTransformsAndMirroring) {
               Eigen::Vector3i(cube.triangles[t][0], cube.triangles[t][2],
                               cube.triangles[t][1]));
   }
+}
+
+TEST(GltfTest, NodeRotatesStudioZUpToGltfYUp) {
+  TempDir dir;
+  const Mesh cube = MakeCube();
+  const auto path = dir.path() / "cube.glb";
+  WriteGlb(path, cube);
+  const tinygltf::Model model = LoadWithTinygltf(path);
+  ASSERT_EQ(model.nodes.size(), 1u);
+  const std::vector<double>& q = model.nodes[0].rotation;  // x, y, z, w
+  ASSERT_EQ(q.size(), 4u);
+  // The studio's up (0, 0, 1) becomes glTF's up (0, 1, 0).
+  const Eigen::Quaterniond rotation(q[3], q[0], q[1], q[2]);
+  EXPECT_TRUE(
+      (rotation * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitY(), 1e-12));
+  // Read without undoing it: what a glTF viewer sees, standing on y.
+  GltfReadOptions as_gltf;
+  as_gltf.to_z_up = false;
+  const Mesh seen = ReadGltf(path, as_gltf);
+  for (int v = 0; v < cube.num_vertices(); ++v) {
+    const Eigen::Vector3f& p = cube.positions[v];
+    EXPECT_TRUE(
+        seen.positions[v].isApprox(Eigen::Vector3f(p.x(), p.z(), -p.y()), 1e-6f) ||
+        seen.positions[v].norm() < 1e-6f);
+  }
+  // Off: no rotation at all.
+  GlbWriteOptions z_up;
+  z_up.y_up = false;
+  WriteGlb(path, cube, z_up);
+  EXPECT_TRUE(LoadWithTinygltf(path).nodes[0].rotation.empty());
+  ExpectMeshesNear(cube, ReadGltf(path, as_gltf), 0, 0, 0);
 }
 
 TEST(GltfTest, TruncatedAndGarbageFilesNameTheFile) {
