@@ -1,14 +1,19 @@
-// Visual hull + marching cubes per frame, as the pipeline runs it: 13 cameras
-// of the reference studio (12 on a 5 m ring, one on top, 1624x1236, mild
-// barrel distortion), silhouettes of a person-sized union of capsules, the
-// studio's capture volume as the box. One core; masks are prepared once, the
-// timed loop is VisualHull::Compute (integral images, octree, surface).
+// Visual hull + marching cubes per frame, as the pipeline runs it, on 13
+// cameras of the reference studio (12 on a 5 m ring, one on top, 1624x1236,
+// wide-angle distortion):
+//  - BM_HullSynth*: the synthetic studio's studio preset (synth/studio.h),
+//    truth masks of the articulated actor, frame 0;
+//  - BM_HullCapsules*: a person-sized union of capsules in a plain ring rig.
+// *StudioBox carves the capture volume (4 x 4 x 2.25 m); *AutoBox finds the
+// box from the silhouette cones first. One core; masks are prepared once, the
+// timed loop is VisualHull::Compute (mask packing, octree, surface, normals).
 //
 //   taskset -c 0 build/bench/hull_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
 #include "studio4d/hull/scene.h"
 #include "studio4d/hull/visual_hull.h"
+#include "studio4d/synth/studio.h"
 
 namespace studio4d::hull {
 namespace {
@@ -18,7 +23,7 @@ struct Studio {
   std::vector<cv::Mat> masks;
 };
 
-const Studio& GetStudio() {
+const Studio& Capsules() {
   static const Studio studio = [] {
     Studio s;
     s.rig = MakeRingRig(RingRigOptions{});
@@ -28,8 +33,23 @@ const Studio& GetStudio() {
   return studio;
 }
 
-void RunHull(benchmark::State& state, bool automatic_box) {
-  const Studio& studio = GetStudio();
+const Studio& Synth() {
+  static const Studio studio = [] {
+    synth::SynthOptions options;
+    options.preset = synth::Preset::kStudio;
+    options.frames = 1;
+    options.calibration_frames = 1;
+    options.background_frames = 1;
+    const synth::SyntheticStudio synthetic(options);
+    Studio s;
+    s.rig = synthetic.rig();
+    s.masks = synthetic.RenderFrame(0).masks;
+    return s;
+  }();
+  return studio;
+}
+
+void RunHull(benchmark::State& state, const Studio& studio, bool automatic_box) {
   HullOptions options;
   options.voxel_size = state.range(0) / 1000.0;
   if (!automatic_box) {
@@ -52,12 +72,26 @@ void RunHull(benchmark::State& state, bool automatic_box) {
   state.counters["surface_ms"] = summary.surface_ms;
 }
 
-void BM_HullStudioBox(benchmark::State& state) { RunHull(state, false); }
-void BM_HullAutoBox(benchmark::State& state) { RunHull(state, true); }
+void BM_HullSynthStudioBox(benchmark::State& state) { RunHull(state, Synth(), false); }
+void BM_HullSynthAutoBox(benchmark::State& state) { RunHull(state, Synth(), true); }
+void BM_HullCapsulesStudioBox(benchmark::State& state) {
+  RunHull(state, Capsules(), false);
+}
+void BM_HullCapsulesAutoBox(benchmark::State& state) { RunHull(state, Capsules(), true); }
 
 // Voxel edge in millimetres.
-BENCHMARK(BM_HullStudioBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_HullAutoBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HullSynthStudioBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HullSynthAutoBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HullCapsulesStudioBox)
+    ->Arg(20)
+    ->Arg(10)
+    ->Arg(5)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HullCapsulesAutoBox)
+    ->Arg(20)
+    ->Arg(10)
+    ->Arg(5)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace studio4d::hull

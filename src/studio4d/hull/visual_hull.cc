@@ -92,6 +92,8 @@ struct VisualHull::Impl {
   // The automatic box: a camera that does not see a cell carves it, so the
   // box bounds the intersection of the silhouette cones themselves.
   bool strict = false;
+  // The camera that carved the last cell: tried first on the next one.
+  int last_carver = 0;
 
   // Per run.
   Eigen::Vector3f origin;
@@ -176,10 +178,17 @@ struct VisualHull::Impl {
     const int child = size / sub;
     const int lattice = sub + 1;
     const Eigen::Vector3f base = Corner(parent.x, parent.y, parent.z);
-    for (uint64_t m = parent.undecided; m; m &= m - 1) {
-      const int c = std::countr_zero(m);
-      cameras[c].ProjectLattice(base, voxel * child, sub, &projected[c]);
+    // Cameras in test order: the one that carved last first, since a cell
+    // that one camera carves needs no other (early exit below); lattices are
+    // projected on first use.
+    int order[64];
+    int num_order = 0;
+    const uint64_t rotate_hi = parent.undecided & (~uint64_t{0} << last_carver);
+    for (uint64_t m = rotate_hi; m; m &= m - 1) order[num_order++] = std::countr_zero(m);
+    for (uint64_t m = parent.undecided & ~rotate_hi; m; m &= m - 1) {
+      order[num_order++] = std::countr_zero(m);
     }
+    uint64_t projected_mask = 0;
     for (int cz = 0; cz < sub; ++cz) {
       for (int cy = 0; cy < sub; ++cy) {
         for (int cx = 0; cx < sub; ++cx) {
@@ -190,8 +199,12 @@ struct VisualHull::Impl {
             continue;  // beyond the grid
           ++level->visited;
           int mixed = 0;
-          for (uint64_t m = parent.undecided; m; m &= m - 1) {
-            const int c = std::countr_zero(m);
+          for (int o = 0; o < num_order && rec.carve <= options.max_missing; ++o) {
+            const int c = order[o];
+            if (!(projected_mask >> c & 1)) {
+              cameras[c].ProjectLattice(base, voxel * child, sub, &projected[c]);
+              projected_mask |= uint64_t{1} << c;
+            }
             int corners[8];
             for (int k = 0; k < 8; ++k) {
               corners[k] = +((cz + (k >> 2)) * lattice + cy + ((k >> 1) & 1)) * lattice +
@@ -202,6 +215,7 @@ struct VisualHull::Impl {
               case CellView::kCarve:
                 ++rec.carve;
                 ++rec.seen;
+                last_carver = c;
                 break;
               case CellView::kKeepSeen:
                 ++rec.seen;
