@@ -344,6 +344,13 @@ CellView CameraSilhouette::TestCell(const Lattice& l, const int corners[8]) cons
   const bool whole = x0 >= 0 && y0 >= 0 && x1 < w && y1 < h;
   const int cx0 = std::max(x0, 0), cy0 = std::max(y0, 0);
   const int cx1 = std::min(x1, w - 1), cy1 = std::min(y1, h - 1);
+  // Most cells tested are on a silhouette's rim: two pixels that differ
+  // settle it without a scan.
+  const bool corner = Foreground(cx0, cy0);
+  if (Foreground(cx1, cy1) != corner ||
+      Foreground((cx0 + cx1) >> 1, (cy0 + cy1) >> 1) != corner) {
+    return CellView::kMixed;
+  }
   bool fg, bg;
   ScanRect(cx0, cy0, cx1, cy1, &fg, &bg);
   if (!fg) return whole ? CellView::kCarve : CellView::kCarvePartial;
