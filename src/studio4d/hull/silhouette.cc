@@ -286,6 +286,74 @@ void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step,
   }
 }
 
+bool CameraSilhouette::ProjectPoint(const Eigen::Vector3f& p, float* u, float* v,
+                                    float* depth) const {
+  const float x = r_[0] * p.x() + r_[1] * p.y() + r_[2] * p.z() + t_[0];
+  const float y = r_[3] * p.x() + r_[4] * p.y() + r_[5] * p.z() + t_[1];
+  const float z = r_[6] * p.x() + r_[7] * p.y() + r_[8] * p.z() + t_[2];
+  if (!(z > kNearZ)) return false;
+  const float inv = 1.0f / z;
+  const float xn = x * inv, yn = y * inv;
+  if (!InRegion(xn, yn)) return false;
+  float xd = xn, yd = yn;
+  if (distorted_) {
+    const float r2 = xn * xn + yn * yn;
+    const float radial = 1.0f + r2 * (k1_ + r2 * (k2_ + r2 * k3_));
+    xd = xn * radial + 2.0f * p1_ * xn * yn + p2_ * (r2 + 2.0f * xn * xn);
+    yd = yn * radial + p1_ * (r2 + 2.0f * yn * yn) + 2.0f * p2_ * xn * yn;
+  }
+  *u = fx_ * xd + skew_ * yd + cx_;
+  *v = fy_ * yd + cy_;
+  *depth = z;
+  return true;
+}
+
+bool CameraSilhouette::FirstBackground(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                                       float* t) const {
+  float ua, va, za, ub, vb, zb;
+  if (!ProjectPoint(a, &ua, &va, &za) || !ProjectPoint(b, &ub, &vb, &zb)) return false;
+  // Pixel cells are [i - 0.5, i + 0.5): shift by half a pixel so cell i is [i, i + 1).
+  const float x0 = ua + 0.5f, y0 = va + 0.5f;
+  const float dx = ub - ua, dy = vb - va;
+  int ix = static_cast<int>(std::floor(x0)), iy = static_cast<int>(std::floor(y0));
+  const int ex = static_cast<int>(std::floor(ub + 0.5f));
+  const int ey = static_cast<int>(std::floor(vb + 0.5f));
+  const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
+  constexpr float kInf = 1e30f;
+  const float delta_x = dx != 0 ? 1.0f / std::abs(dx) : kInf;
+  const float delta_y = dy != 0 ? 1.0f / std::abs(dy) : kInf;
+  float next_x = dx > 0 ? (ix + 1 - x0) * delta_x : dx < 0 ? (x0 - ix) * delta_x : kInf;
+  float next_y = dy > 0 ? (iy + 1 - y0) * delta_y : dy < 0 ? (y0 - iy) * delta_y : kInf;
+  float s = 0;  // along the image of the segment
+  const int cells = std::abs(ex - ix) + std::abs(ey - iy) + 1;
+  bool found = false;
+  for (int i = 0; i < cells; ++i) {
+    const bool in_image = ix >= 0 && iy >= 0 && ix < camera_.width && iy < camera_.height;
+    if (in_image && !Foreground(ix, iy)) {
+      found = true;
+      break;
+    }
+    if (next_x < next_y) {
+      s = next_x;
+      next_x += delta_x;
+      ix += step_x;
+    } else {
+      s = next_y;
+      next_y += delta_y;
+      iy += step_y;
+    }
+  }
+  if (!found) {
+    *t = 1.0f;
+    return true;
+  }
+  s = std::clamp(s, 0.0f, 1.0f);
+  // The image parameter s of a point at depth z(t) = za + t (zb - za) is
+  // s = t zb / z(t); inverted:
+  *t = s * za / (s * za + (1.0f - s) * zb);
+  return true;
+}
+
 PointView CameraSilhouette::TestPoint(const Eigen::Vector3f& p) const {
   const float x = r_[0] * p.x() + r_[1] * p.y() + r_[2] * p.z() + t_[0];
   const float y = r_[3] * p.x() + r_[4] * p.y() + r_[5] * p.z() + t_[1];

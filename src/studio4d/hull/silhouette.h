@@ -75,6 +75,15 @@ class CameraSilhouette {
                       Lattice* out) const;
 
   PointView TestPoint(const Eigen::Vector3f& point) const;
+  // The parameter t in [0, 1] of the first point of the segment a -> b that
+  // this camera sees as background (1 if none), found by walking the pixels
+  // that the segment's image crosses (Amanatides & Woo, "A fast voxel
+  // traversal algorithm", 1987) and mapping the entry back through the
+  // perspective division. Exact for the nearest-pixel test up to the bend of
+  // the segment's image by the lens, far below a pixel for a voxel-long
+  // segment. False when a or b is outside the trusted region (bisect then).
+  bool FirstBackground(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                       float* t) const;
   // The same for point p of a projected lattice.
   PointView TestLatticePoint(const Lattice& lattice, int p) const {
     if (!lattice.region[p]) return PointView::kUnseen;
@@ -85,6 +94,8 @@ class CameraSilhouette {
   CellView TestCell(const Lattice& lattice, const int corners[8]) const;
 
  private:
+  // Pixel position and depth; false when not in the trusted region.
+  bool ProjectPoint(const Eigen::Vector3f& p, float* u, float* v, float* z) const;
   bool InRegion(float xn, float yn) const {
     return xn >= region_[0] && xn <= region_[2] && yn >= region_[1] && yn <= region_[3];
   }

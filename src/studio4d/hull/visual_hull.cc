@@ -470,8 +470,29 @@ struct VisualHull::Impl {
                       block.carve + std::popcount(carvers) > options.max_missing;
                   const Eigen::Vector3f a = lower_inside ? p0 : p1,
                                         d = (lower_inside ? p1 : p0) - a;
+                  float t = -1;
+                  if (by_carvers && options.refine_steps > 0) {
+                    // Walk each carving camera's pixels: the hull ends where
+                    // the (max_missing + 1 - carve)-th of them starts to carve.
+                    float first[64];
+                    int count = 0;
+                    for (uint64_t m = carvers; m; m &= m - 1) {
+                      if (!cameras[std::countr_zero(m)].FirstBackground(a, a + d,
+                                                                        &first[count])) {
+                        count = -1;
+                        break;
+                      }
+                      ++count;
+                    }
+                    if (count > 0) {
+                      summary->point_tests += 2 * count;
+                      const int k = options.max_missing + 1 - block.carve;
+                      std::nth_element(first, first + (k - 1), first + count);
+                      t = first[k - 1];
+                    }
+                  }
                   float in_t = 0, out_t = 1;
-                  for (int s = 0; s < options.refine_steps; ++s) {
+                  for (int s = 0; s < options.refine_steps && t < 0; ++s) {
                     const float mid = 0.5f * (in_t + out_t);
                     const Eigen::Vector3f q = a + mid * d;
                     bool inside;
@@ -488,7 +509,7 @@ struct VisualHull::Impl {
                       out_t = mid;
                     }
                   }
-                  float t = 0.5f * (in_t + out_t);
+                  if (t < 0) t = 0.5f * (in_t + out_t);
                   if (!lower_inside) t = 1.0f - t;
                   t = std::clamp(t, lo, hi);
                   Eigen::Vector3f p = p0;

@@ -59,9 +59,11 @@ struct HullOptions {
   // A point must be seen by at least this many cameras to be inside (a point
   // seen by one camera is unconstrained along its ray). Default 2.
   int min_views = 2;
-  // Bisection steps per crossing edge: the boundary is located to
-  // 2^-refine_steps voxel (finer than the masks' pixels at the usual voxel
-  // sizes, which then bound the accuracy). Default 5.
+  // Sub-voxel crossings. An edge ended by carving cameras gets its vertex
+  // where their pixels turn background (a walk along each camera's image of
+  // the edge); other edges (ended for lack of views, or by the box) are
+  // bisected in this many steps, to 2^-refine_steps voxel. 0 puts every
+  // vertex at the edge midpoint (the staircase, for comparison). Default 5.
   int refine_steps = 5;
   // The coarsest octree cells are at most this large (metres). Default 0.32.
   double top_cell_size = 0.32;
