@@ -235,6 +235,46 @@ inline std::vector<Pose> RandomVolumeBoards(const Board& board, int n, unsigned 
   return out;
 }
 
+// Board poses as an operator shows them (and as synth does): in turn to each
+// pair of neighbouring ring cameras and to the top camera (the last camera),
+// 1.2-1.8 m in front of them, facing them, tilted by up to ~25 degrees.
+inline std::vector<Pose> ShownToPairs(const std::vector<core::Camera>& cameras,
+                                      const Board& board, int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int ring = static_cast<int>(cameras.size()) - 1;
+  std::vector<Pose> out;
+  for (int i = 0; i < n; ++i) {
+    const int slot = i % (ring + 1);
+    const Eigen::Vector3d eye =
+        slot < ring ? Eigen::Vector3d(0.5 * (cameras[slot].CentreInWorld() +
+                                             cameras[(slot + 1) % ring].CentreInWorld()))
+                    : cameras[ring].CentreInWorld();
+    const Eigen::Vector3d target =
+        slot < ring ? Eigen::Vector3d(0, 0, 1.1) : Eigen::Vector3d(0, 0, 0);
+    const Eigen::Vector3d inward = (target - eye).normalized();
+    Eigen::Vector3d centre = eye + (1.5 + 0.3 * u(rng)) * inward +
+                             Eigen::Vector3d(0.15 * u(rng), 0.15 * u(rng), 0.15 * u(rng));
+    centre.z() = std::clamp(centre.z(), 0.5, 2.3);
+    Eigen::Vector3d front = (eye - centre).normalized();
+    front = core::RotationFromAngleAxis(
+                Eigen::Vector3d(0.4 * u(rng), 0.4 * u(rng), 0.4 * u(rng))) *
+            front;
+    const Eigen::Vector3d z = -front;  // into the board
+    const Eigen::Vector3d ref =
+        std::abs(z.z()) > 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d x = ref.cross(z).normalized();
+    x = core::RotationFromAngleAxis(z * (0.5 * u(rng))) * x;
+    Pose p;
+    p.R.col(0) = x;
+    p.R.col(1) = z.cross(x);
+    p.R.col(2) = z;
+    p.t = centre - p.R * board.Centre();
+    out.push_back(p);
+  }
+  return out;
+}
+
 // True when every corner of the board is seen by the camera, well inside the
 // image, from the front.
 inline bool SeesBoard(const core::Camera& camera, const Pose& world_from_board,

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 
@@ -123,7 +124,8 @@ CalibrationImages ImagesFromCapture(const capture::CaptureInfo& capture) {
     ThrowInputError("{}: no calibration images (calibration/<camera>/NNNNNN.png)",
                     capture.root.string());
   }
-  for (int index : capture.calibration_indices) out.view_names.push_back(fmt::format("{:06d}", index));
+  for (int index : capture.calibration_indices)
+    out.view_names.push_back(fmt::format("{:06d}", index));
   for (int c = 0; c < capture.num_cameras(); ++c) {
     CameraImages camera{capture.cameras[c], {}};
     for (int index : capture.calibration_indices) {
@@ -189,25 +191,52 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
     out.cameras[c].rejections.assign(nv, "no image");
   }
   core::Progress progress("detect", nc * nv, "images");
+  auto detect = [&](int job, const DetectorOptions& detector) {
+    const int c = job / nv, v = job % nv;
+    const auto& path = images.cameras[c].images[v];
+    if (path.empty()) return;
+    const cv::Mat gray = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+    if (gray.empty()) {
+      ThrowInputError(
+          "camera {}: cannot read image {} (missing, not an image, or truncated)",
+          images.cameras[c].name, path.string());
+    }
+    sizes[job] = gray.size();
+    Detection d = DetectChessboard(gray, images.board, detector);
+    out.cameras[c].rejections[v] = d.found ? "" : d.reason;
+    out.cameras[c].views[v] = std::move(d.corners);
+  };
   InArena(num_threads, [&] {
     tbb::parallel_for(0, nc * nv, [&](int job) {
-      const int c = job / nv, v = job % nv;
-      const auto& path = images.cameras[c].images[v];
-      if (path.empty()) return;
-      const cv::Mat gray = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-      if (gray.empty()) {
-        ThrowInputError(
-            "camera {}: cannot read image {} (missing, not an image, or truncated)",
-            images.cameras[c].name, path.string());
-      }
-      sizes[job] = gray.size();
-      Detection d = DetectChessboard(gray, images.board, options);
-      out.cameras[c].rejections[v] = d.found ? "" : d.reason;
-      out.cameras[c].views[v] = std::move(d.corners);
+      detect(job, options);
       progress.Tick();
     });
   });
   progress.Finish();
+  // Views few cameras found: search the misses again at full resolution.
+  std::vector<int> retry;
+  for (int v = 0; v < nv; ++v) {
+    int found = 0;
+    for (int c = 0; c < nc; ++c) found += !out.cameras[c].views[v].empty();
+    if (found >= options.full_resolution_retry_below && nc > 1) continue;
+    for (int c = 0; c < nc; ++c) {
+      if (out.cameras[c].views[v].empty() && !images.cameras[c].images[v].empty()) {
+        retry.push_back(c * nv + v);
+      }
+    }
+  }
+  if (!retry.empty()) {
+    DetectorOptions full = options;
+    full.search_max_side_px = std::numeric_limits<int>::max();
+    core::Progress again("detect (full resolution)", static_cast<int>(retry.size()),
+                         "images");
+    InArena(num_threads, [&] {
+      tbb::parallel_for(0, static_cast<int>(retry.size()), [&](int i) {
+        detect(retry[i], full);
+        again.Tick();
+      });
+    });
+  }
   for (int c = 0; c < nc; ++c) {
     int first = -1;
     for (int v = 0; v < nv; ++v) {
@@ -385,8 +414,38 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
                 -n.dot(root_from_board[w] * board.Centre() - p0) > 0.5 * board.square;
           }
         }
+        spdlog::debug("floor candidate {}: {} cameras and boards in front, seen by {}",
+                      detections.view_names[v], score, seen_by[v]);
         score = score * (nc + 1) + seen_by[v];
         if (score >= best_score) best_score = score, floor_view = v;
+      }
+      // A floor has every camera and (nearly) every other board above it;
+      // anything else means the floor view is missing, and guessing would
+      // give a silently wrong world frame.
+      if (floor_view >= 0) {
+        const Eigen::Vector3d n = root_from_board[floor_view].R.col(2);
+        const Eigen::Vector3d p0 = root_from_board[floor_view] * board.Centre();
+        int cameras_above = 0, boards_above = 0, boards = 0;
+        for (int c = 0; c < nc; ++c) {
+          cameras_above += -n.dot(cam_from_root[c].Inverse().t - p0) > 0.5 * board.square;
+        }
+        for (int w = 0; w < nv; ++w) {
+          if (w == floor_view || seen_by[w] == 0) continue;
+          ++boards;
+          boards_above +=
+              -n.dot(root_from_board[w] * board.Centre() - p0) > 0.5 * board.square;
+        }
+        if (cameras_above < nc || boards_above < 0.8 * boards) {
+          ThrowInputError(
+              "no view shows the board lying on the floor (the best candidate, view {}, "
+              "has {} of "
+              "{} cameras and {} of {} other boards above it); take one view with the "
+              "board flat "
+              "on the floor at the centre, seen by several cameras, or give --floor-view "
+              "or "
+              "--world-camera",
+              detections.view_names[floor_view], cameras_above, nc, boards_above, boards);
+        }
       }
     }
     if (floor_view < 0 || seen_by[floor_view] == 0) {

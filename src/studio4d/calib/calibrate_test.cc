@@ -186,6 +186,13 @@ TEST(Calibrate, DisconnectedCameraIsAnError) {
                          "camera cam05 is not connected to the others");
 }
 
+TEST(Calibrate, MissingFloorViewIsAnErrorNotAGuess) {
+  Scene s = MakeScene(6, false, 30, 0.08, 81);
+  for (auto& c : s.detections.cameras) c.views.back().clear();
+  core::ExpectInputError([&] { CalibrateRig(s.detections, CalibrateOptions{}); },
+                         "no view shows the board lying on the floor");
+}
+
 TEST(Calibrate, SymmetricBoardIsRefusedForARig) {
   Scene s = MakeScene(3, false, 10, 0.1, 71);
   s.detections.board = Board{8, 6, 0.06};

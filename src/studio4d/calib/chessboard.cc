@@ -23,6 +23,9 @@ void DetectorOptions::Check() const {
   S4D_CHECK(search_max_side_px >= 200,
             "DetectorOptions::search_max_side_px must be >= 200, got {}",
             search_max_side_px);
+  S4D_CHECK(full_resolution_retry_below >= 0,
+            "DetectorOptions::full_resolution_retry_below must be >= 0, got {}",
+            full_resolution_retry_below);
   S4D_CHECK(window_fraction > 0 && window_fraction < 0.5,
             "DetectorOptions::window_fraction must be in (0, 0.5), got {}",
             window_fraction);

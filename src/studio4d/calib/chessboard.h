@@ -50,6 +50,12 @@ struct DetectorOptions {
   // most this many pixels (findChessboardCorners' cost grows with the area and
   // it needs only whole-pixel accuracy; 1000 keeps 1624x1236 at half size).
   int search_max_side_px = 1000;
+  // DetectRig: a view that fewer than this many cameras found at the search
+  // scale is searched again at full resolution in the cameras that missed it
+  // (a board far away, like the floor board seen from the ring, has squares
+  // too small for the downscaled copy; retrying every miss would cost ~0.4 s
+  // per 1624x1236 image). With one camera every miss is retried.
+  int full_resolution_retry_below = 2;
   // A second coarse pass with adaptive thresholding when the plain one finds
   // nothing (uneven light). It costs ~25x more on images without a full board,
   // so it can be turned off for speed where the lighting is even.
