@@ -47,12 +47,13 @@ BENCHMARK(BM_Step1_ToSpherical)->Unit(benchmark::kMillisecond);
 
 struct Prepared {
   SphericalOptions options;
-  SphericalPlanes frame, background;
+  SphericalPlanes frame;
+  SphericalBackground background;
   cv::Mat diff, mask;
   RobustThreshold threshold;
   Prepared() {
     ToSpherical(StudioScene().frame, &frame);
-    ToSpherical(StudioScene().background[0], &background);
+    background = MakeSphericalBackground(StudioScene().background[0]);
     SphericalDifference(frame, background, options, &diff);
     threshold = ComputeRobustThreshold(diff, options);
     ThresholdDifference(diff, threshold.threshold, &mask);

@@ -29,5 +29,6 @@ int RunImportCalib(int argc, char** argv);
 int RunSynth(int argc, char** argv);
 int RunCalibrate(int argc, char** argv);
 int RunReconstruct(int argc, char** argv);
+int RunSegment(int argc, char** argv);
 
 }  // namespace studio4d::cli

@@ -22,6 +22,7 @@ const std::vector<Command>& Commands() {
        RunImportCalib},
       {"calibrate", "calibrate the rig from chessboard images (calib.json, OpenCV YAML, COLMAP)",
        RunCalibrate},
+      {"segment", "foreground masks of a capture (spherical colour, rgb or mog2)", RunSegment},
       {"reconstruct", "masks -> visual hull -> closed meshes per frame (PLY + GLB)",
        RunReconstruct},
   };

@@ -12,8 +12,9 @@ namespace studio4d::segment {
 struct CleanOptions {
   // Disc radius (px) of the opening (erode, then dilate); 0 skips it.
   int open_radius = 1;
-  // Disc radius (px) of the closing (dilate, then erode); 0 skips it.
-  int close_radius = 2;
+  // Disc radius (px) of the closing (dilate, then erode); 0 skips it. Off by
+  // default: it bridges the gap between legs and arms and the body.
+  int close_radius = 0;
   // Foreground blobs (8-connected) smaller than this fraction of the image
   // are removed (1e-4 is 200 px at 1624x1236); 0 keeps all.
   double min_blob_fraction = 1e-4;

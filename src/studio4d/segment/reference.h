@@ -49,7 +49,16 @@ inline Levels SphericalOf(int r, int g, int b) {
 // The difference image (CV_32S, 1/16 level units, saturated at 65535).
 inline cv::Mat Difference(const cv::Mat& frame, const cv::Mat& background,
                           const SphericalOptions& options) {
-  const IntegerWeights w = ToIntegerWeights(options);
+  std::vector<int> rho_levels;
+  for (int y = 0; y < background.rows; ++y) {
+    for (int x = 0; x < background.cols; ++x) {
+      const cv::Vec3b b = background.at<cv::Vec3b>(y, x);
+      rho_levels.push_back(SphericalOf(b[2], b[1], b[0]).rho);
+    }
+  }
+  const size_t mid = (rho_levels.size() - 1) / 2;
+  std::nth_element(rho_levels.begin(), rho_levels.begin() + mid, rho_levels.end());
+  const IntegerWeights w = ToIntegerWeights(options, rho_levels[mid]);
   cv::Mat diff(frame.size(), CV_32S);
   for (int y = 0; y < frame.rows; ++y) {
     for (int x = 0; x < frame.cols; ++x) {

@@ -77,7 +77,7 @@ class SphericalSegmenter : public Segmenter {
       : Segmenter(options.clean),
         options_(options.spherical),
         background_(BackgroundModel::FromFrames(frames)) {
-    ToSpherical(background_.median(), &background_planes_);
+    background_planes_ = MakeSphericalBackground(background_.median());
   }
 
   cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
@@ -100,7 +100,7 @@ class SphericalSegmenter : public Segmenter {
  private:
   SphericalOptions options_;
   BackgroundModel background_;
-  SphericalPlanes background_planes_;
+  SphericalBackground background_planes_;
   cv::Mat diff_;
   std::vector<uint32_t> histogram_;
 };

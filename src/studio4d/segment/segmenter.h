@@ -26,7 +26,7 @@ Method ParseMethod(const std::string& name);
 struct RgbOptions {
   // Object pixels: the largest channel difference to the background median
   // is above this (grey levels).
-  int threshold = 40;
+  int threshold = 25;
   // When > 0, the threshold of a pixel is at least noise_k times its
   // background noise (BackgroundModel::noise); 0 uses the global one only.
   double noise_k = 0.0;

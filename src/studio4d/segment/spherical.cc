@@ -172,9 +172,37 @@ SphericalLevels ToSphericalLevels(uint8_t r, uint8_t g, uint8_t b) {
           PhiFromEntry(t, s2, n, t.phi_cell[PhiCellOf(s2, n)])};
 }
 
-IntegerWeights ToIntegerWeights(const SphericalOptions& options) {
+IntegerWeights ToIntegerWeights(const SphericalOptions& options, int median_rho) {
   auto w = [](double v) { return static_cast<int>(std::lround(v * kWeightScale)); };
-  return {w(options.rho_weight), w(options.theta_weight), w(options.phi_weight)};
+  // A black background (median_rho < 32 levels, ~ a grey of 8) would blow
+  // the rho weight up; it is capped there.
+  const double rho_scale =
+      options.rho_relative_to_background
+          ? static_cast<double>(kSphericalLevels) / std::max(median_rho, 32)
+          : 1.0;
+  return {w(options.rho_weight * rho_scale), w(options.theta_weight),
+          w(options.phi_weight)};
+}
+
+SphericalBackground MakeSphericalBackground(const cv::Mat& background_bgr) {
+  SphericalBackground b;
+  ToSpherical(background_bgr, &b.planes);
+  std::vector<int64_t> histogram(kSphericalLevels + 1, 0);
+  for (int y = 0; y < b.planes.rho.rows; ++y) {
+    const uint16_t* r = b.planes.rho.ptr<uint16_t>(y);
+    for (int x = 0; x < b.planes.rho.cols; ++x) ++histogram[r[x]];
+  }
+  const int64_t rank =
+      (static_cast<int64_t>(b.planes.rho.total()) - 1) / 2;  // lower median
+  int64_t cumulative = 0;
+  for (int v = 0; v <= kSphericalLevels; ++v) {
+    cumulative += histogram[v];
+    if (cumulative > rank) {
+      b.median_rho = v;
+      break;
+    }
+  }
+  return b;
 }
 
 namespace {
@@ -359,10 +387,11 @@ void ToSpherical(const cv::Mat& bgr, SphericalPlanes* out) {
   }
 }
 
-void SphericalDifference(const SphericalPlanes& frame, const SphericalPlanes& background,
+void SphericalDifference(const SphericalPlanes& frame, const SphericalBackground& bg,
                          const SphericalOptions& options, cv::Mat* diff) {
+  const SphericalPlanes& background = bg.planes;
   CheckSameSize(frame.rho.size(), background);
-  const IntegerWeights w = ToIntegerWeights(options);
+  const IntegerWeights w = ToIntegerWeights(options, bg.median_rho);
   const DarkRamp ramp = MakeDarkRamp(options);
   diff->create(frame.rho.size(), CV_16UC1);
   for (int y = 0; y < frame.rho.rows; ++y) {
@@ -373,13 +402,14 @@ void SphericalDifference(const SphericalPlanes& frame, const SphericalPlanes& ba
   }
 }
 
-void SphericalDifference(const cv::Mat& frame_bgr, const SphericalPlanes& background,
+void SphericalDifference(const cv::Mat& frame_bgr, const SphericalBackground& bg,
                          const SphericalOptions& options, cv::Mat* diff,
                          std::vector<uint32_t>* histogram) {
+  const SphericalPlanes& background = bg.planes;
   S4D_CHECK(frame_bgr.type() == CV_8UC3, "frame must be BGR 8-bit, got type {}",
             frame_bgr.type());
   CheckSameSize(frame_bgr.size(), background);
-  const IntegerWeights w = ToIntegerWeights(options);
+  const IntegerWeights w = ToIntegerWeights(options, bg.median_rho);
   const DarkRamp ramp = MakeDarkRamp(options);
   const int cols = frame_bgr.cols;
   diff->create(frame_bgr.size(), CV_16UC1);

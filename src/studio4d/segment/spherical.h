@@ -39,14 +39,23 @@ struct SphericalOptions {
   // multiples of 1/16). rho is not a photometric invariant, so shadows and
   // illumination changes move it: it gets the smaller weight.
   double rho_weight = 0.25;
-  double theta_weight = 1.0;
+  // Normalise rho by the median rho of the camera's background (true), not
+  // by the sensor's maximum 255*sqrt(3) (false). The angles span their range
+  // whatever the exposure, rho does not: in a dim studio the background's rho
+  // is a fifth of the maximum, and a rho difference would count five times
+  // less than in a bright one. Relative to the background's brightness, the
+  // weights mean the same in every camera.
+  bool rho_relative_to_background = true;
+  // theta = atan(G / R) gets half of phi's: in a green room R is small, so
+  // theta is the noisier angle (docs/segmentation.md has the measurements).
+  double theta_weight = 0.5;
   double phi_weight = 1.0;
-  // Normalised brightness below which the angle terms fade out (as the
-  // square of rho / dark_rho; 0.1 ~ a grey of 25/255); 0 disables the
-  // dark-pixel handling.
-  double dark_rho = 0.1;
+  // Normalised brightness (of 255*sqrt(3)) below which the angle terms fade
+  // out, as the square of rho / dark_rho; 0.03 ~ a grey of 8/255. Higher
+  // values lose dark garments on a dark floor; 0 disables the handling.
+  double dark_rho = 0.03;
   // Object pixels: difference > mu_D + k * s.
-  double k = 4.0;
+  double k = 12.0;
   // Floor of s in levels, for images so clean that s would be 0 (a noiseless
   // render): without it every pixel above the median would be an outlier.
   double min_noise_scale = 1.0;
@@ -65,6 +74,14 @@ struct SphericalPlanes {
   cv::Mat rho, theta, phi;
 };
 
+// A background prepared for the difference: its planes and the lower median
+// of its rho levels (the rho normalisation, see SphericalOptions).
+struct SphericalBackground {
+  SphericalPlanes planes;
+  int median_rho = 0;
+};
+SphericalBackground MakeSphericalBackground(const cv::Mat& background_bgr);
+
 // Levels of one colour, by the fast path (lookup tables). Exposed for tests.
 struct SphericalLevels {
   uint16_t rho, theta, phi;
@@ -75,14 +92,15 @@ SphericalLevels ToSphericalLevels(uint8_t r, uint8_t g, uint8_t b);
 void ToSpherical(const cv::Mat& bgr, SphericalPlanes* out);
 
 // Step 2: the weighted difference (CV_16UC1, 1/16 level units, saturated).
-void SphericalDifference(const SphericalPlanes& frame, const SphericalPlanes& background,
+void SphericalDifference(const SphericalPlanes& frame,
+                         const SphericalBackground& background,
                          const SphericalOptions& options, cv::Mat* diff);
 
 // Steps 1 and 2 fused, row by row, for the whole method: the frame's planes
 // never leave the cache. Optionally also counts the histogram of step 3
 // (kHistogramBins bins). Same result as ToSpherical + SphericalDifference.
 inline constexpr int kHistogramBins = 65536;
-void SphericalDifference(const cv::Mat& frame_bgr, const SphericalPlanes& background,
+void SphericalDifference(const cv::Mat& frame_bgr, const SphericalBackground& background,
                          const SphericalOptions& options, cv::Mat* diff,
                          std::vector<uint32_t>* histogram = nullptr);
 
@@ -108,7 +126,9 @@ void ThresholdDifference(const cv::Mat& diff, double threshold, cv::Mat* mask);
 struct IntegerWeights {
   int rho, theta, phi;
 };
-IntegerWeights ToIntegerWeights(const SphericalOptions& options);
+// median_rho: the background's (SphericalBackground); the rho weight then
+// includes the normalisation, 1024 / max(median_rho, 32), when enabled.
+IntegerWeights ToIntegerWeights(const SphericalOptions& options, int median_rho);
 int DarkConfidence(int min_rho_level, const SphericalOptions& options);
 
 }  // namespace studio4d::segment

@@ -62,17 +62,23 @@ cv::Mat RandomImage(cv::Size size, uint32_t seed) {
 
 void ExpectSameAsReference(const cv::Mat& frame, const cv::Mat& background,
                            const SphericalOptions& options, const CleanOptions& clean) {
-  SphericalPlanes f, b;
+  SphericalPlanes f;
   ToSpherical(frame, &f);
-  ToSpherical(background, &b);
+  const SphericalBackground b = MakeSphericalBackground(background);
   cv::Mat diff;
   SphericalDifference(f, b, options, &diff);
+  cv::Mat fused;  // steps 1 and 2 in one pass: the same image
+  std::vector<uint32_t> histogram;
+  SphericalDifference(frame, b, options, &fused, &histogram);
+  ASSERT_EQ(cv::countNonZero(fused != diff), 0);
   const cv::Mat ref_diff = reference::Difference(frame, background, options);
   cv::Mat diff32;
   diff.convertTo(diff32, CV_32S);
   ASSERT_EQ(cv::countNonZero(diff32 != ref_diff), 0);
 
   const RobustThreshold fast = ComputeRobustThreshold(diff, options);
+  const RobustThreshold from_histogram = RobustThresholdFromHistogram(histogram, options);
+  EXPECT_EQ(from_histogram.threshold, fast.threshold);
   RobustThreshold ref;
   const cv::Mat ref_mask =
       reference::SegmentSpherical(frame, background, options, clean, &ref);
@@ -121,6 +127,7 @@ TEST(Spherical, PaintedScenesMatchTheReferenceForSeveralOptions) {
   b.phi_weight = 0.5;
   b.dark_rho = 0.0;
   b.k = 3.5;
+  b.rho_relative_to_background = false;
   SphericalOptions c;
   c.max_background_median = 0.5;  // falls back: the absolute threshold
   for (const SphericalOptions& options : {a, b, c}) {
@@ -152,9 +159,9 @@ TEST(Spherical, DarkPixelsAreComparedByBrightnessOnly) {
   frame(cv::Rect(0, 0, 64, 32)).setTo(cv::Scalar(60, 140, 60));
   frame(cv::Rect(10, 5, 20, 20)).setTo(cv::Scalar(3, 2, 1));
   SphericalOptions options;
-  SphericalPlanes f, b;
+  SphericalPlanes f;
   ToSpherical(frame, &f);
-  ToSpherical(background, &b);
+  const SphericalBackground b = MakeSphericalBackground(background);
   cv::Mat diff, mask;
   SphericalDifference(f, b, options, &diff);
   const RobustThreshold t = ComputeRobustThreshold(diff, options);
