@@ -140,6 +140,19 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
                     options.capture_dir.string(), options.frames,
                     capture.frame_indices.size());
   }
+  // Every mask must be there before any work starts: a missing one is the
+  // commonest mistake (a wrong --masks folder) and should not cost a run.
+  for (int index : frames) {
+    for (const auto& name : capture.cameras) {
+      const fs::path path = options.masks_dir / name / fmt::format("{:06d}.png", index);
+      if (!fs::exists(path)) {
+        ThrowInputError(
+            "mask of camera '{}' for frame {} not found: {}; --masks must hold "
+            "<camera>/NNNNNN.png for every camera and frame",
+            name, index, path.string());
+      }
+    }
+  }
   HullOptions hull_options = options.hull;
   if (!hull_options.bbox) hull_options.bbox = CaptureVolume(options.capture_dir);
   if (hull_options.bbox) {
