@@ -282,6 +282,17 @@ struct VisualHull::Impl {
       }
       n[a] = std::max(2, static_cast<int>(cells));
     }
+    // The brick table is dense over the box (4 bytes per 8^3 corners).
+    const double bricks = std::ceil((n.x() + 1) / 8.0) * std::ceil((n.y() + 1) / 8.0) *
+                          std::ceil((n.z() + 1) / 8.0);
+    if (bricks > double{1 << 26}) {
+      ThrowInputError(
+          "visual hull: {:.3g} m voxels over a {:.2f} x {:.2f} x {:.2f} m box make "
+          "{:.3g} "
+          "voxels; use a larger voxel or a smaller box",
+          voxel_size, box.size().x(), box.size().y(), box.size().z(),
+          static_cast<double>(n.x()) * n.y() * n.z());
+    }
     origin = (box.min + 0.5 * (box.size() - voxel_size * n.cast<double>())).cast<float>();
     summary->bbox =
         Box{origin.cast<double>(), origin.cast<double>() + voxel_size * n.cast<double>()};

@@ -11,10 +11,12 @@
 // which is carved, or one that no camera can carve, is decided at once; only
 // border cells are split, down to blocks of 2x2x2 voxels, where the 27 lattice
 // points are tested one by one, and only against the cameras still undecided
-// for that block. Each grid edge whose ends disagree is then bisected against
-// those cameras, so the marching-cubes vertex lands where the hull boundary
-// actually crosses the edge (to 2^-refine_steps of a voxel), not at the
-// midpoint: no staircase.
+// for that block. On each grid edge whose ends disagree, the cameras that
+// carve the outside end walk their pixels along the edge's image to where the
+// silhouette ends, so the marching-cubes vertex lands where the hull boundary
+// actually crosses the edge, not at the midpoint: no staircase. The marching
+// cubes table (mesh/marching_cubes.h) makes the mesh a closed, oriented
+// 2-manifold whatever the labels.
 //
 // Everything works on in-memory masks and returns the mesh with a summary;
 // VisualHull keeps what depends on the rig only, so the pipeline (and live

@@ -381,6 +381,12 @@ TEST(VisualHullTest, BadInputIsAClearError) {
   VisualHull tolerant(away, options);
   EXPECT_GT(tolerant.Compute(masks).mesh.num_triangles(), 0);
 
+  // A voxel far too small for the box.
+  HullOptions tiny_voxel = options;
+  tiny_voxel.voxel_size = 1e-4;
+  VisualHull huge(rig, tiny_voxel);
+  core::ExpectInputError([&] { huge.Compute(masks); }, "use a larger voxel");
+
   // One camera sees nothing: the hull is empty, flagged, not an error.
   auto black = masks;
   black[3].setTo(0);
