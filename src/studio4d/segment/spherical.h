@@ -1,12 +1,15 @@
-// The paper's segmentation kernel (PAPER.md 3.2, after Hanbury's spherical
-// colour and the robust outlier test of Rousseeuw & Leroy): BGR to spherical
-// colour (rho, theta, phi) by equation (1), a weighted absolute difference to
-// the background, and a threshold at mu_D + k * s, where mu_D is the median of
-// the difference image and s the median of its positive deviations from mu_D.
+// The paper's segmentation kernel (PAPER.md 3.2: spherical colour as in the
+// authors' optical-flow study, outliers by the textbook robust test they
+// cite): BGR to spherical colour (rho, theta, phi) by equation (1), a
+// weighted absolute difference to the background, and a threshold at
+// mu_D + k * s, where mu_D is the median of the difference image and s the
+// median of its positive deviations from mu_D.
 //
 // The method is defined on quantised values so that its fast form is exact:
 //  - each coordinate is normalised to [0, 1] (rho by 255*sqrt(3), the angles
-//    by pi/2) and rounded to kSphericalLevels steps ("levels");
+//    by pi/2) and rounded to kSphericalLevels steps ("levels"); the further
+//    normalisation of rho by the background's median rho (an option, on by
+//    default) enters through the integer rho weight;
 //  - the difference is an integer in 1/kWeightScale level units, with the
 //    weights rounded to multiples of 1/kWeightScale;
 //  - medians are the lower medians of those integers.
