@@ -286,37 +286,44 @@ SyntheticStudio::SyntheticStudio(const SynthOptions& options) : options_(options
     cache_[i] = std::move(cache);
   });
   // Calibration poses: the operator walks the board around the volume and
-  // shows it to each pair of neighbouring ring cameras in turn, and to the
-  // top camera together with one ring camera (round robin), 1.2-1.8 m in
-  // front of them, tilted by up to ~25 degrees. The pair shares the view, so
-  // the camera graph is connected; other cameras see the board obliquely, its
+  // shows it to each pair of neighbouring ring cameras in turn (1.05-1.35 m
+  // in front of them), and twice per round to the top camera together with
+  // one ring camera (under the top camera, tipped towards the ring camera).
+  // Tilts are random up to ~23 degrees (~9 for the top camera's) about two
+  // axes. Pairs share the view, so the
+  // camera graph is connected; other cameras see the board obliquely, its
   // back, or nothing. Last, the board lies on the floor at the origin.
   std::mt19937_64 rng(Key(options_.seed, 0x626f));
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const int ring = rig_.size() - 1;  // the last camera is the top one
   for (int i = 0; i + 1 < options_.calibration_frames; ++i) {
-    const int slot = i % (ring + 1);
-    Vector3d eye;
-    if (slot < ring) {
-      eye = 0.5 * (rig_.cameras[slot].CentreInWorld() +
-                   rig_.cameras[(slot + 1) % ring].CentreInWorld());
-    } else {
-      eye = rig_.cameras[ring].CentreInWorld();
-    }
-    // Towards the capture volume from the cameras' side.
-    const Vector3d inward = (Vector3d(0, 0, slot < ring ? 1.1 : 0.0) - eye).normalized();
-    const double distance = 1.5 + 0.3 * u(rng);
+    const int slot = i % (ring + 2);
     BoardPose pose;
-    pose.t =
-        eye + distance * inward + Vector3d(0.15 * u(rng), 0.15 * u(rng), 0.15 * u(rng));
-    pose.t.z() = std::clamp(pose.t.z(), 0.5, 2.3);
+    Vector3d facing0;
+    if (slot < ring) {
+      const Vector3d eye = 0.5 * (rig_.cameras[slot].CentreInWorld() +
+                                  rig_.cameras[(slot + 1) % ring].CentreInWorld());
+      const Vector3d inward = (Vector3d(0, 0, 1.1) - eye).normalized();
+      pose.t = eye + (1.2 + 0.15 * u(rng)) * inward +
+               Vector3d(0.15 * u(rng), 0.15 * u(rng), 0.15 * u(rng));
+      pose.t.z() = std::clamp(pose.t.z(), 0.5, 2.3);
+      facing0 = (eye - pose.t).normalized();
+    } else {
+      // Under the top camera, tipped ~35 degrees towards a ring camera: the
+      // top camera sees it ~35 degrees off axis, the ring camera ~40.
+      const Vector3d partner = rig_.cameras[(5 * i + 3) % ring].CentreInWorld();
+      const Vector3d towards = Vector3d(partner.x(), partner.y(), 0.0).normalized();
+      pose.t = 0.2 * towards + Vector3d(0.1 * u(rng), 0.1 * u(rng), 1.45 + 0.1 * u(rng));
+      facing0 =
+          (std::cos(0.61) * Vector3d::UnitZ() + std::sin(0.61) * towards).normalized();
+    }
     // The printed face looks back at the cameras, tilted about two axes.
-    const Vector3d facing0 = (eye - pose.t).normalized();
     const Vector3d side = facing0.cross(Vector3d::UnitZ()).norm() > 0.1
                               ? facing0.cross(Vector3d::UnitZ()).normalized()
                               : Vector3d::UnitX();
-    const Vector3d facing = (Eigen::AngleAxisd(0.4 * u(rng), Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(0.35 * u(rng), side) * facing0)
+    const double tilt = slot < ring ? 0.4 : 0.15;
+    const Vector3d facing = (Eigen::AngleAxisd(tilt * u(rng), Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(tilt * u(rng), side) * facing0)
                                 .normalized();
     const Vector3d reference =
         std::abs(facing.z()) > 0.9 ? Vector3d::UnitY() : Vector3d::UnitZ();

@@ -48,8 +48,9 @@ struct SynthOptions {
   // Frames of the take (25 fps). Default 10.
   int frames = 10;
   // Chessboard poses of the calibration sequence, the floor pose included.
-  // Default 30 (two or more shown to each camera).
-  int calibration_frames = 30;
+  // Default 57: four rounds of the 14 showings (12 ring pairs, the top camera
+  // twice), so each camera sees the board face-on about 8 times.
+  int calibration_frames = 57;
   // Frames of the empty studio. Default 5.
   int background_frames = 5;
   uint64_t seed = 1;
