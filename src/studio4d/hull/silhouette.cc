@@ -237,7 +237,7 @@ const LatticeOffsets kOffsets3(2);
 }  // namespace
 
 void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
-                                      Lattice* out) const {
+                                      Lattice* __restrict out) const {
   S4D_CHECK(n == 1 || n == 2, "ProjectLattice supports n = 1 or 2, got {}", n);
   const LatticeOffsets& o = n == 1 ? kOffsets2 : kOffsets3;
   const int count = n == 1 ? 8 : 27;
@@ -253,20 +253,25 @@ void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step,
               k3 = distorted_ ? k3_ : 0;
   const float p1 = distorted_ ? p1_ : 0, p2 = distorted_ ? p2_ : 0;
   const float fx = fx_, fy = fy_, cx = cx_, cy = cy_, skew = skew_;
-  // Locals and a restrict pointer: stores into *out cannot alias the model,
-  // so the loop vectorises.
+  // Through restrict pointers: the stores alias neither the model nor the
+  // offsets, so the loop vectorises (with seven output streams GCC would not
+  // version it for run-time alias checks).
   float* __restrict ou = out->u;
   float* __restrict ov = out->v;
   float* __restrict oxn = out->xn;
   float* __restrict oyn = out->yn;
+  float* __restrict oz = out->z;
   int32_t* __restrict ofront = out->front;
   int32_t* __restrict oregion = out->region;
+  const float* __restrict oi = o.i;
+  const float* __restrict oj = o.j;
+  const float* __restrict ok = o.k;
   // Branch-free so that it vectorises: points behind the camera are
   // projected from the near plane and masked by `front`.
   for (int p = 0; p < count; ++p) {
-    const float x = bx + o.i[p] * dx0 + o.j[p] * dy0 + o.k[p] * dz0;
-    const float y = by + o.i[p] * dx1 + o.j[p] * dy1 + o.k[p] * dz1;
-    const float z = bz + o.i[p] * dx2 + o.j[p] * dy2 + o.k[p] * dz2;
+    const float x = bx + oi[p] * dx0 + oj[p] * dy0 + ok[p] * dz0;
+    const float y = by + oi[p] * dx1 + oj[p] * dy1 + ok[p] * dz1;
+    const float z = bz + oi[p] * dx2 + oj[p] * dy2 + ok[p] * dz2;
     const int32_t front = z > kNearZ;
     const float inv = 1.0f / std::max(z, kNearZ);
     const float xn = x * inv, yn = y * inv;
@@ -278,6 +283,7 @@ void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step,
     const float xd = xn * radial + 2.0f * p1 * xn * yn + p2 * (r2 + 2.0f * xn * xn);
     const float yd = yn * radial + p1 * (r2 + 2.0f * yn * yn) + 2.0f * p2 * xn * yn;
     oxn[p] = xn;
+    oz[p] = std::max(z, kNearZ);
     oyn[p] = yn;
     ou[p] = fx * xd + skew * yd + cx;
     ov[p] = fy * yd + cy;
@@ -312,6 +318,12 @@ bool CameraSilhouette::FirstBackground(const Eigen::Vector3f& a, const Eigen::Ve
                                        float* t) const {
   float ua, va, za, ub, vb, zb;
   if (!ProjectPoint(a, &ua, &va, &za) || !ProjectPoint(b, &ub, &vb, &zb)) return false;
+  *t = FirstBackground(ua, va, za, ub, vb, zb);
+  return true;
+}
+
+float CameraSilhouette::FirstBackground(float ua, float va, float za, float ub, float vb,
+                                        float zb) const {
   // Pixel cells are [i - 0.5, i + 0.5): shift by half a pixel so cell i is [i, i + 1).
   const float x0 = ua + 0.5f, y0 = va + 0.5f;
   const float dx = ub - ua, dy = vb - va;
@@ -343,15 +355,11 @@ bool CameraSilhouette::FirstBackground(const Eigen::Vector3f& a, const Eigen::Ve
       iy += step_y;
     }
   }
-  if (!found) {
-    *t = 1.0f;
-    return true;
-  }
+  if (!found) return 1.0f;
   s = std::clamp(s, 0.0f, 1.0f);
   // The image parameter s of a point at depth z(t) = za + t (zb - za) is
   // s = t zb / z(t); inverted:
-  *t = s * za / (s * za + (1.0f - s) * zb);
-  return true;
+  return s * za / (s * za + (1.0f - s) * zb);
 }
 
 PointView CameraSilhouette::TestPoint(const Eigen::Vector3f& p) const {

@@ -51,6 +51,7 @@ struct Lattice {
   alignas(16) float v[kMax];
   alignas(16) float xn[kMax];  // undistorted normalised (meaningful where front)
   alignas(16) float yn[kMax];
+  alignas(16) float z[kMax];         // depth (clamped to the near plane)
   alignas(16) int32_t front[kMax];   // in front of the camera
   alignas(16) int32_t region[kMax];  // in front and where the lens model is trusted
 };
@@ -84,6 +85,8 @@ class CameraSilhouette {
   // segment. False when a or b is outside the trusted region (bisect then).
   bool FirstBackground(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
                        float* t) const;
+  // The same from already projected ends (pixel position and depth).
+  float FirstBackground(float ua, float va, float za, float ub, float vb, float zb) const;
   // The same for point p of a projected lattice.
   PointView TestLatticePoint(const Lattice& lattice, int p) const {
     if (!lattice.region[p]) return PointView::kUnseen;

@@ -101,7 +101,10 @@ struct VisualHull::Impl {
   Eigen::Vector3i n;  // voxels per axis; corners 0..n
   HullSummary* summary = nullptr;
   std::vector<Lattice> projected;  // per camera
-  Lattice lattice;                 // scratch for the blocks
+  // The current block's lattice in each camera that tested its corners
+  // (block_lattice_ready), reused by the crossings.
+  std::vector<Lattice> block_lattice;
+  uint64_t block_lattice_ready = 0;
   // Bricks.
   Eigen::Vector3i brick_dims;
   std::vector<int32_t> brick_table;
@@ -371,7 +374,9 @@ struct VisualHull::Impl {
     const auto& table = mesh::McCaseTable();
     const float lo = options.min_edge_fraction, hi = 1.0f - options.min_edge_fraction;
     summary->border_blocks = static_cast<int64_t>(blocks.size());
+    block_lattice.resize(num_cameras);
     for (const CellRec& block : blocks) {
+      block_lattice_ready = 0;
       // Labels of the 27 lattice corners.
       uint8_t label[27];
       Brick* brick[27];
@@ -417,9 +422,10 @@ struct VisualHull::Impl {
         const Eigen::Vector3f base = Corner(block.x, block.y, block.z);
         for (uint64_t m = block.undecided; m; m &= m - 1) {
           const int c = std::countr_zero(m);
-          cameras[c].ProjectLattice(base, voxel, 2, &lattice);
+          cameras[c].ProjectLattice(base, voxel, 2, &block_lattice[c]);
+          block_lattice_ready |= uint64_t{1} << c;
           for (int u = 0; u < num_unknown; ++u) {
-            const PointView v = cameras[c].TestLatticePoint(lattice, unknown[u]);
+            const PointView v = cameras[c].TestLatticePoint(block_lattice[c], unknown[u]);
             views[u] += v != PointView::kUnseen;
             if (v == PointView::kBackground) {
               ++background[u];
@@ -487,9 +493,19 @@ struct VisualHull::Impl {
                     // the (max_missing + 1 - carve)-th of them starts to carve.
                     float first[64];
                     int count = 0;
+                    const int a_li = lower_inside ? li : li + kAxisStep[axis];
+                    const int b_li = lower_inside ? li + kAxisStep[axis] : li;
                     for (uint64_t m = carvers; m; m &= m - 1) {
-                      if (!cameras[std::countr_zero(m)].FirstBackground(a, a + d,
-                                                                        &first[count])) {
+                      const int c = std::countr_zero(m);
+                      const Lattice& l = block_lattice[c];
+                      if ((block_lattice_ready >> c & 1) && l.region[a_li] &&
+                          l.region[b_li]) {
+                        first[count++] =
+                            cameras[c].FirstBackground(l.u[a_li], l.v[a_li], l.z[a_li],
+                                                       l.u[b_li], l.v[b_li], l.z[b_li]);
+                        continue;
+                      }
+                      if (!cameras[c].FirstBackground(a, a + d, &first[count])) {
                         count = -1;
                         break;
                       }
