@@ -1,4 +1,4 @@
-// Camera silhouettes: float projection, point and cell tests, integral image.
+// Camera silhouettes: float projection, point and cell tests, packed mask bits.
 #include "studio4d/hull/silhouette.h"
 
 #include <algorithm>

@@ -105,7 +105,7 @@ struct HullSummary {
   int triangles = 0;
   bool empty = true;          // no surface at all
   bool touches_bbox = false;  // the hull reaches the box, so the mesh is cut there
-  double prepare_ms = 0;      // masks -> integral images
+  double prepare_ms = 0;      // masks -> packed silhouette bits
   double carve_ms = 0;        // octree down to the border blocks
   double surface_ms = 0;      // corner tests, bisection, marching cubes
   double total_ms = 0;
