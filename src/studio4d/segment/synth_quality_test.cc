@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "studio4d/segment/background_model.h"
 #include "studio4d/segment/mask_metrics.h"
+#include "studio4d/segment/reference.h"
 #include "studio4d/segment/segmenter.h"
 #include "studio4d/synth/studio.h"
 
@@ -93,6 +95,30 @@ TEST(SynthQuality, TheFloorShadowIsBackground) {
               static_cast<long long>(truth));
   // Shadows may add a few edge pixels, never the shadow itself.
   EXPECT_LT(shadow_fp - fp, 0.005 * truth);
+}
+
+TEST(SynthQuality, FastPathEqualsTheReferenceOnStudioFrames) {
+  synth::SynthOptions so;
+  so.preset = synth::Preset::kTiny;
+  so.frames = 2;
+  const synth::SyntheticStudio studio(so);
+  for (int c : {0, studio.num_cameras() - 1}) {
+    std::vector<cv::Mat> background;
+    for (int b = 0; b < so.background_frames; ++b) {
+      background.push_back(studio.RenderBackground(c, b));
+    }
+    const cv::Mat median = BackgroundModel::FromFrames(background).median();
+    SegmentOptions options;
+    auto segmenter = MakeSegmenter(background, options);
+    for (int f = 0; f < so.frames; ++f) {
+      const cv::Mat frame = studio.RenderFrame(f).images[c];
+      const cv::Mat fast = segmenter->Segment(frame);
+      const cv::Mat ref =
+          reference::SegmentSpherical(frame, median, options.spherical, options.clean);
+      EXPECT_EQ(cv::countNonZero(fast != ref), 0) << "camera " << c << " frame " << f;
+      EXPECT_GT(cv::countNonZero(fast), 0);
+    }
+  }
 }
 
 }  // namespace
