@@ -255,6 +255,31 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
                            {"write_ms", fr.write_ms}});
   }
   report.seconds = MsSince(start) / 1000.0;
+  {
+    // Totals for the log; per frame they are in reconstruct.json (and in the
+    // debug log).
+    int64_t hull_triangles = 0, written = 0, components = 0, removed = 0;
+    double hull_ms = 0;
+    for (const FrameReport& fr : report.frames) {
+      hull_triangles += fr.hull.triangles;
+      written += fr.triangles_after_decimation;
+      components += fr.components_removed;
+      removed += fr.triangles_removed;
+      hull_ms += fr.hull.total_ms;
+    }
+    spdlog::info(
+        "hull: {} triangles over {} frames ({:.1f} ms/frame); cleanup removed {} small "
+        "components ({} triangles){}{}; {} triangles written",
+        hull_triangles, report.frames.size(), hull_ms / report.frames.size(), components,
+        removed,
+        options.smooth_iterations > 0
+            ? fmt::format(", Taubin x{}", options.smooth_iterations)
+            : std::string(),
+        options.target_triangles > 0
+            ? fmt::format(", decimated to <= {}", options.target_triangles)
+            : std::string(),
+        written);
+  }
   const nlohmann::json j = {{"voxel_size", hull_options.voxel_size},
                             {"max_missing", hull_options.max_missing},
                             {"min_views", hull_options.min_views},
