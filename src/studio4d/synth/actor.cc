@@ -436,6 +436,9 @@ mesh::Mesh Actor::BuildMesh() const {
   constexpr int kBlock = 8;
   const double half_diagonal = std::sqrt(3.0) * 0.5 * kBlock * h;
   const Eigen::Vector3i dims = volume.dims;
+  std::vector<double> part_distance(parts_.size());
+  std::vector<int> relevant;
+  relevant.reserve(parts_.size());
   for (int bk = 0; bk < dims.z(); bk += kBlock) {
     for (int bj = 0; bj < dims.y(); bj += kBlock) {
       for (int bi = 0; bi < dims.x(); bi += kBlock) {
@@ -446,14 +449,36 @@ mesh::Mesh Actor::BuildMesh() const {
             volume.origin +
             h * 0.5 *
                 (Vector3d(bi, bj, bk) + (hi - Eigen::Vector3i::Ones()).cast<double>());
-        const double d = Sdf(centre);
+        // Per-part distances at the centre; within the block each changes by
+        // at most the half diagonal, and the smooth union only blends parts
+        // within blend_m of each other (a blend lowers by at most blend_m / 4),
+        // so parts beyond the margin below leave the field unchanged here.
+        double nearest = 1e30;
+        for (size_t p = 0; p < parts_.size(); ++p) {
+          part_distance[p] = parts_[p].Sdf(centre);
+          nearest = std::min(nearest, part_distance[p]);
+        }
+        relevant.clear();
+        for (size_t p = 0; p < parts_.size(); ++p) {
+          if (part_distance[p] <= nearest + 2 * half_diagonal + 2 * options_.blend_m) {
+            relevant.push_back(static_cast<int>(p));
+          }
+        }
+        auto field = [&](const Vector3d& q) {
+          double d = parts_[relevant[0]].Sdf(q);
+          for (size_t r = 1; r < relevant.size(); ++r) {
+            d = SmoothMin(d, parts_[relevant[r]].Sdf(q), options_.blend_m);
+          }
+          return d;
+        };
+        const double d = field(centre);
         const bool far = std::abs(d) > half_diagonal + h;
         for (int k = bk; k < hi.z(); ++k) {
           for (int j = bj; j < hi.y(); ++j) {
             for (int i = bi; i < hi.x(); ++i) {
               const size_t index = (size_t(k) * dims.y() + j) * dims.x() + i;
               volume.values[index] =
-                  far ? float(d) : float(Sdf(volume.origin + h * Vector3d(i, j, k)));
+                  far ? float(d) : float(field(volume.origin + h * Vector3d(i, j, k)));
             }
           }
         }

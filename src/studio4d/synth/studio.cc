@@ -666,8 +666,13 @@ void SyntheticStudio::WriteCapture(const fs::path& out_dir) const {
     for (const auto& c : rig_.cameras) names.push_back(c.name);
     const bool bayer = options_.format == ImageFormat::kBayerPng;
     const char* ext = options_.format == ImageFormat::kJpeg ? ".jpg" : ".png";
-    // PNG level 1: several times faster than the default and only ~15% larger.
-    const std::vector<int> png_params = {cv::IMWRITE_PNG_COMPRESSION, 1};
+    // Noisy camera images have no long repeats for LZ77 to find: Huffman
+    // coding alone is both faster (~25%) and smaller (~17%) than zlib level 1
+    // on them (measured on studio-preset frames). Masks are the opposite.
+    const std::vector<int> png_params = {cv::IMWRITE_PNG_COMPRESSION, 1,
+                                         cv::IMWRITE_PNG_STRATEGY,
+                                         cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY};
+    const std::vector<int> mask_params = {cv::IMWRITE_PNG_COMPRESSION, 1};
     auto write_image = [&](const fs::path& path, const cv::Mat& bgr) {
       const cv::Mat stored = bayer ? capture::MosaicRggb(bgr) : bgr;
       std::vector<int> params = png_params;
@@ -724,7 +729,7 @@ void SyntheticStudio::WriteCapture(const fs::path& out_dir) const {
         write_image(temporary / "frames" / names[c] / fmt::format("{:06d}{}", f, ext),
                     images.images[c]);
         std::vector<uint8_t> bytes;
-        cv::imencode(".png", images.masks[c], bytes, png_params);
+        cv::imencode(".png", images.masks[c], bytes, mask_params);
         core::WriteFileAtomic(
             temporary / "truth" / "masks" / names[c] / fmt::format("{:06d}.png", f),
             std::string(bytes.begin(), bytes.end()));
