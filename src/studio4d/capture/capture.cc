@@ -253,12 +253,14 @@ cv::Mat ReadCalibrationImage(const CaptureInfo& capture, int camera, int index) 
 }
 
 void WriteCaptureJson(const fs::path& root, const std::vector<std::string>& cameras,
-                      double fps, const BoardSpec& board, Bayer bayer) {
+                      double fps, const BoardSpec& board, Bayer bayer,
+                      const std::optional<CaptureVolume>& volume) {
   json doc = {
       {"cameras", cameras},
       {"fps", fps},
       {"board", {{"cols", board.cols}, {"rows", board.rows}, {"square", board.square}}}};
   if (bayer == Bayer::kRGGB) doc["bayer"] = "RGGB";
+  if (volume) doc["volume"] = {{"min", volume->min}, {"max", volume->max}};
   core::WriteFileAtomic(root / "capture.json", doc.dump(2) + "\n");
 }
 

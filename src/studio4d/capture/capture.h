@@ -1,7 +1,8 @@
 // The capture folder (DESIGN.md "Data on disk"): what a studio session
 // recorded, and the reader that validates it before any stage runs.
 //
-//   capture.json                       cameras, fps, chessboard
+//   capture.json                       cameras, fps, chessboard, optional
+//                                      "volume": {"min": [x,y,z], "max": [x,y,z]}
 //   calibration/<cam>/NNNNNN.<ext>     board images; same index = same instant
 //   background/<cam>/NNNNNN.<ext>      the empty studio
 //   frames/<cam>/NNNNNN.<ext>          the take
@@ -12,7 +13,9 @@
 // names the camera and the frame.
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,9 +80,17 @@ cv::Mat ReadBackground(const CaptureInfo& capture, int camera, int index);
 cv::Mat ReadCalibrationImage(const CaptureInfo& capture, int camera, int index);
 
 // Writes capture.json (atomically).
+// The capture volume (world frame, metres): where the actor can be. Stages
+// that need a bounding box (the hull) default to it.
+struct CaptureVolume {
+  std::array<double, 3> min{};
+  std::array<double, 3> max{};
+};
+
 void WriteCaptureJson(const std::filesystem::path& root,
                       const std::vector<std::string>& cameras, double fps,
-                      const BoardSpec& board, Bayer bayer = Bayer::kNone);
+                      const BoardSpec& board, Bayer bayer = Bayer::kNone,
+                      const std::optional<CaptureVolume>& volume = std::nullopt);
 
 // Debayers an 8-bit RGGB mosaic to BGR (bilinear, OpenCV), and the inverse
 // (samples a BGR image into a mosaic), which the synthetic studio uses.

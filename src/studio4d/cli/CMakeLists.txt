@@ -3,12 +3,13 @@ add_executable(studio4d
   main.cc
   import_calib.cc
   synth.cc
+  demo.cc
   calibrate.cc
   reconstruct.cc
   segment.cc
 )
 target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
-target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth CLI11::CLI11)
+target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11)
 target_link_libraries(studio4d PRIVATE studio4d::calib)
 target_link_libraries(studio4d PRIVATE studio4d::hull)
 target_link_libraries(studio4d PRIVATE studio4d::segment)

@@ -27,6 +27,7 @@ int ParseCommandLine(CLI::App& app, int argc, char** argv);
 
 int RunImportCalib(int argc, char** argv);
 int RunSynth(int argc, char** argv);
+int RunDemo(int argc, char** argv);
 int RunCalibrate(int argc, char** argv);
 int RunReconstruct(int argc, char** argv);
 int RunSegment(int argc, char** argv);

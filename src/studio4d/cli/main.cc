@@ -17,6 +17,7 @@ namespace studio4d::cli {
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
+      {"demo", "the whole chain on a synthetic capture, measured against its truth", RunDemo},
       {"synth", "render a synthetic capture of the virtual studio with ground truth", RunSynth},
       {"import-calib", "convert P-matrix lists or OpenCV YAML intrinsics to calib.json",
        RunImportCalib},

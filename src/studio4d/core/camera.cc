@@ -81,26 +81,38 @@ Eigen::Matrix2d DistortJacobian(const std::array<double, 5>& dist,
 std::optional<Eigen::Vector2d> Camera::Undistort(const Eigen::Vector2d& distorted,
                                                  const UndistortOptions& options) const {
   if (!HasDistortion()) return distorted;
+  // Damped Newton from x_d. Strong barrel lenses have a fold not far beyond
+  // the image corners; a full Newton step from x_d can jump past it and then
+  // oscillate, so a step is halved until the residual decreases.
   Eigen::Vector2d x = distorted;
-  for (int i = 0; i < options.max_iterations; ++i) {
-    const Eigen::Vector2d residual = Distort(x) - distorted;
+  Eigen::Vector2d residual = Distort(x) - distorted;
+  double error = residual.squaredNorm();
+  const double tolerance2 = options.tolerance * options.tolerance;
+  for (int i = 0; i < options.max_iterations && error >= tolerance2; ++i) {
     const Eigen::Matrix2d j = DistortJacobian(dist, x);
     const double det = j.determinant();
-    if (residual.squaredNorm() < options.tolerance * options.tolerance) {
-      // A root beyond the fold of the polynomial (Jacobian not positive
-      // definite in the radial sense, or mirrored through the centre) is not
-      // the point the lens imaged there: no physical preimage.
-      const double radial_slope =
-          x.squaredNorm() > 0 ? x.dot(j * x) / x.squaredNorm() : 1.0;
-      if (det > 0 && radial_slope > 0 && x.dot(distorted) >= 0) return x;
-      return std::nullopt;
-    }
-    // A vanishing Jacobian means we left the region where distort() is
-    // invertible (beyond the fold of a strong barrel): no answer there.
     if (!(std::abs(det) > 1e-12)) return std::nullopt;
-    x -= j.inverse() * residual;
-    if (!x.allFinite()) return std::nullopt;
+    const Eigen::Vector2d step = j.inverse() * residual;
+    double scale = 1.0;
+    Eigen::Vector2d candidate = x - step;
+    Eigen::Vector2d candidate_residual = Distort(candidate) - distorted;
+    while (!(candidate_residual.squaredNorm() < error) && scale > 1e-6) {
+      scale *= 0.5;
+      candidate = x - scale * step;
+      candidate_residual = Distort(candidate) - distorted;
+    }
+    if (!(candidate_residual.squaredNorm() < error)) return std::nullopt;  // stuck
+    x = candidate;
+    residual = candidate_residual;
+    error = residual.squaredNorm();
   }
+  if (!(error < tolerance2)) return std::nullopt;
+  // A root beyond the fold of the polynomial (Jacobian not positive in the
+  // radial sense, or mirrored through the centre) is not the point the lens
+  // imaged there: no physical preimage.
+  const Eigen::Matrix2d j = DistortJacobian(dist, x);
+  const double radial_slope = x.squaredNorm() > 0 ? x.dot(j * x) / x.squaredNorm() : 1.0;
+  if (j.determinant() > 0 && radial_slope > 0 && x.dot(distorted) >= 0) return x;
   return std::nullopt;
 }
 
