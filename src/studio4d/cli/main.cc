@@ -17,13 +17,17 @@ namespace studio4d::cli {
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
-      {"demo", "the whole chain on a synthetic capture, measured against its truth", RunDemo},
-      {"synth", "render a synthetic capture of the virtual studio with ground truth", RunSynth},
+      {"demo", "the whole chain on a synthetic capture, measured against its truth",
+       RunDemo},
+      {"synth", "render a synthetic capture of the virtual studio with ground truth",
+       RunSynth},
       {"import-calib", "convert P-matrix lists or OpenCV YAML intrinsics to calib.json",
        RunImportCalib},
-      {"calibrate", "calibrate the rig from chessboard images (calib.json, OpenCV YAML, COLMAP)",
+      {"calibrate",
+       "calibrate the rig from chessboard images (calib.json, OpenCV YAML, COLMAP)",
        RunCalibrate},
-      {"segment", "foreground masks of a capture (spherical colour, rgb or mog2)", RunSegment},
+      {"segment", "foreground masks of a capture (spherical colour, rgb or mog2)",
+       RunSegment},
       {"reconstruct", "masks -> visual hull -> closed meshes per frame (PLY + GLB)",
        RunReconstruct},
   };

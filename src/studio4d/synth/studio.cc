@@ -687,7 +687,8 @@ void SyntheticStudio::WriteCapture(const fs::path& out_dir) const {
     // floor to raised hands.
     const capture::CaptureVolume volume{{-1.5, -1.5, 0.0}, {1.5, 1.5, 2.3}};
     capture::WriteCaptureJson(temporary, names, fps(), options_.board,
-                              bayer ? capture::Bayer::kRGGB : capture::Bayer::kNone, volume);
+                              bayer ? capture::Bayer::kRGGB : capture::Bayer::kNone,
+                              volume);
     core::WriteCalibJson(rig_, temporary / "truth" / "calib.json");
     nlohmann::json boards = nlohmann::json::array();
     for (size_t i = 0; i < board_poses_.size(); ++i) {
