@@ -19,6 +19,14 @@ constexpr float kNearZ = 1e-4f;
 // Slack for float rounding between the lattice and the point projections (px).
 constexpr float kRoundingSlackPx = 1e-3f;
 
+// The hot loops are plain loops that GCC vectorises, compiled for baseline
+// x86-64 (SSE2) and for AVX2; the loader picks one (no -march flag needed).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define S4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define S4D_VECTOR_CLONES
+#endif
+
 }  // namespace
 
 CameraSilhouette::CameraSilhouette(const core::Camera& camera) : camera_(camera) {
@@ -131,39 +139,24 @@ void CameraSilhouette::SetMask(const cv::Mat& mask) {
       mask.type() == CV_8UC1 && mask.cols == camera_.width && mask.rows == camera_.height,
       "camera '{}': mask must be CV_8U {}x{}", camera_.name, camera_.width,
       camera_.height);
-  // Bounding box of the foreground (high bit set): an OR over each row first,
-  // which vectorises, then the ends of the rows that have any.
-  box_x0_ = mask.cols;
-  box_y0_ = mask.rows;
-  box_x1_ = box_y1_ = -1;
-  for (int y = 0; y < mask.rows; ++y) {
+  // One pass over the 8-bit mask (2 MB a camera, the part that is bound by
+  // memory bandwidth): every row is packed to bits in a scratch buffer that
+  // stays in cache, and the foreground box is read off the packed words; then
+  // the box's words are copied out. The box starts at a word boundary so the
+  // copy needs no shifting (the extra columns hold zero bits: background).
+  const int cols = mask.cols, rows = mask.rows;
+  const int full_words = (cols + 63) / 64;
+  thread_local std::vector<uint64_t> scratch;
+  scratch.resize(static_cast<size_t>(full_words) * rows);
+  int first_x = cols, last_x = -1;
+  box_y0_ = rows;
+  box_y1_ = -1;
+  for (int y = 0; y < rows; ++y) {
     const uint8_t* row = mask.ptr<uint8_t>(y);
-    uint8_t any = 0;
-    for (int x = 0; x < mask.cols; ++x) any |= row[x];
-    if (!(any & 0x80)) continue;
-    box_y0_ = std::min(box_y0_, y);
-    box_y1_ = y;
-    int first = 0, last = mask.cols - 1;
-    while (!(row[first] & 0x80)) ++first;
-    while (!(row[last] & 0x80)) --last;
-    box_x0_ = std::min(box_x0_, first);
-    box_x1_ = std::max(box_x1_, last);
-  }
-  foreground_pixels_ = 0;
-  bits_.clear();
-  if (box_y1_ < 0) {
-    box_x0_ = box_y0_ = 0;
-    box_x1_ = box_y1_ = -1;
-    return;
-  }
-  const int width = box_x1_ - box_x0_ + 1, height = box_y1_ - box_y0_ + 1;
-  words_per_row_ = (width + 63) / 64;
-  bits_.assign(static_cast<size_t>(words_per_row_) * height, 0);
-  for (int y = 0; y < height; ++y) {
-    const uint8_t* row = mask.ptr<uint8_t>(box_y0_ + y) + box_x0_;
-    uint64_t* out = bits_.data() + static_cast<size_t>(y) * words_per_row_;
-    for (int w = 0; w < words_per_row_; ++w) {
-      const int n = std::min(64, width - 64 * w);
+    uint64_t* out = scratch.data() + static_cast<size_t>(y) * full_words;
+    uint64_t any = 0;
+    for (int w = 0; w < full_words; ++w) {
+      const int n = std::min(64, cols - 64 * w);
       const uint8_t* src = row + 64 * w;
       uint64_t word = 0;
       int b = 0;
@@ -178,7 +171,74 @@ void CameraSilhouette::SetMask(const cv::Mat& mask) {
 #endif
       for (; b < n; ++b) word |= static_cast<uint64_t>(src[b] >> 7) << b;
       out[w] = word;
-      foreground_pixels_ += std::popcount(word);
+      any |= word;
+    }
+    if (!any) continue;
+    box_y0_ = std::min(box_y0_, y);
+    box_y1_ = y;
+    int w0 = 0, w1 = full_words - 1;
+    while (!out[w0]) ++w0;
+    while (!out[w1]) --w1;
+    first_x = std::min(first_x, 64 * w0 + std::countr_zero(out[w0]));
+    last_x = std::max(last_x, 64 * w1 + 63 - std::countl_zero(out[w1]));
+  }
+  foreground_pixels_ = 0;
+  bits_.clear();
+  if (box_y1_ < 0) {
+    box_x0_ = box_y0_ = 0;
+    box_x1_ = box_y1_ = -1;
+    words_per_row_ = 0;
+    tiles_x_ = tiles_y_ = 0;
+    tile_sums_.clear();
+    return;
+  }
+  box_x0_ = first_x & ~63;
+  box_x1_ = last_x;
+  const int word0 = box_x0_ >> 6;
+  words_per_row_ = (box_x1_ >> 6) - word0 + 1;
+  const int height = box_y1_ - box_y0_ + 1;
+  bits_.resize(static_cast<size_t>(words_per_row_) * height);
+  for (int y = 0; y < height; ++y) {
+    const uint64_t* in =
+        scratch.data() + static_cast<size_t>(box_y0_ + y) * full_words + word0;
+    uint64_t* out = bits_.data() + static_cast<size_t>(y) * words_per_row_;
+    for (int w = 0; w < words_per_row_; ++w) {
+      out[w] = in[w];
+      foreground_pixels_ += std::popcount(in[w]);
+    }
+  }
+  BuildTiles();
+}
+
+void CameraSilhouette::BuildTiles() {
+  // Tile (tx, ty) is byte tx % 8 of word tx / 8 over the 8 rows 8 ty..: an AND
+  // and an OR of the 8 row words give all 8 tiles of a word at once. Rows
+  // beyond the box are background, so a tile that reaches them is not all
+  // foreground.
+  const int height = box_y1_ - box_y0_ + 1;
+  tiles_x_ = 8 * words_per_row_;
+  tiles_y_ = (height + kTile - 1) / kTile;
+  const int stride = tiles_x_ + 1;
+  tile_sums_.assign(static_cast<size_t>(stride) * (tiles_y_ + 1), TileSum{});
+  for (int ty = 0; ty < tiles_y_; ++ty) {
+    const int y0 = ty * kTile, y1 = std::min(height, y0 + kTile);
+    TileSum* above = tile_sums_.data() + static_cast<size_t>(ty) * stride;
+    TileSum* sums = above + stride;
+    uint16_t row_fg = 0, row_bg = 0;
+    for (int w = 0; w < words_per_row_; ++w) {
+      uint64_t all = y1 - y0 == kTile ? ~uint64_t{0} : 0, any = 0;
+      for (int y = y0; y < y1; ++y) {
+        const uint64_t word = bits_[static_cast<size_t>(y) * words_per_row_ + w];
+        all &= word;
+        any |= word;
+      }
+      for (int b = 0; b < 8; ++b) {
+        row_fg += ((all >> (8 * b)) & 0xff) == 0xff;
+        row_bg += ((any >> (8 * b)) & 0xff) == 0;
+        const int tx = 8 * w + b;
+        sums[tx + 1].fg = static_cast<uint16_t>(above[tx + 1].fg + row_fg);
+        sums[tx + 1].bg = static_cast<uint16_t>(above[tx + 1].bg + row_bg);
+      }
     }
   }
 }
@@ -192,6 +252,34 @@ void CameraSilhouette::ScanRect(int x0, int y0, int x1, int y1, bool* any_foregr
   y0 = std::max(y0, box_y0_) - box_y0_;
   x1 = std::min(x1, box_x1_) - box_x0_;
   y1 = std::min(y1, box_y1_) - box_y0_;
+  if (x0 <= x1 && y0 <= y1 && y1 - y0 >= kTile &&
+      ((x1 >> kTileShift) - (x0 >> kTileShift) + 1) *
+              ((y1 >> kTileShift) - (y0 >> kTileShift) + 1) <=
+          0xffff) {
+    // Tall rectangles (the coarse cells, whose rows would be scanned one by
+    // one) first ask the tiles they overlap: an all-foreground or an
+    // all-background tile proves that kind of pixel is in the rectangle, and
+    // tiles that are all of one kind prove the other kind absent.
+    const int tx0 = x0 >> kTileShift, tx1 = x1 >> kTileShift;
+    const int ty0 = y0 >> kTileShift, ty1 = y1 >> kTileShift;
+    const int stride = tiles_x_ + 1;
+    const TileSum& a = tile_sums_[static_cast<size_t>(ty0) * stride + tx0];
+    const TileSum& b = tile_sums_[static_cast<size_t>(ty0) * stride + tx1 + 1];
+    const TileSum& c = tile_sums_[static_cast<size_t>(ty1 + 1) * stride + tx0];
+    const TileSum& d = tile_sums_[static_cast<size_t>(ty1 + 1) * stride + tx1 + 1];
+    // The sums wrap modulo 2^16 on large images, but the counts of a
+    // rectangle of at most 2^16 - 1 tiles come out exact.
+    const int fg_tiles = static_cast<uint16_t>(d.fg - b.fg - c.fg + a.fg);
+    const int bg_tiles = static_cast<uint16_t>(d.bg - b.bg - c.bg + a.bg);
+    const int tiles = (tx1 - tx0 + 1) * (ty1 - ty0 + 1);
+    fg |= fg_tiles > 0;
+    bg |= bg_tiles > 0;
+    if ((fg && bg) || fg_tiles == tiles || bg_tiles == tiles) {
+      *any_foreground = fg;
+      *any_background = bg;
+      return;
+    }
+  }
   if (x0 <= x1 && y0 <= y1) {
     const int w0 = x0 >> 6, w1 = x1 >> 6;
     const uint64_t first = ~uint64_t{0} << (x0 & 63);
@@ -236,26 +324,28 @@ const LatticeOffsets kOffsets3(2);
 
 }  // namespace
 
-void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
-                                      Lattice* __restrict out) const {
-  S4D_CHECK(n == 1 || n == 2, "ProjectLattice supports n = 1 or 2, got {}", n);
-  const LatticeOffsets& o = n == 1 ? kOffsets2 : kOffsets3;
-  const int count = n == 1 ? 8 : 27;
-  const float bx = r_[0] * origin.x() + r_[1] * origin.y() + r_[2] * origin.z() + t_[0];
-  const float by = r_[3] * origin.x() + r_[4] * origin.y() + r_[5] * origin.z() + t_[1];
-  const float bz = r_[6] * origin.x() + r_[7] * origin.y() + r_[8] * origin.z() + t_[2];
-  // Columns of R scaled by the step: the camera-frame offsets along x, y, z.
-  const float dx0 = r_[0] * step, dx1 = r_[3] * step, dx2 = r_[6] * step;
-  const float dy0 = r_[1] * step, dy1 = r_[4] * step, dy2 = r_[7] * step;
-  const float dz0 = r_[2] * step, dz1 = r_[5] * step, dz2 = r_[8] * step;
-  const float rx0 = region_[0], ry0 = region_[1], rx1 = region_[2], ry1 = region_[3];
-  const float k1 = distorted_ ? k1_ : 0, k2 = distorted_ ? k2_ : 0,
-              k3 = distorted_ ? k3_ : 0;
-  const float p1 = distorted_ ? p1_ : 0, p2 = distorted_ ? p2_ : 0;
-  const float fx = fx_, fy = fy_, cx = cx_, cy = cy_, skew = skew_;
-  // Through restrict pointers: the stores alias neither the model nor the
-  // offsets, so the loop vectorises (with seven output streams GCC would not
-  // version it for run-time alias checks).
+namespace {
+
+// The camera model as the lattice projection needs it (distortion zero when
+// the camera has none, so that the loop has no branch).
+struct ProjectionModel {
+  float bx, by, bz;          // camera-frame position of the origin
+  float d[9];                // camera-frame offsets per step along x, y, z
+  float rx0, ry0, rx1, ry1;  // trusted region
+  float k1, k2, k3, p1, p2;
+  float fx, fy, cx, cy, skew;
+};
+
+// Projects `kCount` lattice points. Branch-free so that it vectorises: points
+// behind the camera are projected from the near plane and masked by `front`.
+// The stores go through restrict pointers: they alias neither the model nor
+// the offsets (with seven output streams GCC would not version the loop for
+// run-time alias checks). A fixed count lets the loop be unrolled into whole
+// vectors.
+template <int kCount>
+[[gnu::always_inline]] inline void ProjectPoints(const ProjectionModel& m,
+                                                 const LatticeOffsets& o,
+                                                 Lattice* __restrict out) {
   float* __restrict ou = out->u;
   float* __restrict ov = out->v;
   float* __restrict oxn = out->xn;
@@ -266,29 +356,74 @@ void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step,
   const float* __restrict oi = o.i;
   const float* __restrict oj = o.j;
   const float* __restrict ok = o.k;
-  // Branch-free so that it vectorises: points behind the camera are
-  // projected from the near plane and masked by `front`.
-  for (int p = 0; p < count; ++p) {
-    const float x = bx + oi[p] * dx0 + oj[p] * dy0 + ok[p] * dz0;
-    const float y = by + oi[p] * dx1 + oj[p] * dy1 + ok[p] * dz1;
-    const float z = bz + oi[p] * dx2 + oj[p] * dy2 + ok[p] * dz2;
+  const ProjectionModel c = m;
+  for (int p = 0; p < kCount; ++p) {
+    const float x = c.bx + oi[p] * c.d[0] + oj[p] * c.d[3] + ok[p] * c.d[6];
+    const float y = c.by + oi[p] * c.d[1] + oj[p] * c.d[4] + ok[p] * c.d[7];
+    const float z = c.bz + oi[p] * c.d[2] + oj[p] * c.d[5] + ok[p] * c.d[8];
     const int32_t front = z > kNearZ;
     const float inv = 1.0f / std::max(z, kNearZ);
     const float xn = x * inv, yn = y * inv;
     const int32_t region =
-        front & static_cast<int32_t>(xn >= rx0) & static_cast<int32_t>(xn <= rx1) &
-        static_cast<int32_t>(yn >= ry0) & static_cast<int32_t>(yn <= ry1);
+        front & static_cast<int32_t>(xn >= c.rx0) & static_cast<int32_t>(xn <= c.rx1) &
+        static_cast<int32_t>(yn >= c.ry0) & static_cast<int32_t>(yn <= c.ry1);
     const float r2 = xn * xn + yn * yn;
-    const float radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const float xd = xn * radial + 2.0f * p1 * xn * yn + p2 * (r2 + 2.0f * xn * xn);
-    const float yd = yn * radial + p1 * (r2 + 2.0f * yn * yn) + 2.0f * p2 * xn * yn;
+    const float radial = 1.0f + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
+    const float xd = xn * radial + 2.0f * c.p1 * xn * yn + c.p2 * (r2 + 2.0f * xn * xn);
+    const float yd = yn * radial + c.p1 * (r2 + 2.0f * yn * yn) + 2.0f * c.p2 * xn * yn;
     oxn[p] = xn;
     oz[p] = std::max(z, kNearZ);
     oyn[p] = yn;
-    ou[p] = fx * xd + skew * yd + cx;
-    ov[p] = fy * yd + cy;
+    ou[p] = c.fx * xd + c.skew * yd + c.cx;
+    ov[p] = c.fy * yd + c.cy;
     ofront[p] = front;
     oregion[p] = region;
+  }
+}
+
+// The projection is most of the cost of the corner and cell tests; compiled
+// for baseline x86-64 and for AVX2 (twice the lanes), the loader picks one.
+// "avx2" does not enable FMA, so both clones round identically.
+S4D_VECTOR_CLONES void ProjectLattice2(const ProjectionModel& m, Lattice* out) {
+  ProjectPoints<8>(m, kOffsets2, out);
+}
+// All kMax points: the padding repeats the origin, harmless and cheaper than
+// a remainder loop.
+S4D_VECTOR_CLONES void ProjectLattice3(const ProjectionModel& m, Lattice* out) {
+  ProjectPoints<Lattice::kMax>(m, kOffsets3, out);
+}
+
+}  // namespace
+
+void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
+                                      Lattice* __restrict out) const {
+  S4D_CHECK(n == 1 || n == 2, "ProjectLattice supports n = 1 or 2, got {}", n);
+  ProjectionModel m;
+  m.bx = r_[0] * origin.x() + r_[1] * origin.y() + r_[2] * origin.z() + t_[0];
+  m.by = r_[3] * origin.x() + r_[4] * origin.y() + r_[5] * origin.z() + t_[1];
+  m.bz = r_[6] * origin.x() + r_[7] * origin.y() + r_[8] * origin.z() + t_[2];
+  // Columns of R scaled by the step: the camera-frame offsets along x, y, z.
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int row = 0; row < 3; ++row) m.d[3 * axis + row] = r_[3 * row + axis] * step;
+  }
+  m.rx0 = region_[0];
+  m.ry0 = region_[1];
+  m.rx1 = region_[2];
+  m.ry1 = region_[3];
+  m.k1 = distorted_ ? k1_ : 0;
+  m.k2 = distorted_ ? k2_ : 0;
+  m.k3 = distorted_ ? k3_ : 0;
+  m.p1 = distorted_ ? p1_ : 0;
+  m.p2 = distorted_ ? p2_ : 0;
+  m.fx = fx_;
+  m.fy = fy_;
+  m.cx = cx_;
+  m.cy = cy_;
+  m.skew = skew_;
+  if (n == 1) {
+    ProjectLattice2(m, out);
+  } else {
+    ProjectLattice3(m, out);
   }
 }
 

@@ -142,6 +142,19 @@ class CameraSilhouette {
   int box_x0_ = 0, box_y0_ = 0, box_x1_ = -1, box_y1_ = -1;
   int words_per_row_ = 0;
   std::vector<uint64_t> bits_;
+  // Summed-area tables over 8x8-pixel tiles of the box: how many tiles are
+  // all foreground and how many all background above and left of each tile
+  // corner, row-major with (tiles_x_ + 1) entries a row. They answer "does
+  // this rectangle surely hold foreground / background" in O(1), so a coarse
+  // cell inside or outside the silhouette needs no row scan.
+  static constexpr int kTileShift = 3;
+  static constexpr int kTile = 1 << kTileShift;
+  struct TileSum {
+    uint16_t fg = 0, bg = 0;
+  };
+  void BuildTiles();
+  int tiles_x_ = 0, tiles_y_ = 0;
+  std::vector<TileSum> tile_sums_;
   int64_t foreground_pixels_ = 0;
 };
 

@@ -3,6 +3,9 @@
 // cells), and the lens polynomial's fold cannot bring far points into view.
 #include "studio4d/hull/silhouette.h"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -138,6 +141,50 @@ TEST(SilhouetteTest, CellVerdictsAreConservative) {
     // The test exercises every verdict.
     for (int v = 0; v < 4; ++v)
       EXPECT_GT(verdicts[v], 10) << "k1 " << k1 << " verdict " << v;
+  }
+}
+
+// Every pixel of a decided cell's footprint agrees with the verdict: an
+// exhaustive check of the packed rows and of the tile sums that let tall
+// footprints skip the row scan (no lens, so the footprint is the rectangle
+// around the projected corners).
+TEST(SilhouetteTest, CellVerdictsHoldOverTheWholeFootprint) {
+  const core::Camera cam = TestCamera(0.0, 0.0);
+  for (uint32_t seed : {3u, 5u, 8u}) {
+    CameraSilhouette s(cam);
+    const cv::Mat mask = BlobMask(cam.width, cam.height, seed);
+    s.SetMask(mask);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> coord(-1.2f, 1.2f);
+    std::uniform_int_distribution<int> size_exp(0, 6);
+    std::array<int, 6> verdicts{};
+    for (int trial = 0; trial < 2000; ++trial) {
+      const Eigen::Vector3f origin(coord(rng), coord(rng), coord(rng) + 0.8f);
+      const float size = 0.005f * static_cast<float>(1 << size_exp(rng));
+      Lattice lattice;
+      s.ProjectLattice(origin, size, 1, &lattice);
+      const int corners[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+      const CellView verdict = s.TestCell(lattice, corners);
+      ++verdicts[static_cast<int>(verdict)];
+      if (verdict != CellView::kCarve && verdict != CellView::kKeepSeen) continue;
+      const float u0 = *std::min_element(lattice.u, lattice.u + 8);
+      const float u1 = *std::max_element(lattice.u, lattice.u + 8);
+      const float v0 = *std::min_element(lattice.v, lattice.v + 8);
+      const float v1 = *std::max_element(lattice.v, lattice.v + 8);
+      const int x0 = static_cast<int>(std::floor(u0 + 0.5f));
+      const int x1 = static_cast<int>(std::floor(u1 + 0.5f));
+      const int y0 = static_cast<int>(std::floor(v0 + 0.5f));
+      const int y1 = static_cast<int>(std::floor(v1 + 0.5f));
+      const uint8_t want = verdict == CellView::kKeepSeen ? 255 : 0;
+      for (int y = y0; y <= y1; ++y) {
+        for (int x = x0; x <= x1; ++x) {
+          ASSERT_EQ(mask.at<uint8_t>(y, x), want)
+              << "seed " << seed << " trial " << trial << " pixel " << x << "," << y;
+        }
+      }
+    }
+    EXPECT_GT(verdicts[static_cast<int>(CellView::kCarve)], 50);
+    EXPECT_GT(verdicts[static_cast<int>(CellView::kKeepSeen)], 20);
   }
 }
 

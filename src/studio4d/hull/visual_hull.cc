@@ -375,6 +375,10 @@ struct VisualHull::Impl {
     const float lo = options.min_edge_fraction, hi = 1.0f - options.min_edge_fraction;
     summary->border_blocks = static_cast<int64_t>(blocks.size());
     block_lattice.resize(num_cameras);
+    // A border block makes about 3 vertices and 6 triangles (measured on
+    // the studio presets): reserve so the arrays are not copied as they grow.
+    mesh->positions.reserve(mesh->positions.size() + 4 * blocks.size());
+    mesh->triangles.reserve(mesh->triangles.size() + 8 * blocks.size());
     for (const CellRec& block : blocks) {
       block_lattice_ready = 0;
       // Labels of the 27 lattice corners.
