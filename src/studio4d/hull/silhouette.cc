@@ -45,6 +45,8 @@ CameraSilhouette::CameraSilhouette(const core::Camera& camera) : camera_(camera)
   k3_ = static_cast<float>(camera.dist[4]);
   distorted_ = camera.HasDistortion();
   pixel_scale_ = std::max(fx_ + std::abs(skew_), fy_);
+  width_f_ = static_cast<float>(camera.width);
+  height_f_ = static_cast<float>(camera.height);
 
   // Undistorted image: sample the border densely (the undistortion of the
   // rectangle is bounded by that of its border), then pad for the gaps
@@ -545,16 +547,21 @@ CellView CameraSilhouette::TestCell(const Lattice& l, const int corners[8]) cons
   }
   const float diam2 = (bx1 - bx0) * (bx1 - bx0) + (by1 - by0) * (by1 - by0);
   const float margin = 0.5f * curvature_ * diam2 * pixel_scale_ + kRoundingSlackPx;
-  // Nearest-pixel indices covered by the widened footprint.
-  const int x0 = static_cast<int>(std::floor(u0 - margin + 0.5f));
-  const int x1 = static_cast<int>(std::floor(u1 + margin + 0.5f));
-  const int y0 = static_cast<int>(std::floor(v0 - margin + 0.5f));
-  const int y1 = static_cast<int>(std::floor(v1 + margin + 0.5f));
+  // Nearest-pixel indices covered by the widened footprint are floor() of
+  // these; the comparisons with the image bounds are made on the floats
+  // (floor(a) >= 0 iff a >= 0, floor(a) < w iff a < w) and truncation is the
+  // floor where the result is used, so no floor call is needed.
+  const float a0 = u0 - margin + 0.5f, a1 = u1 + margin + 0.5f;
+  const float b0 = v0 - margin + 0.5f, b1 = v1 + margin + 0.5f;
   const int w = camera_.width, h = camera_.height;
-  if (x1 < 0 || y1 < 0 || x0 >= w || y0 >= h) return CellView::kUnseen;
-  const bool whole = x0 >= 0 && y0 >= 0 && x1 < w && y1 < h;
-  const int cx0 = std::max(x0, 0), cy0 = std::max(y0, 0);
-  const int cx1 = std::min(x1, w - 1), cy1 = std::min(y1, h - 1);
+  if (!(a1 >= 0.0f && b1 >= 0.0f && a0 < width_f_ && b0 < height_f_)) {
+    return CellView::kUnseen;
+  }
+  const bool whole = a0 >= 0.0f && b0 >= 0.0f && a1 < width_f_ && b1 < height_f_;
+  const int cx0 = a0 >= 0.0f ? static_cast<int>(a0) : 0;
+  const int cy0 = b0 >= 0.0f ? static_cast<int>(b0) : 0;
+  const int cx1 = a1 < width_f_ ? static_cast<int>(a1) : w - 1;
+  const int cy1 = b1 < height_f_ ? static_cast<int>(b1) : h - 1;
   // Most cells tested are on a silhouette's rim: two pixels that differ
   // settle it without a scan.
   const bool corner = Foreground(cx0, cy0);

@@ -103,12 +103,15 @@ class CameraSilhouette {
     return xn >= region_[0] && xn <= region_[2] && yn >= region_[1] && yn <= region_[3];
   }
   PointView ViewOfPixel(float u, float v) const {
-    const int px = static_cast<int>(std::floor(u + 0.5f));
-    const int py = static_cast<int>(std::floor(v + 0.5f));
-    if (px < 0 || py < 0 || px >= camera_.width || py >= camera_.height) {
+    // The nearest pixel floor(u + 0.5) is in [0, width) exactly when u + 0.5
+    // is, and there truncation is the floor: no floor call (without SSE4.1 it
+    // is a long sequence) on the hottest test.
+    const float x = u + 0.5f, y = v + 0.5f;
+    if (!(x >= 0.0f && y >= 0.0f && x < width_f_ && y < height_f_)) {
       return PointView::kUnseen;
     }
-    return Foreground(px, py) ? PointView::kForeground : PointView::kBackground;
+    return Foreground(static_cast<int>(x), static_cast<int>(y)) ? PointView::kForeground
+                                                                : PointView::kBackground;
   }
   // Whether the inclusive rectangle (clipped to the image) holds foreground
   // and whether it holds background pixels, scanning until both are found.
@@ -136,6 +139,7 @@ class CameraSilhouette {
   // region, in normalised units, and the largest pixel scale of K.
   float curvature_;
   float pixel_scale_;
+  float width_f_, height_f_;  // the image size, exact in float
 
   // Foreground bits over [box_x0_, box_x1_] x [box_y0_, box_y1_], row-major,
   // bit x of a row in word x / 64; outside the box everything is background.

@@ -428,13 +428,13 @@ struct VisualHull::Impl {
           const int c = std::countr_zero(m);
           cameras[c].ProjectLattice(base, voxel, 2, &block_lattice[c]);
           block_lattice_ready |= uint64_t{1} << c;
+          // Branch-free accumulation: the verdicts are unpredictable.
           for (int u = 0; u < num_unknown; ++u) {
             const PointView v = cameras[c].TestLatticePoint(block_lattice[c], unknown[u]);
+            const int is_background = v == PointView::kBackground;
             views[u] += v != PointView::kUnseen;
-            if (v == PointView::kBackground) {
-              ++background[u];
-              carvers[u] |= uint64_t{1} << c;
-            }
+            background[u] += is_background;
+            carvers[u] |= static_cast<uint64_t>(is_background) << c;
           }
         }
         summary->point_tests += num_unknown * std::popcount(block.undecided);
