@@ -17,6 +17,7 @@
 #include "studio4d/calib/board_test_util.h"
 #include "studio4d/calib/calibrate.h"
 #include "studio4d/calib/chessboard.h"
+#include "studio4d/synth/studio.h"
 
 namespace studio4d::calib {
 namespace {
@@ -129,6 +130,73 @@ void BM_CalibrateStudio(benchmark::State& state) {
 }
 BENCHMARK(BM_CalibrateStudio)
     ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+
+// The synthetic studio's own calibration sequence (synth preset "studio": 13
+// cameras at 1624x1236, 57 board poses, the last on the floor), read from a
+// capture folder written once, calibrated through the files as the CLI does.
+void BM_CalibrateSynthStudio(benchmark::State& state) {
+  synth::SynthOptions synth_options;
+  synth_options.preset = synth::Preset::kStudio;
+  synth_options.frames = 1;
+  synth_options.background_frames = 1;
+  const synth::SyntheticStudio studio(synth_options);
+  const fs::path dir = fs::temp_directory_path() / "studio4d_calib_bench_synth_studio";
+  if (!fs::exists(dir / "capture.json")) studio.WriteCapture(dir);
+  const CalibrationImages images = ImagesFromCapture(capture::OpenCapture(dir));
+  CalibrateOptions options;
+  options.num_threads = static_cast<int>(state.range(0));
+  options.world.board_height_m = studio.board_poses().back().t.z();
+  CalibrationResult result;
+  for (auto _ : state) {
+    result = Calibrate(images, options);
+    benchmark::DoNotOptimize(result.rig.cameras.data());
+  }
+  const core::Rig& truth = studio.rig();
+  double focal = 0, pp = 0, centre = 0, rotation = 0;
+  for (int c = 0; c < truth.size(); ++c) {
+    const core::Camera& t = truth.cameras[c];
+    const core::Camera& g = result.rig.cameras[c];
+    focal =
+        std::max({focal, std::abs(g.fx() / t.fx() - 1), std::abs(g.fy() / t.fy() - 1)});
+    pp = std::max({pp, std::abs(g.cx() - t.cx()), std::abs(g.cy() - t.cy())});
+    centre = std::max(centre, (g.CentreInWorld() - t.CentreInWorld()).norm());
+    rotation = std::max(rotation, core::RotationAngleDeg(g.R, t.R));
+  }
+  // Corner noise the detector sees (our corner (i, j) is synth's (i, rows-1-j)).
+  const RigDetections det = DetectRig(images, options.detector, options.num_threads);
+  double sum = 0;
+  int n = 0;
+  const auto& spec = synth_options.board;
+  for (int c = 0; c < truth.size(); ++c) {
+    for (size_t v = 0; v < studio.board_poses().size(); ++v) {
+      const auto& corners = det.cameras[c].views[v];
+      for (size_t k = 0; k < corners.size(); ++k) {
+        const int i = static_cast<int>(k) % spec.cols,
+                  j = static_cast<int>(k) / spec.cols;
+        Eigen::Vector2d px;
+        truth.cameras[c].Project(
+            studio.board_poses()[v].Corner(spec, i, spec.rows - 1 - j), &px);
+        sum += (px - corners[k]).squaredNorm();
+        ++n;
+      }
+    }
+  }
+  state.counters["rms_mpx"] = 1000 * result.rig.rms_px;
+  state.counters["detector_noise_mpx"] = n > 0 ? 1000 * std::sqrt(sum / n) : 0.0;
+  state.counters["max_focal_err_pct"] = 100 * focal;
+  state.counters["max_pp_err_px"] = pp;
+  state.counters["max_centre_err_mm"] = 1000 * centre;
+  state.counters["max_rot_err_deg"] = rotation;
+  state.counters["detect_s"] = result.summary.detect_seconds;
+  state.counters["bundle_s"] = result.summary.bundle_seconds;
+  state.counters["observations"] = n / (spec.cols * spec.rows);
+  std::fprintf(stderr, "%s", result.summary.Table().c_str());
+}
+BENCHMARK(BM_CalibrateSynthStudio)
     ->Arg(2)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)

@@ -228,6 +228,8 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
   if (!retry.empty()) {
     DetectorOptions full = options;
     full.search_max_side_px = std::numeric_limits<int>::max();
+    full.search_min_side_px =
+        std::max(full.search_min_side_px, options.retry_min_side_px);
     core::Progress again("detect (full resolution)", static_cast<int>(retry.size()),
                          "images");
     InArena(num_threads, [&] {

@@ -23,6 +23,12 @@ void DetectorOptions::Check() const {
   S4D_CHECK(search_max_side_px >= 200,
             "DetectorOptions::search_max_side_px must be >= 200, got {}",
             search_max_side_px);
+  S4D_CHECK(
+      search_min_side_px >= 0 && search_min_side_px <= search_max_side_px,
+      "DetectorOptions::search_min_side_px must be in [0, search_max_side_px], got {}",
+      search_min_side_px);
+  S4D_CHECK(retry_min_side_px >= 0,
+            "DetectorOptions::retry_min_side_px must be >= 0, got {}", retry_min_side_px);
   S4D_CHECK(full_resolution_retry_below >= 0,
             "DetectorOptions::full_resolution_retry_below must be >= 0, got {}",
             full_resolution_retry_below);
@@ -181,6 +187,10 @@ Detection DetectChessboard(const cv::Mat& image, const Board& board,
     cv::resize(gray, search, cv::Size(), scale, scale, cv::INTER_AREA);
     // The true factor after rounding of the size.
     scale = static_cast<double>(search.cols) / gray.cols;
+  } else if (longer < options.search_min_side_px) {
+    scale = static_cast<double>(options.search_min_side_px) / longer;
+    cv::resize(gray, search, cv::Size(), scale, scale, cv::INTER_CUBIC);
+    scale = static_cast<double>(search.cols) / gray.cols;
   }
   std::vector<cv::Point2f> found;
   // Plain threshold first: adaptive thresholding with normalisation takes
@@ -197,11 +207,16 @@ Detection DetectChessboard(const cv::Mat& image, const Board& board,
     result.reason = "no board";
     return result;
   }
-  // Pixel centres at integers in both images: x_full = (x_small + 0.5) / s - 0.5.
+  // Refinement at full resolution, or in the upscaled copy (refine_upscaled).
+  const bool upscaled = scale > 1.0 && options.refine_upscaled;
+  const cv::Mat& refine_image = upscaled ? search : gray;
+  const double to_refine = upscaled ? 1.0 : 1.0 / scale;
+  const double back = upscaled ? 1.0 / scale : 1.0;
+  // Pixel centres at integers in both images: x_b = (x_a + 0.5) * f - 0.5.
   std::vector<cv::Point2f> refined(found.size());
   for (size_t k = 0; k < found.size(); ++k) {
-    refined[k] = cv::Point2f(static_cast<float>((found[k].x + 0.5) / scale - 0.5),
-                             static_cast<float>((found[k].y + 0.5) / scale - 0.5));
+    refined[k] = cv::Point2f(static_cast<float>((found[k].x + 0.5) * to_refine - 0.5),
+                             static_cast<float>((found[k].y + 0.5) * to_refine - 0.5));
   }
   std::vector<Eigen::Vector2d> corners(found.size());
   for (size_t k = 0; k < found.size(); ++k) corners[k] = {refined[k].x, refined[k].y};
@@ -210,12 +225,14 @@ Detection DetectChessboard(const cv::Mat& image, const Board& board,
       std::clamp(static_cast<int>(std::lround(options.window_fraction * spacing)),
                  options.min_window_px, options.max_window_px);
   cv::cornerSubPix(
-      gray, refined, cv::Size(window, window), cv::Size(-1, -1),
+      refine_image, refined, cv::Size(window, window), cv::Size(-1, -1),
       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
                        options.refine_iterations, options.refine_epsilon_px));
-  for (size_t k = 0; k < found.size(); ++k) corners[k] = {refined[k].x, refined[k].y};
+  for (size_t k = 0; k < found.size(); ++k) {
+    corners[k] = {(refined[k].x + 0.5) * back - 0.5, (refined[k].y + 0.5) * back - 0.5};
+  }
   const double margin =
-      std::max(options.border_margin_px, static_cast<double>(window) * 0.5);
+      std::max(options.border_margin_px, static_cast<double>(window) * 0.5 * back);
   for (const auto& p : corners) {
     if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || p.x() < margin ||
         p.y() < margin || p.x() > gray.cols - 1 - margin ||

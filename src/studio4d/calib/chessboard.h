@@ -50,12 +50,27 @@ struct DetectorOptions {
   // most this many pixels (findChessboardCorners' cost grows with the area and
   // it needs only whole-pixel accuracy; 1000 keeps 1624x1236 at half size).
   int search_max_side_px = 1000;
+  // ... and upscaled so that it is at least this long: findChessboardCorners
+  // misses squares smaller than ~8 px, which small images (320x240 with a
+  // board across a room) have.
+  int search_min_side_px = 640;
+  // When the search copy was upscaled (a small image), refine the corners in
+  // it rather than in the image: squares of ~6 px leave the 3 px minimum
+  // window no room. Measured on synth's small preset, whose floor board has
+  // such squares: the world frame is off by 1.25 degrees refining in the
+  // image, 0.2 degrees in the upscaled copy. (On OpenCV's 640x480 photos,
+  // upscaled to 800 for a test, it cost a little: RMS 0.184 against 0.178 px;
+  // at the default 640 they are not upscaled.)
+  bool refine_upscaled = true;
   // DetectRig: a view that fewer than this many cameras found at the search
   // scale is searched again at full resolution in the cameras that missed it
   // (a board far away, like the floor board seen from the ring, has squares
   // too small for the downscaled copy; retrying every miss would cost ~0.4 s
   // per 1624x1236 image). With one camera every miss is retried.
   int full_resolution_retry_below = 2;
+  // The retry searches at full resolution, upscaled so that the longer side
+  // is at least this long (small presets' distant boards need ~3x).
+  int retry_min_side_px = 1200;
   // A second coarse pass with adaptive thresholding when the plain one finds
   // nothing (uneven light). It costs ~25x more on images without a full board,
   // so it can be turned off for speed where the lighting is even.
