@@ -51,6 +51,23 @@ check "import-calib truncated list" one_line_error "'b'" \
   "$bin" import-calib --pmatrices "$tmp/bad.txt" --size 720x576 --out "$tmp/calib.json"
 check "no calib.json after a failure" test ! -e "$tmp/calib.json"
 
+# synth: bad options are one line and leave nothing behind.
+check "synth unknown preset" one_line_error "unknown preset 'huge'" \
+  "$bin" synth --out "$tmp/cap" --preset huge
+check "synth zero frames" one_line_error "--frames must be at least 1" \
+  "$bin" synth --out "$tmp/cap" --frames 0
+mkdir -p "$tmp/mine" && echo keep >"$tmp/mine/notes.txt"
+check "synth refuses a folder that is not a capture" one_line_error "not a capture folder" \
+  "$bin" synth --out "$tmp/mine" --preset tiny --frames 1
+check "synth left the folder alone" grep -q keep "$tmp/mine/notes.txt"
+check "synth left no capture behind" test ! -e "$tmp/cap"
+check "synth left no partial folder" bash -c "! ls -a '$tmp' | grep -q partial"
+check "synth tiny capture" bash -c "'$bin' synth --out '$tmp/cap' --preset tiny --frames 1 \
+  --calibration-frames 2 --background-frames 1 2>/dev/null"
+check "synth wrote capture.json" test -f "$tmp/cap/capture.json"
+check "synth over an existing capture" bash -c "'$bin' synth --out '$tmp/cap' --preset tiny \
+  --frames 1 --calibration-frames 2 --background-frames 1 2>/dev/null"
+
 dino=${SHARED_DIR:-}/data/oxford_dino/dino_Ps.txt
 if [ -f "$dino" ]; then
   check "import-calib dino" "$bin" import-calib --pmatrices "$dino" --size 720x576 \

@@ -1,6 +1,7 @@
 // Entry point of the `studio4d` binary: dispatches to one subcommand per file
 // and turns exceptions into a one-line error and a non-zero exit code.
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string>
@@ -11,6 +12,7 @@
 
 #include "studio4d/cli/commands.h"
 #include "studio4d/core/error.h"
+#include "studio4d/core/logging.h"
 #include "studio4d/core/version.h"
 
 namespace studio4d::cli {
@@ -65,6 +67,15 @@ int main(int argc, char** argv) {
   using namespace studio4d;
   spdlog::set_default_logger(spdlog::stderr_color_mt("studio4d"));
   spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");
+  // STUDIO4D_LOG_LEVEL=debug|info|warn|error|off: how much goes to stderr.
+  if (const char* level = std::getenv("STUDIO4D_LOG_LEVEL"); level && *level) {
+    try {
+      core::SetLogLevel(level);
+    } catch (const InputError& e) {
+      std::fprintf(stderr, "studio4d: error: STUDIO4D_LOG_LEVEL: %s\n", e.what());
+      return 2;
+    }
+  }
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     cli::PrintUsage(stdout);
     return argc < 2 ? 2 : 0;

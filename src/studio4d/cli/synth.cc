@@ -58,6 +58,7 @@ int RunSynth(int argc, char** argv) {
   if (options.noise_sigma < 0 || options.noise_sigma >= 50) {
     ThrowInputError("--noise must be in [0, 50), got {}", options.noise_sigma);
   }
+  synth::CheckCaptureOutput(out);
   const auto start = std::chrono::steady_clock::now();
   const synth::SyntheticStudio studio(options);
   spdlog::info(

@@ -646,7 +646,7 @@ FrameImages SyntheticStudio::RenderFrame(int frame) const {
   return out;
 }
 
-void SyntheticStudio::WriteCapture(const fs::path& out_dir) const {
+void CheckCaptureOutput(const fs::path& out_dir) {
   if (fs::exists(out_dir)) {
     if (!fs::is_directory(out_dir) || !fs::exists(out_dir / "capture.json")) {
       ThrowInputError(
@@ -654,6 +654,10 @@ void SyntheticStudio::WriteCapture(const fs::path& out_dir) const {
           out_dir.string());
     }
   }
+}
+
+void SyntheticStudio::WriteCapture(const fs::path& out_dir) const {
+  CheckCaptureOutput(out_dir);
   const fs::path parent =
       out_dir.has_parent_path() ? out_dir.parent_path() : fs::path(".");
   std::error_code ec;

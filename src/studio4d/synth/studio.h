@@ -128,6 +128,11 @@ class SyntheticStudio {
   std::vector<std::unique_ptr<CameraCache>> cache_;
 };
 
+// InputError unless `out_dir` is absent or a capture folder (has capture.json)
+// that may be replaced. WriteCapture checks it too; callers check it first to
+// fail before any rendering.
+void CheckCaptureOutput(const std::filesystem::path& out_dir);
+
 // The rig of a preset (seeded per-camera variations), without the studio.
 core::Rig MakeStudioRig(Preset preset, uint64_t seed);
 
