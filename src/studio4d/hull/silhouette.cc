@@ -245,6 +245,7 @@ void CameraSilhouette::BuildTiles() {
   }
 }
 
+S4D_VECTOR_CLONES
 void CameraSilhouette::ScanRect(int x0, int y0, int x1, int y1, bool* any_foreground,
                                 bool* any_background) const {
   // Pixels outside the foreground box are background.
@@ -517,6 +518,9 @@ PointView CameraSilhouette::TestPoint(const Eigen::Vector3f& p) const {
   return ViewOfPixel(fx_ * xd + skew_ * yd + cx_, fy_ * yd + cy_);
 }
 
+// Half the carve: the AVX2 clone has SSE4.1 min/max and blends for the
+// footprint and cheaper bit tests (the results are identical).
+S4D_VECTOR_CLONES
 CellView CameraSilhouette::TestCell(const Lattice& l, const int corners[8]) const {
   int front = 0, in_region = 0;
   for (int c = 0; c < 8; ++c) {
