@@ -8,7 +8,9 @@
 // projection of the cell away from that rectangle: for a twice differentiable
 // map D with |second directional derivative| <= H, any convex combination x
 // of corners c_i satisfies |D(x) - sum l_i D(c_i)| <= H/2 * diam^2 (Taylor with
-// remainder about x). The rectangle is then scanned in a bit-packed copy of
+// remainder about x). Tall rectangles first ask summed-area tables of
+// all-foreground and all-background 8x8 tiles (O(1)); otherwise the
+// rectangle is scanned in a bit-packed copy of
 // the mask's foreground bounding box, 64 pixels per word, stopping at the
 // first row that holds both foreground and background; the packed copy of a
 // person's silhouette is a few tens of kilobytes, so the point and cell tests
