@@ -61,7 +61,11 @@ int RunCalibrate(int argc, char** argv) {
     if (!camera_globs.empty() || !board_text.empty()) {
       ThrowInputError("give either --capture or --board/--square/--camera, not both");
     }
-    const capture::CaptureInfo capture = capture::OpenCapture(capture_dir);
+    // Image sizes are checked by the detection, per camera, on the images it
+    // reads; checking every frame of the take here too would double the reads.
+    capture::OpenCaptureOptions open;
+    open.check_all_sizes = false;
+    const capture::CaptureInfo capture = capture::OpenCapture(capture_dir, open);
     images = calib::ImagesFromCapture(capture);
     if (floor_view >= 0) {
       const auto& idx = capture.calibration_indices;
