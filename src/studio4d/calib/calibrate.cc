@@ -264,6 +264,36 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
   return out;
 }
 
+namespace {
+
+// Cameras whose distortion model has no inverse somewhere on the image border
+// (sampled every ~8 px): the polynomial folds inside the image.
+std::vector<int> FoldedCameras(const std::vector<core::Camera>& cameras) {
+  std::vector<int> folded;
+  for (int c = 0; c < static_cast<int>(cameras.size()); ++c) {
+    const core::Camera& cam = cameras[c];
+    const double w = cam.width - 0.5, h = cam.height - 0.5;
+    const int steps = std::max(cam.width, cam.height) / 8 + 1;
+    bool ok = true;
+    for (int i = 0; i <= steps && ok; ++i) {
+      const double f = double(i) / steps;
+      for (const Eigen::Vector2d& p : {Eigen::Vector2d(-0.5 + f * (w + 0.5), -0.5),
+                                       Eigen::Vector2d(-0.5 + f * (w + 0.5), h),
+                                       Eigen::Vector2d(-0.5, -0.5 + f * (h + 0.5)),
+                                       Eigen::Vector2d(w, -0.5 + f * (h + 0.5))}) {
+        if (!cam.PixelToUndistorted(p)) {
+          ok = false;
+          break;
+        }
+      }
+    }
+    if (!ok) folded.push_back(c);
+  }
+  return folded;
+}
+
+}  // namespace
+
 CalibrationResult CalibrateRig(const RigDetections& detections,
                                const CalibrateOptions& options) {
   options.Check();
@@ -537,6 +567,35 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
           "camera {}: dropped outlier views {} after the rig adjustment (threshold "
           "{:.2f} px)",
           detections.cameras[c].name, fmt::join(names, ", "), threshold);
+    }
+  }
+  // A distortion polynomial is only checked by the board corners it saw; k3
+  // in particular extrapolates wildly towards image corners no board reached,
+  // and can fold the lens model inside the image (no undistortion exists
+  // there, which breaks every later stage). Such cameras get k3 = 0 and the
+  // rig is adjusted once more with k3 held; a fold that remains is an error.
+  std::vector<int> folded = FoldedCameras(problem.cameras);
+  if (!folded.empty()) {
+    std::vector<std::string> names;
+    for (int c : folded) {
+      names.push_back(problem.cameras[c].name);
+      problem.cameras[c].dist[4] = 0.0;
+    }
+    spdlog::warn(
+        "camera(s) {}: the fitted k3 folds the lens model inside the image (the board "
+        "never "
+        "reached the image corners); refitting the rig with k3 = 0 for them",
+        fmt::join(names, ", "));
+    problem.fix_k3 = true;
+    bundle = SolveBundle(bundle_options, &problem);
+    summary.bundle_iterations += bundle.iterations;
+    folded = FoldedCameras(problem.cameras);
+    if (!folded.empty()) {
+      ThrowInputError(
+          "camera {}: the calibrated lens model folds inside the image even with k3 = 0; "
+          "show "
+          "the board near the image corners of this camera in more views",
+          problem.cameras[folded[0]].name);
     }
   }
   summary.bundle_seconds = Seconds(t0);
