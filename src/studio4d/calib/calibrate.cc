@@ -264,10 +264,6 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
   return out;
 }
 
-namespace {
-
-// Cameras whose distortion model has no inverse somewhere on the image border
-// (sampled every ~8 px): the polynomial folds inside the image.
 std::vector<int> FoldedCameras(const std::vector<core::Camera>& cameras) {
   std::vector<int> folded;
   for (int c = 0; c < static_cast<int>(cameras.size()); ++c) {
@@ -291,8 +287,6 @@ std::vector<int> FoldedCameras(const std::vector<core::Camera>& cameras) {
   }
   return folded;
 }
-
-}  // namespace
 
 CalibrationResult CalibrateRig(const RigDetections& detections,
                                const CalibrateOptions& options) {

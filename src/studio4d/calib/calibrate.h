@@ -131,6 +131,11 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
 CalibrationResult CalibrateRig(const RigDetections& detections,
                                const CalibrateOptions& options);
 
+// Indices of the cameras whose distortion model has no inverse somewhere on
+// the image border (sampled every ~8 px): the polynomial folds inside the
+// image. CalibrateRig refits such cameras with k3 = 0.
+std::vector<int> FoldedCameras(const std::vector<core::Camera>& cameras);
+
 // DetectRig then CalibrateRig (detect_seconds filled in).
 CalibrationResult Calibrate(const CalibrationImages& images,
                             const CalibrateOptions& options);

@@ -91,6 +91,12 @@ TEST(Calibrate, RingAndTopCameraMeetTheBars) {
     }
   }
   SolveBundle(BundleOptions{}, &oracle);
+  // The same rule as the pipeline for a k3 that folds the lens model.
+  if (const std::vector<int> folded = FoldedCameras(oracle.cameras); !folded.empty()) {
+    for (int c : folded) oracle.cameras[c].dist[4] = 0.0;
+    oracle.fix_k3 = true;
+    SolveBundle(BundleOptions{}, &oracle);
+  }
   for (int c = 0; c < static_cast<int>(s.cameras.size()); ++c) {
     EXPECT_NEAR(r.rig.cameras[c].fx(), oracle.cameras[c].fx(), 1e-3);
     EXPECT_LT(

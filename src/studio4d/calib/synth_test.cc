@@ -81,6 +81,12 @@ Outcome CalibrateSynthetic(synth::Preset preset) {
       }
     }
     SolveBundle(BundleOptions{}, &p);
+    // The same rule as the pipeline for a k3 that folds the lens model.
+    if (const std::vector<int> folded = FoldedCameras(p.cameras); !folded.empty()) {
+      for (int c : folded) p.cameras[c].dist[4] = 0.0;
+      p.fix_k3 = true;
+      SolveBundle(BundleOptions{}, &p);
+    }
     out.oracle.cameras = p.cameras;
   }
   CalibrateOptions calibrate;
