@@ -5,6 +5,9 @@
 PRESET ?= $(if $(filter true,$(CI)),ci,release)
 BUILD_DIR := build
 JOBS ?= $(shell nproc)
+# ccache keys on absolute paths unless told the tree's root: with it, a fresh
+# clone elsewhere (CI) reuses the objects compiled here.
+export CCACHE_BASEDIR ?= $(CURDIR)
 
 .PHONY: all deps configure build test demo bench format format-check clean
 
