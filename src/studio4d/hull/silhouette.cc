@@ -465,9 +465,16 @@ float CameraSilhouette::FirstBackground(float ua, float va, float za, float ub, 
   // Pixel cells are [i - 0.5, i + 0.5): shift by half a pixel so cell i is [i, i + 1).
   const float x0 = ua + 0.5f, y0 = va + 0.5f;
   const float dx = ub - ua, dy = vb - va;
-  int ix = static_cast<int>(std::floor(x0)), iy = static_cast<int>(std::floor(y0));
-  const int ex = static_cast<int>(std::floor(ub + 0.5f));
-  const int ey = static_cast<int>(std::floor(vb + 0.5f));
+  // The ends are in the trusted region (finite, far inside int range), where
+  // this equals static_cast<int>(std::floor(x)) without the floor call (a
+  // long sequence without SSE4.1, four of them per walk).
+  const auto floor_int = [](float x) {
+    const int i = static_cast<int>(x);
+    return i - (x < static_cast<float>(i));
+  };
+  int ix = floor_int(x0), iy = floor_int(y0);
+  const int ex = floor_int(ub + 0.5f);
+  const int ey = floor_int(vb + 0.5f);
   const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
   constexpr float kInf = 1e30f;
   const float delta_x = dx != 0 ? 1.0f / std::abs(dx) : kInf;

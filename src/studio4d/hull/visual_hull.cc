@@ -387,6 +387,18 @@ struct VisualHull::Impl {
       int local[27];
       int unknown[27];
       int num_unknown = 0;
+      // The block's corners lie in at most 2 x 2 x 2 bricks (usually one):
+      // look each up once instead of once per corner.
+      Brick* block_bricks[8] = {};
+      const int bx0 = block.x >> kBrickShift, by0 = block.y >> kBrickShift,
+                bz0 = block.z >> kBrickShift;
+      const auto brick_of = [&](int gi, int gj, int gk) {
+        Brick*& b =
+            block_bricks[((gk >> kBrickShift) - bz0) * 4 +
+                         ((gj >> kBrickShift) - by0) * 2 + ((gi >> kBrickShift) - bx0)];
+        if (b == nullptr) b = GetBrick(gi, gj, gk);
+        return b;
+      };
       for (int k = 0; k < 3; ++k) {
         for (int j = 0; j < 3; ++j) {
           for (int i = 0; i < 3; ++i) {
@@ -400,13 +412,13 @@ struct VisualHull::Impl {
               brick[li] = nullptr;
               local[li] = 0;
               if (gi <= n.x() && gj <= n.y() && gk <= n.z()) {
-                brick[li] = GetBrick(gi, gj, gk);
+                brick[li] = brick_of(gi, gj, gk);
                 local[li] = Local(gi, gj, gk);
                 brick[li]->background[local[li]] = 0;  // no camera ends it: the face does
               }
               continue;
             }
-            brick[li] = GetBrick(gi, gj, gk);
+            brick[li] = brick_of(gi, gj, gk);
             local[li] = Local(gi, gj, gk);
             label[li] = brick[li]->state[local[li]] & kLabelMask;
             if (label[li] == 0) unknown[num_unknown++] = li;
