@@ -11,11 +11,11 @@ studio4d_add_library(NAME hull_scenes
 )
 
 studio4d_add_test(hull silhouette_test DEPS studio4d::hull_scenes studio4d::hull)
-studio4d_add_test(hull visual_hull_test DEPS studio4d::hull_scenes studio4d::hull)
+studio4d_add_test(hull visual_hull_test DEPS studio4d::hull_scenes studio4d::hull studio4d::eval)
 
 # The lattice projection is branch-free float code; GCC if-converts (and so
 # vectorises) float comparisons only when it may assume they do not trap.
 # studio4d never enables floating-point exceptions, so results are unchanged.
 set_source_files_properties(silhouette.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
-studio4d_add_test(hull synth_hull_test DEPS studio4d::hull studio4d::synth)
+studio4d_add_test(hull synth_hull_test DEPS studio4d::hull studio4d::synth studio4d::eval)
 studio4d_add_test(hull reconstruct_test DEPS studio4d::hull studio4d::synth nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)

@@ -1,99 +1,24 @@
-// Measuring helpers for the hull tests (header-only, test use only): point to
-// mesh distance over a bucket grid, area-weighted surface samples, and samples
+// Measuring helpers for the hull tests (header-only, test use only):
+// area-weighted surface samples with normals, and samples
 // of the exact visual hull's boundary found by bisection with the point test.
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 #include <random>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "studio4d/eval/mesh_distance.h"
 #include "studio4d/hull/visual_hull.h"
 #include "studio4d/mesh/mesh.h"
 
 namespace studio4d::hull::testing {
 
-// Closest point on triangle abc to p (Ericson, "Real-Time Collision
-// Detection", 5.1.5), returned as the distance.
-inline double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
-  }
-  const double denom = 1.0 / (va + vb + vc);
-  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
-}
-
-// Distance from points to a mesh, exact within `reach` (larger distances are
-// reported as `reach`).
-class MeshDistance {
- public:
-  MeshDistance(const mesh::Mesh& mesh, double reach) : mesh_(mesh), cell_(reach) {
-    for (int t = 0; t < mesh.num_triangles(); ++t) {
-      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
-      for (int k = 0; k < 3; ++k) {
-        lo = lo.cwiseMin(mesh.positions[mesh.triangles[t][k]].cast<double>());
-        hi = hi.cwiseMax(mesh.positions[mesh.triangles[t][k]].cast<double>());
-      }
-      const Eigen::Vector3i a = Key(lo), b = Key(hi);
-      for (int z = a.z(); z <= b.z(); ++z) {
-        for (int y = a.y(); y <= b.y(); ++y) {
-          for (int x = a.x(); x <= b.x(); ++x) buckets_[Hash({x, y, z})].push_back(t);
-        }
-      }
-    }
-  }
-  double operator()(const Eigen::Vector3d& p) const {
-    double best = cell_;
-    const Eigen::Vector3i k = Key(p);
-    for (int z = k.z() - 1; z <= k.z() + 1; ++z) {
-      for (int y = k.y() - 1; y <= k.y() + 1; ++y) {
-        for (int x = k.x() - 1; x <= k.x() + 1; ++x) {
-          const auto it = buckets_.find(Hash({x, y, z}));
-          if (it == buckets_.end()) continue;
-          for (int t : it->second) {
-            const auto& tri = mesh_.triangles[t];
-            best = std::min(
-                best, PointTriangleDistance(p, mesh_.positions[tri[0]].cast<double>(),
-                                            mesh_.positions[tri[1]].cast<double>(),
-                                            mesh_.positions[tri[2]].cast<double>()));
-          }
-        }
-      }
-    }
-    return best;
-  }
-
- private:
-  Eigen::Vector3i Key(const Eigen::Vector3d& p) const {
-    return (p / cell_).array().floor().cast<int>();
-  }
-  static int64_t Hash(const Eigen::Vector3i& k) {
-    return (static_cast<int64_t>(k.x() + (1 << 20)) << 42) |
-           (static_cast<int64_t>(k.y() + (1 << 20)) << 21) | (k.z() + (1 << 20));
-  }
-  const mesh::Mesh& mesh_;
-  double cell_;
-  std::unordered_map<int64_t, std::vector<int>> buckets_;
-};
+// Point-to-mesh distances are the library's (eval/mesh_distance.h).
+using eval::MeshDistance;
 
 struct SurfaceSample {
   Eigen::Vector3d point;
