@@ -202,6 +202,20 @@ BENCHMARK(BM_CalibrateSynthStudio)
     ->Iterations(1)
     ->UseRealTime();
 
+// OpenCV's own detection as in its calibration sample: findChessboardCorners
+// (adaptive threshold, normalised) then cornerSubPix 11x11, 30 iterations.
+std::vector<cv::Point2f> OpenCvDetect(const cv::Mat& image) {
+  std::vector<cv::Point2f> corners;
+  if (cv::findChessboardCorners(
+          image, cv::Size(9, 6), corners,
+          cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+    cv::cornerSubPix(
+        image, corners, cv::Size(11, 11), cv::Size(-1, -1),
+        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 1e-4));
+  }
+  return corners;
+}
+
 // Detection alone on one 1624x1236 studio image holding a board.
 cv::Mat StudioImage() {
   StudioData& data = Data();
@@ -223,14 +237,7 @@ BENCHMARK(BM_DetectStudioImage)->Unit(benchmark::kMillisecond);
 void BM_DetectStudioImageOpenCv(benchmark::State& state) {
   const cv::Mat image = StudioImage();
   for (auto _ : state) {
-    std::vector<cv::Point2f> corners;
-    if (cv::findChessboardCorners(
-            image, cv::Size(9, 6), corners,
-            cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
-      cv::cornerSubPix(
-          image, corners, cv::Size(11, 11), cv::Size(-1, -1),
-          cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 1e-4));
-    }
+    std::vector<cv::Point2f> corners = OpenCvDetect(image);
     benchmark::DoNotOptimize(corners.data());
   }
 }
@@ -275,14 +282,7 @@ void BM_DetectRealOpenCv(benchmark::State& state) {
   if (images.empty()) return state.SkipWithError("opencv-doc not installed");
   for (auto _ : state) {
     for (const auto& m : images) {
-      std::vector<cv::Point2f> corners;
-      if (cv::findChessboardCorners(
-              m, cv::Size(9, 6), corners,
-              cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
-        cv::cornerSubPix(
-            m, corners, cv::Size(11, 11), cv::Size(-1, -1),
-            cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 1e-4));
-      }
+      std::vector<cv::Point2f> corners = OpenCvDetect(m);
       benchmark::DoNotOptimize(corners.data());
     }
   }

@@ -1,4 +1,5 @@
-// Whole-file reads for the mesh readers (internal to the mesh module).
+// Whole-file reads and word splitting for the mesh readers (internal to the
+// mesh module).
 //
 // core::ReadTextFile streams through a std::ostringstream, which copies a
 // file several times while its buffer grows: reading a 100k-triangle OBJ
@@ -11,7 +12,9 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <string_view>
 #include <system_error>
+#include <vector>
 
 #include "studio4d/core/file_io.h"
 
@@ -30,6 +33,20 @@ inline std::string ReadFileBytes(const std::filesystem::path& path) {
   }
   // Not a plain readable file, or it changed size while being read.
   return core::ReadTextFile(path);
+}
+
+// The words of a header or text line, split on spaces and tabs (views into
+// `line`).
+inline std::vector<std::string_view> SplitWords(std::string_view line) {
+  std::vector<std::string_view> words;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    const size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    if (i > start) words.push_back(line.substr(start, i - start));
+  }
+  return words;
 }
 
 }  // namespace studio4d::mesh::internal

@@ -116,18 +116,6 @@ void WriteObj(const fs::path& path, const Mesh& mesh, const ObjWriteOptions& opt
 
 namespace {
 
-std::vector<std::string_view> Words(std::string_view line) {
-  std::vector<std::string_view> words;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > start) words.push_back(line.substr(start, i - start));
-  }
-  return words;
-}
-
 // Calls f(line_number, line) for every line, without the end-of-line bytes.
 template <typename F>
 void ForEachLine(std::string_view text, F&& f) {
@@ -197,7 +185,7 @@ class ObjParser {
     const size_t hash = line.find('#');
     if (number == 1 && line.starts_with("# studio4d obj ")) ParseCounts(line);
     if (hash != std::string_view::npos) line = line.substr(0, hash);
-    const std::vector<std::string_view> w = Words(line);
+    const std::vector<std::string_view> w = internal::SplitWords(line);
     if (w.empty()) return;
     const std::string_view key = w[0];
     if (key == "v") {
@@ -262,7 +250,7 @@ class ObjParser {
   }
 
   void ParseCounts(std::string_view line) {
-    for (std::string_view word : Words(line.substr(15))) {
+    for (std::string_view word : internal::SplitWords(line.substr(15))) {
       const size_t eq = word.find('=');
       if (eq == std::string_view::npos) continue;
       size_t value = 0;
@@ -300,7 +288,7 @@ class ObjParser {
     }
     std::string current;
     ForEachLine(text, [&](int, std::string_view line) {
-      const std::vector<std::string_view> w = Words(line);
+      const std::vector<std::string_view> w = internal::SplitWords(line);
       if (w.size() >= 2 && w[0] == "newmtl") current = std::string(w[1]);
       // Options (-s, -o, ...) may precede the file name, which comes last.
       if (w.size() >= 2 && w[0] == "map_Kd") {

@@ -107,18 +107,6 @@ struct Header {
   std::string texture_file;  // from "comment TextureFile <name>" (MeshLab)
 };
 
-std::vector<std::string_view> SplitWords(std::string_view line) {
-  std::vector<std::string_view> words;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > start) words.push_back(line.substr(start, i - start));
-  }
-  return words;
-}
-
 Header ParseHeader(const fs::path& path, std::string_view data) {
   const std::string file = path.string();
   if (data.substr(0, 3) != "ply" ||
@@ -138,7 +126,7 @@ Header ParseHeader(const fs::path& path, std::string_view data) {
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     pos = eol + 1;
     ++line_number;
-    const std::vector<std::string_view> words = SplitWords(line);
+    const std::vector<std::string_view> words = internal::SplitWords(line);
     if (line_number == 1 || words.empty()) continue;  // "ply", blank lines
     const std::string_view keyword = words[0];
     auto bad = [&](std::string_view why) {
