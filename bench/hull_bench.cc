@@ -49,9 +49,11 @@ const Studio& Synth() {
   return studio;
 }
 
-void RunHull(benchmark::State& state, const Studio& studio, bool automatic_box) {
+void RunHull(benchmark::State& state, const Studio& studio, bool automatic_box,
+             int block_size = HullOptions{}.block_size) {
   HullOptions options;
   options.voxel_size = state.range(0) / 1000.0;
+  options.block_size = block_size;
   if (!automatic_box) {
     options.bbox =
         Box{Eigen::Vector3d(-1.2, -1.2, -0.05), Eigen::Vector3d(1.2, 1.2, 2.2)};
@@ -70,10 +72,17 @@ void RunHull(benchmark::State& state, const Studio& studio, bool automatic_box) 
   state.counters["prepare_ms"] = summary.prepare_ms;
   state.counters["carve_ms"] = summary.carve_ms;
   state.counters["surface_ms"] = summary.surface_ms;
+  state.counters["corners"] = static_cast<double>(summary.corner_labels);
+  state.counters["surface_cells"] = static_cast<double>(summary.surface_cells);
+  state.counters["crossings"] = static_cast<double>(summary.crossing_edges);
 }
 
 void BM_HullSynthStudioBox(benchmark::State& state) { RunHull(state, Synth(), false); }
 void BM_HullSynthAutoBox(benchmark::State& state) { RunHull(state, Synth(), true); }
+// The octree down to blocks of 2 voxels instead of 4 (same mesh).
+void BM_HullSynthStudioBoxBlock2(benchmark::State& state) {
+  RunHull(state, Synth(), false, 2);
+}
 void BM_HullCapsulesStudioBox(benchmark::State& state) {
   RunHull(state, Capsules(), false);
 }
@@ -82,6 +91,11 @@ void BM_HullCapsulesAutoBox(benchmark::State& state) { RunHull(state, Capsules()
 // Voxel edge in millimetres.
 BENCHMARK(BM_HullSynthStudioBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullSynthAutoBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HullSynthStudioBoxBlock2)
+    ->Arg(20)
+    ->Arg(10)
+    ->Arg(5)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullCapsulesStudioBox)
     ->Arg(20)
     ->Arg(10)

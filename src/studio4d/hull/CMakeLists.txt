@@ -16,6 +16,9 @@ studio4d_add_test(hull visual_hull_test DEPS studio4d::hull_scenes studio4d::hul
 # The lattice projection is branch-free float code; GCC if-converts (and so
 # vectorises) float comparisons only when it may assume they do not trap.
 # studio4d never enables floating-point exceptions, so results are unchanged.
-set_source_files_properties(silhouette.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+# No contraction into fused multiply-adds: the AVX-512 clone has them, the
+# others do not, and every clone (and the scalar point test) must round alike.
+set_source_files_properties(silhouette.cc PROPERTIES COMPILE_OPTIONS
+  "-fno-trapping-math;-ffp-contract=off")
 studio4d_add_test(hull synth_hull_test DEPS studio4d::hull studio4d::synth studio4d::eval)
 studio4d_add_test(hull reconstruct_test DEPS studio4d::hull studio4d::synth nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)

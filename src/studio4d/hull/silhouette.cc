@@ -23,8 +23,10 @@ constexpr float kRoundingSlackPx = 1e-3f;
 // x86-64 (SSE2) and for AVX2; the loader picks one (no -march flag needed).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define S4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#define S4D_WIDE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define S4D_VECTOR_CLONES
+#define S4D_WIDE_CLONES
 #endif
 
 }  // namespace
@@ -190,6 +192,7 @@ void CameraSilhouette::SetMask(const cv::Mat& mask) {
     box_x0_ = box_y0_ = 0;
     box_x1_ = box_y1_ = -1;
     words_per_row_ = 0;
+    bits_.assign(1, 0);  // the zero word
     tiles_x_ = tiles_y_ = 0;
     tile_sums_.clear();
     return;
@@ -199,7 +202,7 @@ void CameraSilhouette::SetMask(const cv::Mat& mask) {
   const int word0 = box_x0_ >> 6;
   words_per_row_ = (box_x1_ >> 6) - word0 + 1;
   const int height = box_y1_ - box_y0_ + 1;
-  bits_.resize(static_cast<size_t>(words_per_row_) * height);
+  bits_.assign(static_cast<size_t>(words_per_row_) * height + 1, 0);  // + the zero word
   for (int y = 0; y < height; ++y) {
     const uint64_t* in =
         scratch.data() + static_cast<size_t>(box_y0_ + y) * full_words + word0;
@@ -305,7 +308,7 @@ void CameraSilhouette::ScanRect(int x0, int y0, int x1, int y1, bool* any_foregr
 
 namespace {
 
-// Lattice offsets (i, j, k) of the 2^3 and 3^3 lattices, i fastest.
+// Lattice offsets (i, j, k) of the 2^3, 3^3 and 5^3 lattices, i fastest.
 struct LatticeOffsets {
   float i[Lattice::kMax], j[Lattice::kMax], k[Lattice::kMax];
   explicit LatticeOffsets(int n) {
@@ -324,10 +327,9 @@ struct LatticeOffsets {
 };
 const LatticeOffsets kOffsets2(1);
 const LatticeOffsets kOffsets3(2);
+const LatticeOffsets kOffsets5(4);
 
 }  // namespace
-
-namespace {
 
 // The camera model as the lattice projection needs it (distortion zero when
 // the camera has none, so that the loop has no branch).
@@ -337,7 +339,13 @@ struct ProjectionModel {
   float rx0, ry0, rx1, ry1;  // trusted region
   float k1, k2, k3, p1, p2;
   float fx, fy, cx, cy, skew;
+  // For the pixel codes (ProjectCorners): the image size, the packed box's
+  // first pixel and size in pixels (whole words), and the zero bit.
+  float width, height;
+  int32_t box_x0, box_y0, box_cols, box_rows, zero_bit;
 };
+
+namespace {
 
 // Projects `kCount` lattice points. Branch-free so that it vectorises: points
 // behind the camera are projected from the near plane and masked by `front`.
@@ -345,7 +353,7 @@ struct ProjectionModel {
 // the offsets (with seven output streams GCC would not version the loop for
 // run-time alias checks). A fixed count lets the loop be unrolled into whole
 // vectors.
-template <int kCount>
+template <int kCount, bool kPixels = false>
 [[gnu::always_inline]] inline void ProjectPoints(const ProjectionModel& m,
                                                  const LatticeOffsets& o,
                                                  Lattice* __restrict out) {
@@ -356,6 +364,8 @@ template <int kCount>
   float* __restrict oz = out->z;
   int32_t* __restrict ofront = out->front;
   int32_t* __restrict oregion = out->region;
+  int32_t* __restrict oseen = out->seen;
+  int32_t* __restrict obit = out->bit;
   const float* __restrict oi = o.i;
   const float* __restrict oj = o.j;
   const float* __restrict ok = o.k;
@@ -377,10 +387,30 @@ template <int kCount>
     oxn[p] = xn;
     oz[p] = std::max(z, kNearZ);
     oyn[p] = yn;
-    ou[p] = c.fx * xd + c.skew * yd + c.cx;
-    ov[p] = c.fy * yd + c.cy;
+    const float u = c.fx * xd + c.skew * yd + c.cx;
+    const float v = c.fy * yd + c.cy;
+    ou[p] = u;
+    ov[p] = v;
     ofront[p] = front;
     oregion[p] = region;
+    if constexpr (kPixels) {
+      // The nearest pixel, as ViewOfPixel() finds it: floor(u + 0.5), which
+      // is the truncation where it is in the image. The clamp keeps the
+      // conversion defined (and the lane harmless) elsewhere.
+      const float px = u + 0.5f, py = v + 0.5f;
+      const int32_t seen =
+          region & static_cast<int32_t>(px >= 0.0f) & static_cast<int32_t>(py >= 0.0f) &
+          static_cast<int32_t>(px < c.width) & static_cast<int32_t>(py < c.height);
+      const int32_t lx =
+          static_cast<int32_t>(std::min(std::max(0.0f, px), c.width)) - c.box_x0;
+      const int32_t ly =
+          static_cast<int32_t>(std::min(std::max(0.0f, py), c.height)) - c.box_y0;
+      const int32_t in_box =
+          seen & static_cast<int32_t>(lx >= 0) & static_cast<int32_t>(lx < c.box_cols) &
+          static_cast<int32_t>(ly >= 0) & static_cast<int32_t>(ly < c.box_rows);
+      oseen[p] = seen;
+      obit[p] = in_box ? ly * c.box_cols + lx : c.zero_bit;
+    }
   }
 }
 
@@ -390,17 +420,21 @@ template <int kCount>
 S4D_VECTOR_CLONES void ProjectLattice2(const ProjectionModel& m, Lattice* out) {
   ProjectPoints<8>(m, kOffsets2, out);
 }
-// All kMax points: the padding repeats the origin, harmless and cheaper than
-// a remainder loop.
+// 28 and 128 points: the padding repeats the origin, harmless and cheaper
+// than a remainder loop.
 S4D_VECTOR_CLONES void ProjectLattice3(const ProjectionModel& m, Lattice* out) {
-  ProjectPoints<Lattice::kMax>(m, kOffsets3, out);
+  ProjectPoints<28>(m, kOffsets3, out);
+}
+S4D_VECTOR_CLONES void ProjectLattice3Pixels(const ProjectionModel& m, Lattice* out) {
+  ProjectPoints<28, true>(m, kOffsets3, out);
+}
+S4D_WIDE_CLONES void ProjectLattice5Pixels(const ProjectionModel& m, Lattice* out) {
+  ProjectPoints<Lattice::kMax, true>(m, kOffsets5, out);
 }
 
 }  // namespace
 
-void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
-                                      Lattice* __restrict out) const {
-  S4D_CHECK(n == 1 || n == 2, "ProjectLattice supports n = 1 or 2, got {}", n);
+ProjectionModel CameraSilhouette::Model(const Eigen::Vector3f& origin, float step) const {
   ProjectionModel m;
   m.bx = r_[0] * origin.x() + r_[1] * origin.y() + r_[2] * origin.z() + t_[0];
   m.by = r_[3] * origin.x() + r_[4] * origin.y() + r_[5] * origin.z() + t_[1];
@@ -423,10 +457,84 @@ void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step,
   m.cx = cx_;
   m.cy = cy_;
   m.skew = skew_;
+  m.width = width_f_;
+  m.height = height_f_;
+  m.box_x0 = box_x0_;
+  m.box_y0 = box_y0_;
+  m.box_cols = 64 * words_per_row_;
+  m.box_rows = box_y1_ - box_y0_ + 1;
+  m.zero_bit = static_cast<int32_t>(64 * (bits_.size() - 1));
+  return m;
+}
+
+void CameraSilhouette::ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
+                                      Lattice* __restrict out) const {
+  S4D_CHECK(n == 1 || n == 2, "ProjectLattice supports n = 1 or 2, got {}", n);
+  const ProjectionModel m = Model(origin, step);
   if (n == 1) {
     ProjectLattice2(m, out);
   } else {
     ProjectLattice3(m, out);
+  }
+}
+
+void CameraSilhouette::ProjectCorners(const Eigen::Vector3f& origin, float step, int n,
+                                      Lattice* __restrict out) const {
+  S4D_CHECK(n == 2 || n == 4, "ProjectCorners supports n = 2 or 4, got {}", n);
+  S4D_CHECK(!bits_.empty(), "ProjectCorners needs a mask (SetMask)");
+  if (n == 2) {
+    ProjectLattice3Pixels(Model(origin, step), out);
+  } else {
+    ProjectLattice5Pixels(Model(origin, step), out);
+  }
+}
+
+namespace {
+
+// A 32-bit view of the packed mask words, for gathers (the words are
+// little-endian, so bit b of the rows is bit b % 32 of 32-bit word b / 32).
+using AliasedWord32 = uint32_t __attribute__((may_alias));
+
+template <int kCount>
+[[gnu::always_inline]] inline void AddVotesN(const AliasedWord32* __restrict words,
+                                             const Lattice& l, uint64_t camera_bit,
+                                             int32_t* __restrict views,
+                                             int32_t* __restrict background,
+                                             uint64_t* __restrict carvers) {
+  for (int p = 0; p < kCount; ++p) {
+    const int32_t b = l.bit[p];
+    const int32_t fg = static_cast<int32_t>(words[b >> 5] >> (b & 31)) & 1;
+    const int32_t bg = l.seen[p] & (fg ^ 1);
+    views[p] += l.seen[p];
+    background[p] += bg;
+    carvers[p] |= camera_bit & (uint64_t{0} - static_cast<uint64_t>(bg));
+  }
+}
+
+S4D_WIDE_CLONES void AddVotes27(const AliasedWord32* words, const Lattice& l,
+                                uint64_t camera_bit, int32_t* views, int32_t* background,
+                                uint64_t* carvers) {
+  AddVotesN<28>(words, l, camera_bit, views, background, carvers);
+}
+S4D_WIDE_CLONES void AddVotes125(const AliasedWord32* words, const Lattice& l,
+                                 uint64_t camera_bit, int32_t* views, int32_t* background,
+                                 uint64_t* carvers) {
+  AddVotesN<Lattice::kMax>(words, l, camera_bit, views, background, carvers);
+}
+
+}  // namespace
+
+void CameraSilhouette::AddVotes(const Lattice& lattice, int count, int camera,
+                                int32_t* views, int32_t* background,
+                                uint64_t* carvers) const {
+  S4D_CHECK(count <= Lattice::kMax && camera >= 0 && camera < 64,
+            "AddVotes: bad count {} or camera {}", count, camera);
+  const auto* words = reinterpret_cast<const AliasedWord32*>(bits_.data());
+  const uint64_t camera_bit = uint64_t{1} << camera;
+  if (count <= 28) {
+    AddVotes27(words, lattice, camera_bit, views, background, carvers);
+  } else {
+    AddVotes125(words, lattice, camera_bit, views, background, carvers);
   }
 }
 

@@ -45,10 +45,10 @@ enum class CellView : uint8_t {
   kCarvePartial = 5,  // no point foreground; some points may be unseen
 };
 
-// Up to 27 lattice points projected into one camera, as structure of arrays
-// so that the projection vectorises. Flags are 0 or 1.
+// Up to 5^3 lattice points projected into one camera, as structure of
+// arrays so that the projection vectorises. Flags are 0 or 1.
 struct Lattice {
-  static constexpr int kMax = 28;
+  static constexpr int kMax = 128;
   alignas(16) float u[kMax];  // distorted pixels (meaningful where region)
   alignas(16) float v[kMax];
   alignas(16) float xn[kMax];  // undistorted normalised (meaningful where front)
@@ -56,7 +56,15 @@ struct Lattice {
   alignas(16) float z[kMax];         // depth (clamped to the near plane)
   alignas(16) int32_t front[kMax];   // in front of the camera
   alignas(16) int32_t region[kMax];  // in front and where the lens model is trusted
+  // Filled by ProjectCorners() only: whether the point's nearest pixel is in
+  // the image (a vote), and the index of that pixel's bit in the packed mask
+  // (a zero bit past the mask's end when the pixel is outside the foreground
+  // box), so that the point test is one load, without branches.
+  alignas(16) int32_t seen[kMax];
+  alignas(16) int32_t bit[kMax];
 };
+
+struct ProjectionModel;  // silhouette.cc
 
 class CameraSilhouette {
  public:
@@ -73,9 +81,28 @@ class CameraSilhouette {
   int64_t foreground_pixels() const { return foreground_pixels_; }
 
   // Projects the (n+1)^3 lattice origin + step * (i, j, k), i fastest, for
-  // n = 1 or 2.
+  // n = 1 or 2 (the octree's cells and their children).
   void ProjectLattice(const Eigen::Vector3f& origin, float step, int n,
                       Lattice* out) const;
+  // The (n+1)^3 lattice for n = 2 or 4 with the pixel codes of every point
+  // as well, for the corner tests (LatticeSeen, LatticeForeground); the mask
+  // must be set.
+  void ProjectCorners(const Eigen::Vector3f& origin, float step, int n,
+                      Lattice* out) const;
+  // Point p of a lattice from ProjectCorners(): 1 when the camera sees it as
+  // foreground, and whether it sees it at all. Equal to TestLatticePoint().
+  int LatticeSeen(const Lattice& lattice, int p) const { return lattice.seen[p]; }
+  int LatticeForeground(const Lattice& lattice, int p) const {
+    const int32_t b = lattice.bit[p];
+    return static_cast<int>(bits_[static_cast<size_t>(b) >> 6] >> (b & 63) & 1);
+  }
+  // The votes of this camera (number `camera` in the masks) on the first
+  // `count` points of a lattice from ProjectCorners(), added to every point's
+  // tally: views += seen, background += seen background, bit `camera` of
+  // carvers set where the point is seen as background. Vectorised over all
+  // points (cheaper than picking the ones still unknown); count <= kMax.
+  void AddVotes(const Lattice& lattice, int count, int camera, int32_t* views,
+                int32_t* background, uint64_t* carvers) const;
 
   PointView TestPoint(const Eigen::Vector3f& point) const;
   // The parameter t in [0, 1] of the first point of the segment a -> b that
@@ -99,6 +126,8 @@ class CameraSilhouette {
   CellView TestCell(const Lattice& lattice, const int corners[8]) const;
 
  private:
+  // The camera and mask as the vectorised projection reads them.
+  ProjectionModel Model(const Eigen::Vector3f& origin, float step) const;
   // Pixel position and depth; false when not in the trusted region.
   bool ProjectPoint(const Eigen::Vector3f& p, float* u, float* v, float* z) const;
   bool InRegion(float xn, float yn) const {
@@ -145,6 +174,7 @@ class CameraSilhouette {
 
   // Foreground bits over [box_x0_, box_x1_] x [box_y0_, box_y1_], row-major,
   // bit x of a row in word x / 64; outside the box everything is background.
+  // One zero word follows the rows (Lattice::bit of pixels outside the box).
   int box_x0_ = 0, box_y0_ = 0, box_x1_ = -1, box_y1_ = -1;
   int words_per_row_ = 0;
   std::vector<uint64_t> bits_;

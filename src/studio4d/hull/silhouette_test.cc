@@ -93,6 +93,54 @@ TEST(SilhouetteTest, LatticeMatchesPointTest) {
   EXPECT_GT(seen, 5000);
 }
 
+// The pixel codes of ProjectCorners() give the lattice point test's verdict,
+// on both lattice sizes, also where points leave the image or the mask's
+// foreground box.
+TEST(SilhouetteTest, CornerCodesMatchTheLatticeTest) {
+  const core::Camera cam = TestCamera(-0.2, 0.03);
+  CameraSilhouette s(cam);
+  s.SetMask(BlobMask(cam.width, cam.height, 8));
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> coord(-2.0f, 2.0f);
+  for (int n : {2, 4}) {
+    int seen = 0, fg = 0;
+    for (int trial = 0; trial < 1000; ++trial) {
+      const Eigen::Vector3f origin(coord(rng), coord(rng), coord(rng) + 0.8f);
+      const float step = 0.05f;
+      Lattice codes;
+      s.ProjectCorners(origin, step, n, &codes);
+      const int side = n + 1;
+      for (int p = 0; p < side * side * side; ++p) {
+        const PointView v = s.TestLatticePoint(codes, p);
+        ASSERT_EQ(s.LatticeSeen(codes, p), v != PointView::kUnseen) << n << " " << p;
+        if (v == PointView::kUnseen) continue;
+        ASSERT_EQ(s.LatticeForeground(codes, p), v == PointView::kForeground)
+            << n << " " << p;
+        ++seen;
+        fg += v == PointView::kForeground;
+        // And the lattice is the one asked for.
+        const Eigen::Vector3f q =
+            origin +
+            step * Eigen::Vector3f(p % side, (p / side) % side, p / (side * side));
+        EXPECT_NEAR(codes.z[p], (cam.R.cast<float>() * q + cam.t.cast<float>()).z(),
+                    1e-4f);
+      }
+    }
+    EXPECT_GT(seen, 5000) << n;
+    EXPECT_GT(fg, 200) << n;
+  }
+  // Without foreground every seen point is background.
+  s.SetMask(cv::Mat(cam.height, cam.width, CV_8UC1, cv::Scalar(0)));
+  Lattice codes;
+  s.ProjectCorners(Eigen::Vector3f(-0.1f, -0.1f, 1.5f), 0.05f, 4, &codes);
+  int seen = 0;
+  for (int p = 0; p < 125; ++p) {
+    seen += s.LatticeSeen(codes, p);
+    EXPECT_EQ(s.LatticeForeground(codes, p), 0);
+  }
+  EXPECT_EQ(seen, 125);
+}
+
 // Every verdict must hold for every point of the cell.
 TEST(SilhouetteTest, CellVerdictsAreConservative) {
   for (double k1 : {0.0, -0.25, 0.15}) {

@@ -45,8 +45,10 @@ struct Brick {
   uint64_t background[kBrickCorners];
 };
 constexpr uint8_t kInside = 1, kOutside = 2, kLabelMask = 3;
-// Offset in the 3x3x3 block lattice of one step along each axis.
-constexpr int kAxisStep[3] = {1, 3, 9};
+// Corners per edge of the largest block's lattice.
+constexpr int kMaxSide = 5;
+constexpr int kMaxCorners = kMaxSide * kMaxSide * kMaxSide;
+static_assert(kMaxCorners <= Lattice::kMax);
 
 }  // namespace
 
@@ -62,6 +64,8 @@ void HullOptions::Check() const {
   S4D_CHECK(min_views >= 1, "HullOptions::min_views must be >= 1, got {}", min_views);
   S4D_CHECK(refine_steps >= 0 && refine_steps <= 24,
             "HullOptions::refine_steps must be in [0, 24], got {}", refine_steps);
+  S4D_CHECK(block_size == 2 || block_size == 4,
+            "HullOptions::block_size must be 2 or 4, got {}", block_size);
   S4D_CHECK(top_cell_size > 0, "HullOptions::top_cell_size must be > 0, got {}",
             top_cell_size);
   S4D_CHECK(min_edge_fraction >= 0 && min_edge_fraction < 0.5f,
@@ -301,10 +305,14 @@ struct VisualHull::Impl {
         Box{origin.cast<double>(), origin.cast<double>() + voxel_size * n.cast<double>()};
     summary->grid = n;
     summary->voxel_size = voxel_size;
-    int levels = std::max(
-        1, static_cast<int>(std::floor(std::log2(options.top_cell_size / voxel_size))));
-    while (levels > 1 && (1 << (levels - 1)) >= n.maxCoeff()) --levels;
-    const int top = 1 << levels;
+    // Levels from the top cells (at most top_cell_size) down to the blocks.
+    const int block = options.block_size;
+    int levels =
+        std::max(1, static_cast<int>(std::floor(
+                        std::log2(options.top_cell_size / (voxel_size * block)) + 1e-9)) +
+                        1);
+    while (levels > 1 && (block << (levels - 2)) >= n.maxCoeff()) --levels;
+    const int top = block << (levels - 1);
     projected.resize(num_cameras);
 
     std::vector<CellRec> current, next;
@@ -366,7 +374,7 @@ struct VisualHull::Impl {
       }
       std::swap(current, next);
     }
-    return current;  // border cells of 2 voxels
+    return current;  // border cells of block_size voxels
   }
 
   void Surface(const std::vector<CellRec>& blocks, mesh::Mesh* mesh) {
@@ -375,17 +383,21 @@ struct VisualHull::Impl {
     const float lo = options.min_edge_fraction, hi = 1.0f - options.min_edge_fraction;
     summary->border_blocks = static_cast<int64_t>(blocks.size());
     block_lattice.resize(num_cameras);
-    // A border block makes about 3 vertices and 6 triangles (measured on
-    // the studio presets): reserve so the arrays are not copied as they grow.
-    mesh->positions.reserve(mesh->positions.size() + 4 * blocks.size());
-    mesh->triangles.reserve(mesh->triangles.size() + 8 * blocks.size());
+    const int B = options.block_size, L = B + 1;
+    const int axis_step[3] = {1, L, L * L};
+    // A border block of 2^3 voxels makes about 3 vertices and 6 triangles,
+    // one of 4^3 voxels about 11 and 22 (measured on the studio presets):
+    // reserve so the arrays are not copied as they grow.
+    const size_t per_block = B == 2 ? 4 : 12;
+    mesh->positions.reserve(mesh->positions.size() + per_block * blocks.size());
+    mesh->triangles.reserve(mesh->triangles.size() + 2 * per_block * blocks.size());
     for (const CellRec& block : blocks) {
       block_lattice_ready = 0;
-      // Labels of the 27 lattice corners.
-      uint8_t label[27];
-      Brick* brick[27];
-      int local[27];
-      int unknown[27];
+      // Labels of the block's L^3 lattice corners.
+      uint8_t label[kMaxCorners];
+      Brick* brick[kMaxCorners];
+      int local[kMaxCorners];
+      int unknown[kMaxCorners];
       int num_unknown = 0;
       // The block's corners lie in at most 2 x 2 x 2 bricks (usually one):
       // look each up once instead of once per corner.
@@ -399,11 +411,11 @@ struct VisualHull::Impl {
         if (b == nullptr) b = GetBrick(gi, gj, gk);
         return b;
       };
-      for (int k = 0; k < 3; ++k) {
-        for (int j = 0; j < 3; ++j) {
-          for (int i = 0; i < 3; ++i) {
+      for (int k = 0; k < L; ++k) {
+        for (int j = 0; j < L; ++j) {
+          for (int i = 0; i < L; ++i) {
             const int gi = block.x + i, gj = block.y + j, gk = block.z + k;
-            const int li = (k * 3 + j) * 3 + i;
+            const int li = (k * L + j) * L + i;
             if (gi <= 0 || gj <= 0 || gk <= 0 || gi >= n.x() || gj >= n.y() ||
                 gk >= n.z()) {
               // The box's faces close the mesh. Corners beyond index n never
@@ -427,47 +439,39 @@ struct VisualHull::Impl {
       }
       if (num_unknown > 0) {
         // Point tests of the unknown corners, camera by camera over the
-        // block's lattice (the projection vectorises).
-        int background[27], views[27];
-        uint64_t carvers[27];
-        for (int u = 0; u < num_unknown; ++u) {
-          background[u] = block.carve;
-          views[u] = block.seen;
-          carvers[u] = 0;
-        }
+        // block's lattice (projection and votes vectorise over all points;
+        // only the unknown ones are read).
+        alignas(64) int32_t background[Lattice::kMax], views[Lattice::kMax];
+        alignas(64) uint64_t carvers[Lattice::kMax];
+        std::fill_n(background, Lattice::kMax, block.carve);
+        std::fill_n(views, Lattice::kMax, block.seen);
+        std::fill_n(carvers, Lattice::kMax, uint64_t{0});
         const Eigen::Vector3f base = Corner(block.x, block.y, block.z);
         for (uint64_t m = block.undecided; m; m &= m - 1) {
           const int c = std::countr_zero(m);
-          cameras[c].ProjectLattice(base, voxel, 2, &block_lattice[c]);
+          cameras[c].ProjectCorners(base, voxel, B, &block_lattice[c]);
+          cameras[c].AddVotes(block_lattice[c], L * L * L, c, views, background, carvers);
           block_lattice_ready |= uint64_t{1} << c;
-          // Branch-free accumulation: the verdicts are unpredictable.
-          for (int u = 0; u < num_unknown; ++u) {
-            const PointView v = cameras[c].TestLatticePoint(block_lattice[c], unknown[u]);
-            const int is_background = v == PointView::kBackground;
-            views[u] += v != PointView::kUnseen;
-            background[u] += is_background;
-            carvers[u] |= static_cast<uint64_t>(is_background) << c;
-          }
         }
         summary->point_tests += num_unknown * std::popcount(block.undecided);
         summary->corner_labels += num_unknown;
         for (int u = 0; u < num_unknown; ++u) {
           const int li = unknown[u];
           const bool inside =
-              background[u] <= options.max_missing && views[u] >= options.min_views;
+              background[li] <= options.max_missing && views[li] >= options.min_views;
           label[li] = inside ? kInside : kOutside;
           brick[li]->state[local[li]] |= label[li];
-          brick[li]->background[local[li]] = carvers[u];
+          brick[li]->background[local[li]] = carvers[li];
         }
       }
-      // Marching cubes over the block's 8 voxels.
-      for (int sz = 0; sz < 2; ++sz) {
-        for (int sy = 0; sy < 2; ++sy) {
-          for (int sx = 0; sx < 2; ++sx) {
+      // Marching cubes over the block's B^3 voxels.
+      for (int sz = 0; sz < B; ++sz) {
+        for (int sy = 0; sy < B; ++sy) {
+          for (int sx = 0; sx < B; ++sx) {
             int index = 0;
             for (int c = 0; c < 8; ++c) {
               const int li =
-                  ((sz + (c >> 2)) * 3 + sy + ((c >> 1) & 1)) * 3 + sx + (c & 1);
+                  ((sz + (c >> 2)) * L + sy + ((c >> 1) & 1)) * L + sx + (c & 1);
               if (label[li] == kInside) index |= 1 << c;
             }
             if (index == 0 || index == 255) continue;
@@ -478,7 +482,7 @@ struct VisualHull::Impl {
               for (uint8_t e : cycle) {
                 const int c0 = mesh::kMcEdgeCorners[e][0], axis = mesh::kMcEdgeAxis[e];
                 const int li =
-                    ((sz + (c0 >> 2)) * 3 + sy + ((c0 >> 1) & 1)) * 3 + sx + (c0 & 1);
+                    ((sz + (c0 >> 2)) * L + sy + ((c0 >> 1) & 1)) * L + sx + (c0 & 1);
                 Brick* b = brick[li];
                 S4D_CHECK(b != nullptr, "visual hull: crossing edge outside the grid");
                 uint8_t& state = b->state[local[li]];
@@ -495,7 +499,7 @@ struct VisualHull::Impl {
                   // ones when it is outside for lack of views or on the
                   // box's faces).
                   const bool lower_inside = label[li] == kInside;
-                  const int out_li = lower_inside ? li + kAxisStep[axis] : li;
+                  const int out_li = lower_inside ? li + axis_step[axis] : li;
                   const Brick* out_brick = brick[out_li];
                   const uint64_t carvers =
                       out_brick ? out_brick->background[local[out_li]] : uint64_t{0};
@@ -509,8 +513,8 @@ struct VisualHull::Impl {
                     // the (max_missing + 1 - carve)-th of them starts to carve.
                     float first[64];
                     int count = 0;
-                    const int a_li = lower_inside ? li : li + kAxisStep[axis];
-                    const int b_li = lower_inside ? li + kAxisStep[axis] : li;
+                    const int a_li = lower_inside ? li : li + axis_step[axis];
+                    const int b_li = lower_inside ? li + axis_step[axis] : li;
                     for (uint64_t m = carvers; m; m &= m - 1) {
                       const int c = std::countr_zero(m);
                       const Lattice& l = block_lattice[c];
@@ -641,7 +645,7 @@ struct VisualHull::Impl {
       throw;
     }
     strict = false;
-    for (const CellRec& b : blocks) grow(b, 2);
+    for (const CellRec& b : blocks) grow(b, options.block_size);
     if (lo.x() > hi.x()) return Box{};
     const float v = voxel;
     Box box{(origin + v * (lo.cast<float>().array() - 1).matrix()).cast<double>(),

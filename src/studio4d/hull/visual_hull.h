@@ -9,11 +9,11 @@
 // decided from coarse to fine: each camera projects a cell and looks at the
 // mask over its conservative footprint (silhouette.h). A cell every point of
 // which is carved, or one that no camera can carve, is decided at once; only
-// border cells are split, down to blocks of 2x2x2 voxels, where the 27 lattice
-// points are tested one by one, and only against the cameras still undecided
-// for that block. On each grid edge whose ends disagree, the cameras that
-// carve the outside end walk their pixels along the edge's image to where the
-// silhouette ends, so the marching-cubes vertex lands where the hull boundary
+// border cells are split, down to blocks of 4x4x4 (or 2x2x2) voxels, where
+// the 125 (27) lattice points are tested one by one, and only against the
+// cameras still undecided for that block. On each grid edge whose ends disagree, the
+// cameras that carve the outside end walk their pixels along the edge's image to where
+// the silhouette ends, so the marching-cubes vertex lands where the hull boundary
 // actually crosses the edge, not at the midpoint: no staircase. The marching
 // cubes table (mesh/marching_cubes.h) makes the mesh a closed, oriented
 // 2-manifold whatever the labels.
@@ -67,6 +67,11 @@ struct HullOptions {
   // bisected in this many steps, to 2^-refine_steps voxel. 0 puts every
   // vertex at the edge midpoint (the staircase, for comparison). Default 5.
   int refine_steps = 5;
+  // Edge of the octree's finest cells, in voxels: 2 or 4. Border cells of
+  // this size are not split further; the corners of their voxels are tested
+  // point by point. 4 trades the last level's cell tests for more point tests
+  // (cheaper, see docs/BENCHMARKS.md). Default 4.
+  int block_size = 4;
   // The coarsest octree cells are at most this large (metres). Default 0.32.
   double top_cell_size = 0.32;
   // Crossing points stay this fraction of an edge away from corners so no
@@ -93,9 +98,9 @@ struct HullSummary {
   Box bbox;                                        // the box carved
   Eigen::Vector3i grid = Eigen::Vector3i::Zero();  // voxels per axis
   double voxel_size = 0;
-  // Coarse to fine; the last level is that of the 2x2x2-voxel blocks.
+  // Coarse to fine; the last level is that of the blocks (block_size voxels).
   std::vector<HullLevel> levels;
-  int64_t border_blocks = 0;   // blocks whose 27 points were tested
+  int64_t border_blocks = 0;   // blocks whose lattice points were tested
   int64_t point_tests = 0;     // point-against-camera tests (corners and bisection)
   int64_t cell_tests = 0;      // cell-against-camera footprint tests
   int64_t corner_labels = 0;   // distinct grid corners labelled

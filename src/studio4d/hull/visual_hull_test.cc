@@ -3,7 +3,10 @@
 // much finer scale), robustness options, bounding boxes and bad input.
 #include "studio4d/hull/visual_hull.h"
 
+#include <algorithm>
+#include <limits>
 #include <random>
+#include <unordered_map>
 
 #include <gtest/gtest.h>
 #include <spdlog/spdlog.h>
@@ -275,6 +278,69 @@ TEST(VisualHullTest, RandomScenesAreWatertight) {
       EXPECT_FALSE(r.summary.empty) << trial;
     }
   }
+}
+
+// The octree may stop at blocks of 2 or of 4 voxels: the corner labels are
+// the same exact point tests, so the meshes agree (vertex positions up to the
+// rounding of lattices projected from different block corners).
+TEST(VisualHullTest, BlockSizesGiveTheSameMesh) {
+  const core::Rig rig = MakeRingRig(SmallStudio());
+  const CapsuleScene scene = HumanLikeScene();
+  const std::vector<cv::Mat> masks = RenderMasks(rig, scene);
+  for (const double voxel : {0.01, 0.03}) {
+    HullOptions options;
+    options.voxel_size = voxel;
+    options.bbox = Around(scene, 0.1);
+    options.block_size = 2;
+    const HullResult two = ComputeVisualHull(rig, masks, options);
+    options.block_size = 4;
+    const HullResult four = ComputeVisualHull(rig, masks, options);
+    ASSERT_GT(two.mesh.num_triangles(), 1000);
+    EXPECT_EQ(two.mesh.num_triangles(), four.mesh.num_triangles());
+    ASSERT_EQ(two.mesh.num_vertices(), four.mesh.num_vertices());
+    EXPECT_LE(two.summary.corner_labels, four.summary.corner_labels);
+    EXPECT_LT(four.summary.cell_tests, two.summary.cell_tests);
+    // Every vertex of one mesh has a twin in the other (a hash grid of
+    // half-voxel cells; distinct vertices are at least min_edge_fraction of
+    // a voxel apart).
+    const float cell = static_cast<float>(voxel) / 2;
+    const auto key = [&](const Eigen::Vector3f& p, int dx, int dy, int dz) {
+      const Eigen::Vector3i c = (p / cell).array().floor().cast<int>();
+      return (static_cast<int64_t>(c.x() + dx) * 73856093) ^
+             (static_cast<int64_t>(c.y() + dy) * 19349663) ^
+             (static_cast<int64_t>(c.z() + dz) * 83492791);
+    };
+    std::unordered_multimap<int64_t, int> grid;
+    for (int v = 0; v < four.mesh.num_vertices(); ++v) {
+      grid.emplace(key(four.mesh.positions[v], 0, 0, 0), v);
+    }
+    float worst = 0;
+    for (const Eigen::Vector3f& p : two.mesh.positions) {
+      float best = std::numeric_limits<float>::infinity();
+      for (int d = 0; d < 27; ++d) {
+        const auto [lo, hi] =
+            grid.equal_range(key(p, d % 3 - 1, d / 3 % 3 - 1, d / 9 - 1));
+        for (auto it = lo; it != hi; ++it) {
+          best = std::min(best, (four.mesh.positions[it->second] - p).norm());
+        }
+      }
+      worst = std::max(worst, best);
+    }
+    EXPECT_LT(worst, 1e-3 * voxel) << voxel;
+  }
+  HullOptions bad;
+  bad.block_size = 3;
+  EXPECT_THROW(
+      {
+        try {
+          bad.Check();
+        } catch (const std::exception& e) {
+          EXPECT_NE(std::string(e.what()).find("HullOptions::block_size"),
+                    std::string::npos);
+          throw;
+        }
+      },
+      std::exception);
 }
 
 TEST(VisualHullTest, AutomaticBoxHoldsTheHull) {
