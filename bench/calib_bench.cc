@@ -170,7 +170,7 @@ void BM_CalibrateSynthStudio(benchmark::State& state) {
   const RigDetections det = DetectRig(images, options.detector, options.num_threads);
   double sum = 0;
   int n = 0;
-  const auto& spec = synth_options.board;
+  const auto& spec = studio.options().board;
   for (int c = 0; c < truth.size(); ++c) {
     for (size_t v = 0; v < studio.board_poses().size(); ++v) {
       const auto& corners = det.cameras[c].views[v];

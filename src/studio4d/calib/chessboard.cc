@@ -109,6 +109,30 @@ bool GridIsRegular(const std::vector<Eigen::Vector2d>& c, const Board& board,
   return true;
 }
 
+// Where its rows and columns put corner (i, j): the component-wise median of
+// its neighbours' linear extrapolations and midpoints.
+cv::Point2f GridPrediction(const std::vector<cv::Point2f>& c, const Board& board, int i,
+                           int j) {
+  auto at = [&](int a, int b) { return c[b * board.cols + a]; };
+  std::vector<float> xs, ys;
+  auto add = [&](const cv::Point2f& p) {
+    xs.push_back(p.x);
+    ys.push_back(p.y);
+  };
+  if (i >= 2) add(2 * at(i - 1, j) - at(i - 2, j));
+  if (i + 2 < board.cols) add(2 * at(i + 1, j) - at(i + 2, j));
+  if (j >= 2) add(2 * at(i, j - 1) - at(i, j - 2));
+  if (j + 2 < board.rows) add(2 * at(i, j + 1) - at(i, j + 2));
+  if (i >= 1 && i + 1 < board.cols) add(0.5f * (at(i - 1, j) + at(i + 1, j)));
+  if (j >= 1 && j + 1 < board.rows) add(0.5f * (at(i, j - 1) + at(i, j + 1)));
+  if (xs.empty()) return at(i, j);
+  auto median = [](std::vector<float>& v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  return {median(xs), median(ys)};
+}
+
 }  // namespace
 
 bool CanonicalizeCorners(const cv::Mat& gray, const Board& board,
@@ -224,10 +248,37 @@ Detection DetectChessboard(const cv::Mat& image, const Board& board,
   const int window =
       std::clamp(static_cast<int>(std::lround(options.window_fraction * spacing)),
                  options.min_window_px, options.max_window_px);
-  cv::cornerSubPix(
-      refine_image, refined, cv::Size(window, window), cv::Size(-1, -1),
-      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
-                       options.refine_iterations, options.refine_epsilon_px));
+  const cv::TermCriteria stop(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                              options.refine_iterations, options.refine_epsilon_px);
+  cv::cornerSubPix(refine_image, refined, cv::Size(window, window), cv::Size(-1, -1),
+                   stop);
+  // The search's corners can be farther off than the window reaches: OpenCV
+  // put an end corner of a board seen at 50 degrees 5.7 px from the true one
+  // (synth studio preset); cornerSubPix found no gradients in its 5 px window
+  // and left it exactly where it was, a 0.78 px RMS view. Such a corner is
+  // refined again from where its row and column put it, and kept if that
+  // refinement found a corner. (A wide first pass for every corner instead
+  // lost OpenCV's right05.jpg to a neighbouring saddle; re-refining every
+  // corner far from its neighbours' prediction moved good corners of steep
+  // views, where the prediction is off.)
+  std::vector<cv::Point2f> again;
+  std::vector<int> again_index;
+  for (int k = 0; k < board.num_corners(); ++k) {
+    const cv::Point2f start(static_cast<float>(corners[k].x()),
+                            static_cast<float>(corners[k].y()));
+    if (std::hypot(refined[k].x - start.x, refined[k].y - start.y) > 1e-4) continue;
+    again.push_back(GridPrediction(refined, board, k % board.cols, k / board.cols));
+    again_index.push_back(k);
+  }
+  if (!again.empty()) {
+    const std::vector<cv::Point2f> predicted = again;
+    cv::cornerSubPix(refine_image, again, cv::Size(window, window), cv::Size(-1, -1),
+                     stop);
+    for (size_t n = 0; n < again.size(); ++n) {
+      const cv::Point2f moved = again[n] - predicted[n];
+      if (std::hypot(moved.x, moved.y) > 1e-4) refined[again_index[n]] = again[n];
+    }
+  }
   for (size_t k = 0; k < found.size(); ++k) {
     corners[k] = {(refined[k].x + 0.5) * back - 0.5, (refined[k].y + 0.5) * back - 0.5};
   }

@@ -81,7 +81,17 @@ struct DetectorOptions {
   // OpenCV's left01..14.jpg: RMS 0.191 px at 0.2, 0.178 at 0.3, 0.177 at 0.35,
   // then a cliff (0.244 at 0.4, 0.434 at 0.45); 0.3 keeps a margin from it.
   double window_fraction = 0.3;
-  int min_window_px = 3;
+  // The floor of 5 px only matters where the smallest spacing is under ~17
+  // px, i.e. on boards seen steeply (a floor board across the room, a board
+  // tilted 40 degrees): their spacing is that small in one direction only,
+  // and a window sized by it wastes the edge pixels of the other. It still
+  // stays clear of the neighbours, since the search finds no board whose
+  // squares are under ~8 px in the image refined (the upscaled copy for
+  // small images). Measured on synth's small preset against a floor of 3 px:
+  // corner noise 0.078 -> 0.064 px (the floor board's 0.22 -> 0.14 px), the
+  // world frame's tilt error 0.022 -> 0.015 degrees, the worst camera's
+  // rotation error 0.042 -> 0.027 degrees; OpenCV's photos are unchanged.
+  int min_window_px = 5;
   int max_window_px = 12;
   // A corner closer than this to the image border is unreliable (its window
   // is cut); such a board counts as partial and is rejected.

@@ -22,6 +22,10 @@ struct Outcome {
   CalibrationResult result;
   double detector_noise_px = 0;
   int detections = 0;
+  // Views where the printed face is turned to the camera by less than 53
+  // degrees and every corner is 10 px inside the image (what synth places
+  // for a pair), and how many of them the detector found.
+  int presented = 0, presented_found = 0;
 };
 
 Outcome CalibrateSynthetic(synth::Preset preset) {
@@ -33,7 +37,7 @@ Outcome CalibrateSynthetic(synth::Preset preset) {
   Outcome out;
   out.truth = studio.rig();
   const auto& poses = studio.board_poses();
-  const capture::BoardSpec& spec = options.board;
+  const capture::BoardSpec& spec = studio.options().board;
   const Board board{spec.cols, spec.rows, spec.square};
   const int nc = studio.num_cameras(), nv = static_cast<int>(poses.size());
   // Through the files, as `studio4d calibrate --capture` reads them.
@@ -47,6 +51,18 @@ Outcome CalibrateSynthetic(synth::Preset preset) {
   for (int c = 0; c < nc; ++c) {
     for (int v = 0; v < nv; ++v) {
       const auto& corners = det.cameras[c].views[v];
+      const core::Camera& cam = out.truth.cameras[c];
+      bool presented =
+          poses[v].R.col(2).dot((cam.CentreInWorld() - poses[v].t).normalized()) > 0.6;
+      for (int k = 0; k < board.num_corners() && presented; ++k) {
+        Eigen::Vector2d px;
+        presented = cam.Project(poses[v].Corner(spec, k % board.cols, k / board.cols),
+                                &px) &&
+                    px.x() > 10 && px.y() > 10 && px.x() < cam.width - 11 &&
+                    px.y() < cam.height - 11;
+      }
+      out.presented += presented;
+      out.presented_found += presented && !corners.empty();
       if (corners.empty()) continue;
       ++out.detections;
       for (int k = 0; k < board.num_corners(); ++k) {
@@ -131,26 +147,26 @@ void ExpectBars(const Outcome& o, const Bars& bars) {
     EXPECT_LT((g.CentreInWorld() - best.CentreInWorld()).norm(), 1e-4) << g.name;
     EXPECT_LT(core::RotationAngleDeg(g.R, best.R), 1e-3) << g.name;
   }
+  // The board stays detectable where it is shown.
+  EXPECT_GT(o.presented_found, 0.9 * o.presented);
   std::printf(
-      "%d detections, detector noise %.4f px, RMS %.4f px; worst: focal %.4f%%, "
-      "principal point "
-      "%.3f px, centre %.2f mm, rotation %.4f deg\n%s",
-      o.detections, o.detector_noise_px, rig.rms_px, 100 * focal, pp, 1000 * centre,
-      rotation, o.result.summary.Table().c_str());
+      "%d detections (%d of %d boards shown face-on within 53 degrees), detector "
+      "noise %.4f px, RMS %.4f px; worst: focal %.4f%%, principal point %.3f px, "
+      "centre %.2f mm, rotation %.4f deg\n%s",
+      o.detections, o.presented_found, o.presented, o.detector_noise_px, rig.rms_px,
+      100 * focal, pp, 1000 * centre, rotation, o.result.summary.Table().c_str());
 }
 
-// The small preset (406x309, boards of 8 cm squares 1.2-1.8 m away: squares
-// of 10-15 px, corner noise ~0.10 px) does not hold enough information for the
-// issue's bars: the oracle, which is the best any estimator can do with these
-// detections, misses them too (measured: focal 0.41%, principal point 1.3 px,
-// centre 12 mm, rotation 0.29 deg). So this test asserts that the pipeline
-// reaches the oracle and bounds the errors at 1.5x the measured data limit;
-// the issue's bars are met at the studio resolution (bench/calib_bench.cc,
-// docs/BENCHMARKS.md). The tiny preset is smaller still and not tested here.
-TEST(SynthStudio, SmallPresetReachesTheDataLimit) {
-  ExpectBars(
-      CalibrateSynthetic(synth::Preset::kSmall),
-      Bars{.focal = 0.0062, .pp_px = 2.0, .centre_m = 0.018, .rotation_deg = 0.45});
+// The small preset (406x309): its calibration sequence (183 poses of an
+// 11x8 board with 11 cm squares, tilted 30-45 degrees and spread over each
+// camera's image; synth/studio.h) meets the issue's bars. What limits it is
+// the world frame: the floor board, 3.4 m from the ring cameras with squares
+// of ~5 px, fixes the rig's tilt to ~0.02 degrees, about half the rotation
+// bar. The studio preset is measured by bench/calib_bench.cc
+// (BM_CalibrateSynthStudio; docs/BENCHMARKS.md). The tiny preset is smaller
+// still and not tested here.
+TEST(SynthStudio, SmallPresetMeetsTheIssueBars) {
+  ExpectBars(CalibrateSynthetic(synth::Preset::kSmall), Bars{});
 }
 
 }  // namespace

@@ -36,8 +36,8 @@ int RunSynth(int argc, char** argv) {
   app.add_option("--format", format, "png, jpg or bayer (raw RGGB mosaic in PNG)")
       ->capture_default_str();
   app.add_option("--calibration-frames", options.calibration_frames,
-                 "chessboard poses, the floor pose included")
-      ->capture_default_str();
+                 "chessboard poses, the floor pose included (default: by preset, "
+                 "small 183, tiny and studio 57)");
   app.add_option("--background-frames", options.background_frames,
                  "frames of the empty studio")
       ->capture_default_str();
@@ -53,18 +53,23 @@ int RunSynth(int argc, char** argv) {
     ThrowInputError("--background-frames must be at least 1, got {}",
                     options.background_frames);
   }
-  if (options.calibration_frames < 0)
-    ThrowInputError("--calibration-frames must be >= 0");
+  if (app.count("--calibration-frames") > 0 && options.calibration_frames < 0) {
+    ThrowInputError("--calibration-frames must be >= 0, got {}",
+                    options.calibration_frames);
+  }
   if (options.noise_sigma < 0 || options.noise_sigma >= 50) {
     ThrowInputError("--noise must be in [0, 50), got {}", options.noise_sigma);
   }
   synth::CheckCaptureOutput(out);
   const auto start = std::chrono::steady_clock::now();
   const synth::SyntheticStudio studio(options);
+  const capture::BoardSpec& board = studio.options().board;
   spdlog::info(
-      "synth: preset {} ({} cameras), {} frames of '{}', {} board poses, seed {}",
+      "synth: preset {} ({} cameras), {} frames of '{}', {} poses of a {}x{} board "
+      "({:.0f} cm squares), seed {}",
       synth::PresetName(options.preset), studio.num_cameras(), options.frames,
-      synth::MotionName(options.motion), options.calibration_frames, options.seed);
+      synth::MotionName(options.motion), studio.options().calibration_frames, board.cols,
+      board.rows, 100 * board.square, options.seed);
   studio.WriteCapture(out);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

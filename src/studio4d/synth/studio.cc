@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include <spdlog/spdlog.h>
@@ -135,24 +137,59 @@ cv::Vec3f ToBgr(const Vector3d& rgb) {
   return cv::Vec3f(float(rgb.z()), float(rgb.y()), float(rgb.x()));
 }
 
-// Preset geometry.
+// Preset geometry, and the calibration board and sequence length that suit
+// it (SynthOptions documents why).
 struct PresetSpec {
   int width, height;
   double focal;
   int ring_cameras;
   bool top_camera;
   double mesh_voxel;
+  capture::BoardSpec board;
+  int calibration_frames;
 };
 PresetSpec Spec(Preset preset) {
   switch (preset) {
     case Preset::kTiny:
-      return {320, 240, 1000.0 * 320 / 1624, 4, true, 0.02};
+      return {320, 240, 1000.0 * 320 / 1624, 4, true, 0.02, {11, 8, 0.11}, 57};
     case Preset::kSmall:
-      return {406, 309, 1000.0 * 406 / 1624, 12, true, 0.012};
+      return {406, 309, 1000.0 * 406 / 1624, 12, true, 0.012, {11, 8, 0.11}, 183};
     case Preset::kStudio:
-      return {1624, 1236, 1000.0, 12, true, 0.008};
+      return {1624, 1236, 1000.0, 12, true, 0.008, {9, 6, 0.08}, 57};
   }
-  return {406, 309, 250.0, 12, true, 0.012};
+  return {406, 309, 250.0, 12, true, 0.012, {11, 8, 0.11}, 183};
+}
+
+// Board rotation (world_from_board) whose printed face (board z) looks along
+// `facing`, turned by `roll` about it.
+Eigen::Matrix3d FacingRotation(const Vector3d& facing, double roll) {
+  const Vector3d reference =
+      std::abs(facing.z()) > 0.9 ? Vector3d::UnitY() : Vector3d::UnitZ();
+  const Vector3d x_axis = reference.cross(facing).normalized();
+  Eigen::Matrix3d R;
+  R.col(0) = x_axis;
+  R.col(1) = facing.cross(x_axis);
+  R.col(2) = facing;
+  return R * Eigen::AngleAxisd(roll, Vector3d::UnitZ()).toRotationMatrix();
+}
+
+// Does `camera` see every inner corner of the board, `margin` px inside the
+// image, with the printed face turned to it by less than acos(min_cos)?
+bool SeesWholeBoard(const core::Camera& camera, const BoardPose& pose,
+                    const capture::BoardSpec& board, double margin, double min_cos) {
+  if (pose.R.col(2).dot((camera.CentreInWorld() - pose.t).normalized()) < min_cos)
+    return false;
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.cols; ++c) {
+      Vector2d p;
+      if (!camera.Project(pose.Corner(board, c, r), &p) || p.x() < margin ||
+          p.y() < margin || p.x() > camera.width - 1 - margin ||
+          p.y() > camera.height - 1 - margin) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -185,7 +222,8 @@ ImageFormat ParseImageFormat(const std::string& name) {
 
 void SynthOptions::Check() const {
   S4D_CHECK(frames >= 1, "SynthOptions::frames must be >= 1, got {}", frames);
-  S4D_CHECK(calibration_frames >= 0, "SynthOptions::calibration_frames must be >= 0");
+  S4D_CHECK(calibration_frames >= -1,
+            "SynthOptions::calibration_frames must be >= 0 (or -1: by preset)");
   S4D_CHECK(background_frames >= 1, "SynthOptions::background_frames must be >= 1");
   S4D_CHECK(noise_sigma >= 0 && noise_sigma < 50,
             "SynthOptions::noise_sigma must be in [0, 50)");
@@ -196,8 +234,9 @@ void SynthOptions::Check() const {
             "SynthOptions::shadow_strength must be in [0, 1]");
   S4D_CHECK(mesh_voxel_m == 0 || (mesh_voxel_m >= 0.002 && mesh_voxel_m <= 0.05),
             "SynthOptions::mesh_voxel_m must be 0 (auto) or in [0.002, 0.05]");
-  S4D_CHECK(board.cols >= 3 && board.rows >= 3 && board.square > 0,
-            "SynthOptions::board needs cols, rows >= 3 and square > 0");
+  S4D_CHECK(board.square == 0 || (board.cols >= 3 && board.rows >= 3 && board.square > 0),
+            "SynthOptions::board needs cols, rows >= 3 and square > 0 (or square 0: by "
+            "preset)");
 }
 
 Vector3d BoardPose::Corner(const capture::BoardSpec& board, int c, int r) const {
@@ -260,6 +299,9 @@ struct SyntheticStudio::CameraCache {
 
 SyntheticStudio::SyntheticStudio(const SynthOptions& options) : options_(options) {
   options_.Check();
+  const PresetSpec spec = Spec(options_.preset);
+  if (options_.board.square == 0) options_.board = spec.board;
+  if (options_.calibration_frames < 0) options_.calibration_frames = spec.calibration_frames;
   rig_ = MakeStudioRig(options_.preset, options_.seed);
   cache_.resize(rig_.cameras.size());
   tbb::parallel_for(0, rig_.size(), [&](int i) {
@@ -285,55 +327,79 @@ SyntheticStudio::SyntheticStudio(const SynthOptions& options) : options_(options
     }
     cache_[i] = std::move(cache);
   });
-  // Calibration poses: the operator walks the board around the volume and
-  // shows it to each pair of neighbouring ring cameras in turn (1.05-1.35 m
-  // in front of them), and twice per round to the top camera together with
-  // one ring camera (under the top camera, tipped towards the ring camera).
-  // Tilts are random up to ~23 degrees (~9 for the top camera's) about two
-  // axes. Pairs share the view, so the
-  // camera graph is connected; other cameras see the board obliquely, its
-  // back, or nothing. Last, the board lies on the floor at the origin.
+  // Calibration poses, as an operator shows the board round the ring, one
+  // showing per pair of neighbouring ring cameras and two per round for the
+  // top camera with a ring camera. Each showing puts the board into one
+  // region of one camera's image (the eight along the border, where the
+  // wide-angle lens distorts most, and the centre, in turn), 1.2-1.6 m from
+  // it (1.0-1.5 m from the top camera), tilted 30-45 degrees from facing it
+  // about a random axis: the tilt is what pins the focal length and the
+  // principal point in Zhang's method, and a principal point error turns
+  // into a rotation error of the camera. The operator checks on the monitors
+  // that both cameras see the whole board, so pairs share views and the
+  // camera graph is connected; other cameras see it steeply, from the back,
+  // or not at all. Last, the board lies on the floor at the origin.
   std::mt19937_64 rng(Key(options_.seed, 0x626f));
   std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const capture::BoardSpec& board = options_.board;
   const int ring = rig_.size() - 1;  // the last camera is the top one
+  const int showings = ring + 2;
+  // Image regions in units of the half image size; the border first.
+  static constexpr double kRegions[9][2] = {{-1, -1}, {1, 1}, {1, -1}, {-1, 1}, {0, -1},
+                                            {0, 1},   {-1, 0}, {1, 0},  {0, 0}};
+  constexpr int kTries = 200;
+  // The detector needs the face within ~53 degrees of the line of sight at
+  // the small preset (measured: 90% found at cos > 0.6, 50% at 0.5-0.6).
+  constexpr double kMinCos = 0.6, kMarginPx = 10;
   for (int i = 0; i + 1 < options_.calibration_frames; ++i) {
-    const int slot = i % (ring + 2);
-    BoardPose pose;
-    Vector3d facing0;
-    if (slot < ring) {
-      const Vector3d eye = 0.5 * (rig_.cameras[slot].CentreInWorld() +
-                                  rig_.cameras[(slot + 1) % ring].CentreInWorld());
-      const Vector3d inward = (Vector3d(0, 0, 1.1) - eye).normalized();
-      pose.t = eye + (1.2 + 0.15 * u(rng)) * inward +
-               Vector3d(0.15 * u(rng), 0.15 * u(rng), 0.15 * u(rng));
-      pose.t.z() = std::clamp(pose.t.z(), 0.5, 2.3);
-      facing0 = (eye - pose.t).normalized();
-    } else {
-      // Under the top camera, tipped ~35 degrees towards a ring camera: the
-      // top camera sees it ~35 degrees off axis, the ring camera ~40.
-      const Vector3d partner = rig_.cameras[(5 * i + 3) % ring].CentreInWorld();
-      const Vector3d towards = Vector3d(partner.x(), partner.y(), 0.0).normalized();
-      pose.t = 0.2 * towards + Vector3d(0.1 * u(rng), 0.1 * u(rng), 1.45 + 0.1 * u(rng));
-      facing0 =
-          (std::cos(0.61) * Vector3d::UnitZ() + std::sin(0.61) * towards).normalized();
+    const int slot = i % showings, round = i / showings;
+    const bool top = slot >= ring;
+    // The pair's cameras take turns at having the board placed in their image.
+    const int primary = top ? ring : (slot + round % 2) % ring;
+    const int partner = top ? (5 * i + 3) % ring : (slot + 1 - round % 2) % ring;
+    const core::Camera& cam = rig_.cameras[primary];
+    const int first_region = (5 * round + 2 * slot) % 9;
+    BoardPose pose, fallback;
+    bool placed = false, has_fallback = false;
+    for (int k = 0; k < kTries && !placed; ++k) {
+      const double* region = kRegions[(first_region + k / 10) % 9];
+      const double distance = top ? 1.25 + 0.25 * u(rng) : 1.4 + 0.2 * u(rng);
+      const double tilt = (37.5 + 7.5 * u(rng)) * kPi / 180.0;
+      const double tilt_axis = kPi * u(rng), roll = 0.4 * u(rng);
+      const double reach = 0.675 + 0.325 * u(rng);  // of the way to the border
+      const Vector2d pixel(
+          cam.cx() + reach * (region[0] + 0.2 * u(rng)) * 0.5 * cam.width,
+          cam.cy() + reach * (region[1] + 0.2 * u(rng)) * 0.5 * cam.height);
+      const std::optional<Vector2d> ray_cam = cam.PixelToUndistorted(pixel);
+      if (!ray_cam) continue;
+      const Vector3d ray =
+          (cam.R.transpose() * Vector3d(ray_cam->x(), ray_cam->y(), 1.0)).normalized();
+      BoardPose candidate;
+      candidate.t = cam.CentreInWorld() + distance * ray;
+      if (candidate.t.z() < 0.4 || candidate.t.z() > 2.4) continue;  // held by hand
+      // Tilt the facing direction (-ray) about an axis in the board's plane.
+      Vector3d across = ray.cross(Vector3d::UnitZ());
+      if (across.norm() < 0.1) across = Vector3d::UnitX();
+      across.normalize();
+      const Vector3d axis =
+          std::cos(tilt_axis) * across + std::sin(tilt_axis) * ray.cross(across);
+      candidate.R = FacingRotation((Eigen::AngleAxisd(tilt, axis) * -ray).normalized(), roll);
+      if (!SeesWholeBoard(cam, candidate, board, kMarginPx, kMinCos)) continue;
+      if (SeesWholeBoard(rig_.cameras[partner], candidate, board, kMarginPx, kMinCos)) {
+        pose = candidate;
+        placed = true;
+      } else if (!has_fallback) {
+        fallback = candidate;
+        has_fallback = true;
+      }
     }
-    // The printed face looks back at the cameras, tilted about two axes.
-    const Vector3d side = facing0.cross(Vector3d::UnitZ()).norm() > 0.1
-                              ? facing0.cross(Vector3d::UnitZ()).normalized()
-                              : Vector3d::UnitX();
-    const double tilt = slot < ring ? 0.4 : 0.15;
-    const Vector3d facing = (Eigen::AngleAxisd(tilt * u(rng), Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(tilt * u(rng), side) * facing0)
-                                .normalized();
-    const Vector3d reference =
-        std::abs(facing.z()) > 0.9 ? Vector3d::UnitY() : Vector3d::UnitZ();
-    const Vector3d x_axis = reference.cross(facing).normalized();
-    const Vector3d y_axis = facing.cross(x_axis);
-    Eigen::Matrix3d R;
-    R.col(0) = x_axis;
-    R.col(1) = y_axis;
-    R.col(2) = facing;
-    pose.R = R * Eigen::AngleAxisd(0.4 * u(rng), Vector3d::UnitZ()).toRotationMatrix();
+    if (!placed && has_fallback) {
+      pose = fallback;  // the partner misses this one (small rigs, big boards)
+    } else if (!placed) {  // face-on at the image centre, a last resort
+      const Vector3d axis = cam.R.transpose() * Vector3d::UnitZ();
+      pose.t = cam.CentreInWorld() + 1.4 * axis;
+      pose.R = FacingRotation(-axis, 0.0);
+    }
     board_poses_.push_back(pose);
   }
   if (options_.calibration_frames > 0) {
@@ -358,8 +424,10 @@ cv::Mat SyntheticStudio::Finish(int camera, const cv::Mat& radiance, double gain
                                 uint64_t noise_key) const {
   (void)camera;
   // A slight optical blur (real lenses are not perfectly sharp; it also mixes
-  // colours across the silhouette like a real sensor's pixel footprint).
-  cv::Mat blurred;
+  // colours across the silhouette like a real sensor's pixel footprint). The
+  // buffer is kept per thread: a fresh 1.5-24 MB one page-faults in on every
+  // image (measured: ~7% of rendering a calibration sequence).
+  thread_local cv::Mat blurred;
   cv::GaussianBlur(radiance, blurred, cv::Size(3, 3), 0.55);
   cv::Mat out(radiance.size(), CV_8UC3);
   const std::vector<float>& gauss = GaussianTable();
@@ -394,7 +462,6 @@ cv::Mat SyntheticStudio::RenderCalibration(int camera, int index) const {
   const CameraCache& cache = *cache_[camera];
   const BoardPose& pose = board_poses_[index];
   const capture::BoardSpec& board = options_.board;
-  cv::Mat radiance = cache.background.clone();
   // The plate: the chessboard's (cols+1) x (rows+1) squares plus a white
   // border of one square.
   const double half_w = 0.5 * (board.cols + 3) * board.square;
@@ -417,12 +484,17 @@ cv::Mat SyntheticStudio::RenderCalibration(int camera, int index) const {
     }
   }
   const double gain = 1.0;
-  if (!any)
-    return Finish(camera, radiance, gain, Key(options_.seed, 0x6362, camera, index));
+  const uint64_t noise_key = Key(options_.seed, 0x6362, camera, index);
+  // Most cameras do not see a handheld board at all: the empty room.
+  if (!any || x1 < -2 || y1 < -2 || x0 > cam.width + 1 || y0 > cam.height + 1)
+    return Finish(camera, cache.background, gain, noise_key);
   const int px0 = std::max(0, int(std::floor(x0)) - 2),
             py0 = std::max(0, int(std::floor(y0)) - 2);
   const int px1 = std::min(cam.width - 1, int(std::ceil(x1)) + 2);
   const int py1 = std::min(cam.height - 1, int(std::ceil(y1)) + 2);
+  // Kept per thread like Finish's buffer, for the same page faults (~6%).
+  thread_local cv::Mat radiance;
+  cache.background.copyTo(radiance);
   const Vector3d centre = cam.CentreInWorld();
   const Eigen::Matrix3d world_from_cam = cam.R.transpose();
   const Vector3d normal = pose.R.col(2);
@@ -468,23 +540,56 @@ cv::Mat SyntheticStudio::RenderCalibration(int camera, int index) const {
     }
     return false;
   };
+  // Plate coordinates at the pixel centres of whole rows of the box and one
+  // pixel beyond: a pixel's footprint needs its right and lower neighbours,
+  // so each centre is mapped once instead of three times (~25% of rendering
+  // a calibration sequence). Rows y - 1, y, y + 1 fall in distinct slots.
+  struct PlatePoint {
+    Vector2d local;
+    bool ok = false, back = false;
+  };
+  const int row_x1 = std::min(cam.width - 1, px1 + 1);
+  std::array<std::vector<PlatePoint>, 3> rows;
+  std::array<int, 3> row_index = {-1, -1, -1};
+  auto plate_row = [&](int y) -> const std::vector<PlatePoint>& {
+    const int slot = y % 3;
+    if (row_index[slot] != y) {
+      rows[slot].resize(row_x1 - px0 + 1);
+      for (int x = px0; x <= row_x1; ++x) {
+        const cv::Vec2f m = map.at<cv::Vec2f>(y, x);
+        PlatePoint& p = rows[slot][x - px0];
+        p.ok = board_point(m[0], m[1], &p.local, &p.back);
+      }
+      row_index[slot] = y;
+    }
+    return rows[slot];
+  };
+  // The point at (x, y) of a computed row, or mapped afresh left of the box
+  // (the left neighbour stands in for the right one on the last column).
+  auto plate_at = [&](const std::vector<PlatePoint>& row, int x, int y) {
+    if (x >= px0) return row[x - px0];
+    const cv::Vec2f m = map.at<cv::Vec2f>(y, x);
+    PlatePoint p;
+    p.ok = board_point(m[0], m[1], &p.local, &p.back);
+    return p;
+  };
   constexpr int kSub = 5;  // 5x5 samples on pixels that straddle an edge
   for (int y = py0; y <= py1; ++y) {
+    const int yn = y + 1 < cam.height ? y + 1 : y - 1;
+    const std::vector<PlatePoint>& here = plate_row(y);
+    const std::vector<PlatePoint>& below = plate_row(yn);
     for (int x = px0; x <= px1; ++x) {
       const cv::Vec2f m = map.at<cv::Vec2f>(y, x);
       if (!std::isfinite(m[0])) continue;
       // Footprint of the pixel on the plate, from the neighbours' centres.
-      const int xn = x + 1 < cam.width ? x + 1 : x - 1,
-                yn = y + 1 < cam.height ? y + 1 : y - 1;
-      const cv::Vec2f mx = map.at<cv::Vec2f>(y, xn), my = map.at<cv::Vec2f>(yn, x);
-      Vector2d c, cx, cy;
-      bool back = false, back_x = false, back_y = false;
-      if (!board_point(m[0], m[1], &c, &back) ||
-          !board_point(mx[0], mx[1], &cx, &back_x) ||
-          !board_point(my[0], my[1], &cy, &back_y)) {
-        continue;
-      }
-      const Vector2d reach = 0.75 * ((cx - c).cwiseAbs() + (cy - c).cwiseAbs());
+      const int xn = x + 1 < cam.width ? x + 1 : x - 1;
+      const PlatePoint& p = here[x - px0];
+      const PlatePoint px = plate_at(here, xn, y), py = plate_at(below, x, yn);
+      if (!p.ok || !px.ok || !py.ok) continue;
+      const Vector2d& c = p.local;
+      const bool back = p.back;
+      const Vector2d reach =
+          0.75 * ((px.local - c).cwiseAbs() + (py.local - c).cwiseAbs());
       double value = 0;
       double weight = 0;
       if (!crosses_edge(c - reach, c + reach)) {
@@ -492,28 +597,16 @@ cv::Mat SyntheticStudio::RenderCalibration(int camera, int index) const {
         if (value < 0) continue;
         weight = 1.0;
       } else {
+        // Plate coordinates are affine in the sub-pixel offset over one pixel
+        // (lens and perspective bend them on a scale of hundreds of pixels;
+        // the error is ~1e-3 px), so the neighbours' centres give them.
+        const Vector2d dx = (xn > x ? 1.0 : -1.0) * (px.local - c);
+        const Vector2d dy = (yn > y ? 1.0 : -1.0) * (py.local - c);
         int hits = 0;
         for (int sy = 0; sy < kSub; ++sy) {
+          const Vector2d row = c + ((sy + 0.5) / kSub - 0.5) * dy;
           for (int sx = 0; sx < kSub; ++sx) {
-            // Sub-pixel position; undistorted coordinates bilinear from the
-            // map (it is smooth: the interpolation error is ~1e-4 px).
-            const double fx = x + (sx + 0.5) / kSub - 0.5,
-                         fy = y + (sy + 0.5) / kSub - 0.5;
-            const int ix = std::clamp(int(std::floor(fx)), 0, cam.width - 2);
-            const int iy = std::clamp(int(std::floor(fy)), 0, cam.height - 2);
-            const double ax = fx - ix, ay = fy - iy;
-            const cv::Vec2f m00 = map.at<cv::Vec2f>(iy, ix),
-                            m01 = map.at<cv::Vec2f>(iy, ix + 1);
-            const cv::Vec2f m10 = map.at<cv::Vec2f>(iy + 1, ix);
-            const cv::Vec2f m11 = map.at<cv::Vec2f>(iy + 1, ix + 1);
-            const double un = (1 - ay) * ((1 - ax) * m00[0] + ax * m01[0]) +
-                              ay * ((1 - ax) * m10[0] + ax * m11[0]);
-            const double vn = (1 - ay) * ((1 - ax) * m00[1] + ax * m01[1]) +
-                              ay * ((1 - ax) * m10[1] + ax * m11[1]);
-            Vector2d local;
-            bool sample_back = false;
-            if (!board_point(un, vn, &local, &sample_back)) continue;
-            const double r = board_radiance(local, sample_back);
+            const double r = board_radiance(row + ((sx + 0.5) / kSub - 0.5) * dx, back);
             if (r < 0) continue;
             value += r;
             ++hits;
@@ -527,7 +620,7 @@ cv::Mat SyntheticStudio::RenderCalibration(int camera, int index) const {
       out = out * float(1 - weight) + cv::Vec3f::all(float(weight * value));
     }
   }
-  return Finish(camera, radiance, gain, Key(options_.seed, 0x6362, camera, index));
+  return Finish(camera, radiance, gain, noise_key);
 }
 
 FrameImages SyntheticStudio::RenderFrame(int frame) const {

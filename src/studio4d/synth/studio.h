@@ -47,10 +47,12 @@ struct SynthOptions {
   Motion motion = Motion::kMixed;
   // Frames of the take (25 fps). Default 10.
   int frames = 10;
-  // Chessboard poses of the calibration sequence, the floor pose included.
-  // Default 57: four rounds of the 14 showings (12 ring pairs, the top camera
-  // twice), so each camera sees the board face-on about 8 times.
-  int calibration_frames = 57;
+  // Chessboard poses of the calibration sequence, the floor pose included;
+  // -1 picks by preset: 183 for small (13 rounds of the 14 showings: 12 ring
+  // pairs, the top camera twice; each camera then holds ~35 views), 57 for
+  // tiny and studio. The 406x309 cameras need the many views: with fewer,
+  // the principal point and with it the rotation miss issue 4's bars.
+  int calibration_frames = -1;
   // Frames of the empty studio. Default 5.
   int background_frames = 5;
   uint64_t seed = 1;
@@ -66,9 +68,12 @@ struct SynthOptions {
   // Marching-cubes step of the truth surface; 0 picks by preset (tiny 2 cm,
   // small 1.2 cm, studio 8 mm).
   double mesh_voxel_m = 0.0;
-  // Chessboard: inner corners and square size (m). Default 9x6, 8 cm: at
-  // the small preset's 406x309 a square is then ~8 px at the volume's centre.
-  capture::BoardSpec board{9, 6, 0.08};
+  // Chessboard: inner corners and square size (m); square 0 picks by preset,
+  // as a real studio picks a bigger board for low-resolution cameras: 11x8
+  // with 11 cm squares (a 1.54 x 1.21 m plate) for tiny and small, whose
+  // ring cameras see the floor board 3.4 m away with squares of ~5 px; 9x6
+  // with 8 cm squares for studio.
+  capture::BoardSpec board{0, 0, 0.0};
   void Check() const;
 };
 
@@ -94,6 +99,7 @@ class SyntheticStudio {
   explicit SyntheticStudio(const SynthOptions& options);
   ~SyntheticStudio();
 
+  // The options in use: the fields that pick by preset hold their values.
   const SynthOptions& options() const { return options_; }
   const core::Rig& rig() const { return rig_; }
   double fps() const { return 25.0; }

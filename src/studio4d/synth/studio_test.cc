@@ -99,7 +99,7 @@ TEST(SyntheticStudio, BoardCornersMatchASubPixelDetectorWithinAThirdOfAPixel) {
   options.frames = 1;
   options.calibration_frames = 8;
   const SyntheticStudio studio(options);
-  const capture::BoardSpec& board = options.board;
+  const capture::BoardSpec& board = studio.options().board;
   int detections = 0;
   double sum_sq = 0, worst = 0;
   int corners = 0;
