@@ -56,10 +56,10 @@ Outcome CalibrateSynthetic(synth::Preset preset) {
           poses[v].R.col(2).dot((cam.CentreInWorld() - poses[v].t).normalized()) > 0.6;
       for (int k = 0; k < board.num_corners() && presented; ++k) {
         Eigen::Vector2d px;
-        presented = cam.Project(poses[v].Corner(spec, k % board.cols, k / board.cols),
-                                &px) &&
-                    px.x() > 10 && px.y() > 10 && px.x() < cam.width - 11 &&
-                    px.y() < cam.height - 11;
+        presented =
+            cam.Project(poses[v].Corner(spec, k % board.cols, k / board.cols), &px) &&
+            px.x() > 10 && px.y() > 10 && px.x() < cam.width - 11 &&
+            px.y() < cam.height - 11;
       }
       out.presented += presented;
       out.presented_found += presented && !corners.empty();

@@ -301,7 +301,8 @@ SyntheticStudio::SyntheticStudio(const SynthOptions& options) : options_(options
   options_.Check();
   const PresetSpec spec = Spec(options_.preset);
   if (options_.board.square == 0) options_.board = spec.board;
-  if (options_.calibration_frames < 0) options_.calibration_frames = spec.calibration_frames;
+  if (options_.calibration_frames < 0)
+    options_.calibration_frames = spec.calibration_frames;
   rig_ = MakeStudioRig(options_.preset, options_.seed);
   cache_.resize(rig_.cameras.size());
   tbb::parallel_for(0, rig_.size(), [&](int i) {
@@ -345,7 +346,7 @@ SyntheticStudio::SyntheticStudio(const SynthOptions& options) : options_(options
   const int ring = rig_.size() - 1;  // the last camera is the top one
   const int showings = ring + 2;
   // Image regions in units of the half image size; the border first.
-  static constexpr double kRegions[9][2] = {{-1, -1}, {1, 1}, {1, -1}, {-1, 1}, {0, -1},
+  static constexpr double kRegions[9][2] = {{-1, -1}, {1, 1},  {1, -1}, {-1, 1}, {0, -1},
                                             {0, 1},   {-1, 0}, {1, 0},  {0, 0}};
   constexpr int kTries = 200;
   // The detector needs the face within ~53 degrees of the line of sight at
@@ -383,7 +384,8 @@ SyntheticStudio::SyntheticStudio(const SynthOptions& options) : options_(options
       across.normalize();
       const Vector3d axis =
           std::cos(tilt_axis) * across + std::sin(tilt_axis) * ray.cross(across);
-      candidate.R = FacingRotation((Eigen::AngleAxisd(tilt, axis) * -ray).normalized(), roll);
+      candidate.R =
+          FacingRotation((Eigen::AngleAxisd(tilt, axis) * -ray).normalized(), roll);
       if (!SeesWholeBoard(cam, candidate, board, kMarginPx, kMinCos)) continue;
       if (SeesWholeBoard(rig_.cameras[partner], candidate, board, kMarginPx, kMinCos)) {
         pose = candidate;
@@ -394,7 +396,7 @@ SyntheticStudio::SyntheticStudio(const SynthOptions& options) : options_(options
       }
     }
     if (!placed && has_fallback) {
-      pose = fallback;  // the partner misses this one (small rigs, big boards)
+      pose = fallback;     // the partner misses this one (small rigs, big boards)
     } else if (!placed) {  // face-on at the image centre, a last resort
       const Vector3d axis = cam.R.transpose() * Vector3d::UnitZ();
       pose.t = cam.CentreInWorld() + 1.4 * axis;
