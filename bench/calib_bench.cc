@@ -82,6 +82,37 @@ StudioData& Data() {
   return data;
 }
 
+// The counters both rig benchmarks report: worst camera against the truth
+// (focal per axis, principal point per axis), RMS against the corner noise
+// the detector sees (`noise_sum` of squared errors over `corners` corners),
+// and the stage times.
+void ReportAgainstTruth(const CalibrationResult& result,
+                        const std::vector<core::Camera>& truth, double noise_sum,
+                        int corners, int corners_per_board, benchmark::State* state) {
+  double focal = 0, pp = 0, centre = 0, rotation = 0;
+  for (size_t c = 0; c < truth.size(); ++c) {
+    const core::Camera& t = truth[c];
+    const core::Camera& g = result.rig.cameras[c];
+    focal =
+        std::max({focal, std::abs(g.fx() / t.fx() - 1), std::abs(g.fy() / t.fy() - 1)});
+    pp = std::max({pp, std::abs(g.cx() - t.cx()), std::abs(g.cy() - t.cy())});
+    centre = std::max(centre, (g.CentreInWorld() - t.CentreInWorld()).norm());
+    rotation = std::max(rotation, core::RotationAngleDeg(g.R, t.R));
+  }
+  auto& counters = state->counters;
+  counters["rms_mpx"] = 1000 * result.rig.rms_px;
+  counters["detector_noise_mpx"] =
+      corners > 0 ? 1000 * std::sqrt(noise_sum / corners) : 0.0;
+  counters["max_focal_err_pct"] = 100 * focal;
+  counters["max_pp_err_px"] = pp;
+  counters["max_centre_err_mm"] = 1000 * centre;
+  counters["max_rot_err_deg"] = rotation;
+  counters["detect_s"] = result.summary.detect_seconds;
+  counters["intrinsics_s"] = result.summary.intrinsics_seconds;
+  counters["bundle_s"] = result.summary.bundle_seconds;
+  counters["observations"] = corners / corners_per_board;
+}
+
 void BM_CalibrateStudio(benchmark::State& state) {
   StudioData& data = Data();
   CalibrateOptions options;
@@ -90,16 +121,6 @@ void BM_CalibrateStudio(benchmark::State& state) {
   for (auto _ : state) {
     result = Calibrate(data.images, options);
     benchmark::DoNotOptimize(result.rig.cameras.data());
-  }
-  double focal = 0, pp = 0, centre = 0, rotation = 0;
-  for (size_t c = 0; c < data.cameras.size(); ++c) {
-    const core::Camera& t = data.cameras[c];
-    const core::Camera& g = result.rig.cameras[c];
-    focal =
-        std::max({focal, std::abs(g.fx() / t.fx() - 1), std::abs(g.fy() / t.fy() - 1)});
-    pp = std::max({pp, std::abs(g.cx() - t.cx()), std::abs(g.cy() - t.cy())});
-    centre = std::max(centre, (g.CentreInWorld() - t.CentreInWorld()).norm());
-    rotation = std::max(rotation, core::RotationAngleDeg(g.R, t.R));
   }
   // Corner noise the detector sees: detected minus true projection.
   double sum = 0;
@@ -117,16 +138,7 @@ void BM_CalibrateStudio(benchmark::State& state) {
       }
     }
   }
-  state.counters["rms_mpx"] = 1000 * result.rig.rms_px;
-  state.counters["detector_noise_mpx"] = n > 0 ? 1000 * std::sqrt(sum / n) : 0.0;
-  state.counters["max_focal_err_pct"] = 100 * focal;
-  state.counters["max_pp_err_px"] = pp;
-  state.counters["max_centre_err_mm"] = 1000 * centre;
-  state.counters["max_rot_err_deg"] = rotation;
-  state.counters["detect_s"] = result.summary.detect_seconds;
-  state.counters["intrinsics_s"] = result.summary.intrinsics_seconds;
-  state.counters["bundle_s"] = result.summary.bundle_seconds;
-  state.counters["observations"] = n / data.board.num_corners();
+  ReportAgainstTruth(result, data.cameras, sum, n, data.board.num_corners(), &state);
 }
 BENCHMARK(BM_CalibrateStudio)
     ->Arg(1)
@@ -156,16 +168,6 @@ void BM_CalibrateSynthStudio(benchmark::State& state) {
     benchmark::DoNotOptimize(result.rig.cameras.data());
   }
   const core::Rig& truth = studio.rig();
-  double focal = 0, pp = 0, centre = 0, rotation = 0;
-  for (int c = 0; c < truth.size(); ++c) {
-    const core::Camera& t = truth.cameras[c];
-    const core::Camera& g = result.rig.cameras[c];
-    focal =
-        std::max({focal, std::abs(g.fx() / t.fx() - 1), std::abs(g.fy() / t.fy() - 1)});
-    pp = std::max({pp, std::abs(g.cx() - t.cx()), std::abs(g.cy() - t.cy())});
-    centre = std::max(centre, (g.CentreInWorld() - t.CentreInWorld()).norm());
-    rotation = std::max(rotation, core::RotationAngleDeg(g.R, t.R));
-  }
   // Corner noise the detector sees (our corner (i, j) is synth's (i, rows-1-j)).
   const RigDetections det = DetectRig(images, options.detector, options.num_threads);
   double sum = 0;
@@ -185,15 +187,7 @@ void BM_CalibrateSynthStudio(benchmark::State& state) {
       }
     }
   }
-  state.counters["rms_mpx"] = 1000 * result.rig.rms_px;
-  state.counters["detector_noise_mpx"] = n > 0 ? 1000 * std::sqrt(sum / n) : 0.0;
-  state.counters["max_focal_err_pct"] = 100 * focal;
-  state.counters["max_pp_err_px"] = pp;
-  state.counters["max_centre_err_mm"] = 1000 * centre;
-  state.counters["max_rot_err_deg"] = rotation;
-  state.counters["detect_s"] = result.summary.detect_seconds;
-  state.counters["bundle_s"] = result.summary.bundle_seconds;
-  state.counters["observations"] = n / (spec.cols * spec.rows);
+  ReportAgainstTruth(result, truth.cameras, sum, n, spec.cols * spec.rows, &state);
   std::fprintf(stderr, "%s", result.summary.Table().c_str());
 }
 BENCHMARK(BM_CalibrateSynthStudio)
