@@ -8,6 +8,7 @@ packages=(
   libopencv-dev libeigen3-dev libceres-dev libtbb-dev
   libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
   libtinygltf-dev libstb-dev libmeshoptimizer-dev
+  libmaxflow-dev  # Boykov-Kolmogorov max-flow: texture view selection
   libgtest-dev libgmock-dev libbenchmark-dev
   opencv-doc  # OpenCV's sample chessboard photos: calib/real_images_test
 )

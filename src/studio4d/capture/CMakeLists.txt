@@ -1,5 +1,5 @@
 studio4d_add_library(NAME capture
-  SRCS capture.cc
+  SRCS capture.cc frame_source.cc
   PUBLIC_DEPS studio4d::core opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
 )

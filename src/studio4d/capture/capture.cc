@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -204,6 +205,30 @@ CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options)
     } else if (doc["bayer"] != "none") {
       fail("\"bayer\" must be \"RGGB\" or \"none\"");
     }
+  }
+
+  if (doc.contains("volume")) {
+    const json& v = doc["volume"];
+    CaptureVolume volume;
+    bool ok = v.is_object() && v.contains("min") && v.contains("max") &&
+              v["min"].is_array() && v["max"].is_array() && v["min"].size() == 3 &&
+              v["max"].size() == 3;
+    for (int a = 0; ok && a < 3; ++a) {
+      ok = v["min"][a].is_number() && v["max"][a].is_number();
+      if (!ok) break;
+      volume.min[a] = v["min"][a].get<double>();
+      volume.max[a] = v["max"][a].get<double>();
+      ok = std::isfinite(volume.min[a]) && std::isfinite(volume.max[a]) &&
+           volume.min[a] < volume.max[a];
+    }
+    if (!ok) {
+      ThrowInputError(
+          "{}: \"volume\" must be {{\"min\": [x, y, z], \"max\": [x, y, z]}} with min < "
+          "max "
+          "on every axis (metres)",
+          json_path.string());
+    }
+    info.volume = volume;
   }
 
   std::vector<std::map<int, fs::path>> frames, backgrounds, calibration;

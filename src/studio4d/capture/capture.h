@@ -34,6 +34,13 @@ struct BoardSpec {
 // Bayer mosaic stored as 8-bit single-channel images, debayered on read.
 enum class Bayer { kNone, kRGGB };
 
+// The capture volume (world frame, metres): where the actor can be. Stages
+// that need a bounding box (the hull) default to it.
+struct CaptureVolume {
+  std::array<double, 3> min{};
+  std::array<double, 3> max{};
+};
+
 struct CaptureInfo {
   std::filesystem::path root;
   std::vector<std::string> cameras;
@@ -42,6 +49,8 @@ struct CaptureInfo {
   // capture.json "bayer": "RGGB" for raw frames (frames/ only; calibration and
   // background images are raw too when set).
   Bayer bayer = Bayer::kNone;
+  // capture.json "volume", if it declares one.
+  std::optional<CaptureVolume> volume;
   // Sorted indices present for every camera (empty when the folder is absent).
   std::vector<int> frame_indices;
   std::vector<int> background_indices;
@@ -80,13 +89,6 @@ cv::Mat ReadBackground(const CaptureInfo& capture, int camera, int index);
 cv::Mat ReadCalibrationImage(const CaptureInfo& capture, int camera, int index);
 
 // Writes capture.json (atomically).
-// The capture volume (world frame, metres): where the actor can be. Stages
-// that need a bounding box (the hull) default to it.
-struct CaptureVolume {
-  std::array<double, 3> min{};
-  std::array<double, 3> max{};
-};
-
 void WriteCaptureJson(const std::filesystem::path& root,
                       const std::vector<std::string>& cameras, double fps,
                       const BoardSpec& board, Bayer bayer = Bayer::kNone,

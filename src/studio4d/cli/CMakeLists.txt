@@ -7,6 +7,9 @@ add_executable(studio4d
   calibrate.cc
   reconstruct.cc
   segment.cc
+  stage_flags.cc
+  texture.cc
+  run.cc
 )
 target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
 target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11)

@@ -32,6 +32,10 @@ const std::vector<Command>& Commands() {
        RunSegment},
       {"reconstruct", "masks -> visual hull -> closed meshes per frame (PLY + GLB)",
        RunReconstruct},
+      {"texture", "colour meshes from the cameras: graph-cut view selection, one atlas",
+       RunTexture},
+      {"run", "capture -> textured 4D sequence in one command (sequence.json, report)",
+       RunRun},
   };
   return commands;
 }

@@ -36,6 +36,8 @@ void GlbWriteOptions::Check() const {
   S4D_CHECK(png_compression >= 0 && png_compression <= 9,
             "GlbWriteOptions::png_compression must be in [0, 9], got {}",
             png_compression);
+  S4D_CHECK(jpeg_quality >= 1 && jpeg_quality <= 100,
+            "GlbWriteOptions::jpeg_quality must be in [1, 100], got {}", jpeg_quality);
 }
 
 namespace {
@@ -299,14 +301,20 @@ std::string EncodeGlb(const Mesh& mesh, const GlbWriteOptions& options) {
                 {"metallicFactor", 0.0},
                 {"roughnessFactor", 1.0}};
     if (with_texture) {
-      std::vector<uchar> png;
-      if (!cv::imencode(".png", mesh.texture, png,
-                        {cv::IMWRITE_PNG_COMPRESSION, options.png_compression})) {
-        throw Error("GLB: OpenCV could not encode the texture as PNG");
+      const bool jpeg = options.texture_codec == GlbWriteOptions::TextureCodec::kJpeg;
+      std::vector<uchar> encoded;
+      const bool ok =
+          jpeg ? cv::imencode(".jpg", mesh.texture, encoded,
+                              {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality})
+               : cv::imencode(".png", mesh.texture, encoded,
+                              {cv::IMWRITE_PNG_COMPRESSION, options.png_compression});
+      if (!ok) {
+        throw Error(fmt::format("GLB: OpenCV could not encode the texture as {}",
+                                jpeg ? "JPEG" : "PNG"));
       }
-      const int view = buffer.AddView(png.data(), png.size(), 0);
-      gltf["images"] =
-          json::array({json{{"bufferView", view}, {"mimeType", "image/png"}}});
+      const int view = buffer.AddView(encoded.data(), encoded.size(), 0);
+      gltf["images"] = json::array(
+          {json{{"bufferView", view}, {"mimeType", jpeg ? "image/jpeg" : "image/png"}}});
       // Clamp: a texture atlas has no meaningful wrap-around.
       gltf["samplers"] = json::array({json{
           {"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}}});

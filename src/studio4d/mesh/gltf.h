@@ -57,6 +57,14 @@ struct GlbWriteOptions {
   // took a third less time than 3 and a fifth of 9's, for files 0.6% larger;
   // see docs/BENCHMARKS.md).
   int png_compression = 1;
+  // The texture's codec inside the GLB. PNG (default) is lossless; JPEG
+  // makes a camera-photo atlas several times smaller, which a sequence of
+  // thousands of frames streamed to a browser wants (the texture command
+  // and the pipeline write JPEG).
+  enum class TextureCodec { kPng, kJpeg };
+  TextureCodec texture_codec = TextureCodec::kPng;
+  // JPEG quality, 1 to 100 (default 90).
+  int jpeg_quality = 90;
   // Name of the node and mesh (e.g. "frame_000042"; default "studio4d").
   std::string name = "studio4d";
   // Render both faces (default false: our meshes are closed surfaces).

@@ -1,5 +1,9 @@
-#Orchestration of the stages : the demo chain(and later the one - command run).
-studio4d_add_library(
-    NAME pipeline SRCS demo.cc PUBLIC_DEPS studio4d::core studio4d::synth studio4d::eval
-        PRIVATE_DEPS studio4d::calib studio4d::segment studio4d::hull studio4d::capture
-            studio4d::mesh nlohmann_json::nlohmann_json)
+# Orchestration of the stages: the per-frame path (FrameProcessor), the
+# result folder (Workspace), the one-command run and its reports, the demo.
+studio4d_add_library(NAME pipeline
+  SRCS demo.cc frame_processor.cc report.cc run.cc texture_meshes.cc workspace.cc
+  PUBLIC_DEPS studio4d::core studio4d::capture studio4d::segment studio4d::hull
+              studio4d::mesh studio4d::texture studio4d::synth studio4d::eval
+  PRIVATE_DEPS studio4d::calib nlohmann_json::nlohmann_json TBB::tbb
+)
+studio4d_add_test(pipeline run_test DEPS studio4d::pipeline studio4d::synth nlohmann_json::nlohmann_json)

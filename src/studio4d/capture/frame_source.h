@@ -1,0 +1,65 @@
+// Where frames come from: one interface for every driver (run, segment,
+// texture, live), so a frame's images from all cameras are read and decoded
+// once, debayered where capture.json says so, and handed on in memory.
+//
+// ImageFolderSource reads a capture folder's frames/, background/ or
+// calibration/ images. Later sources (video files, raw recordings, GigE
+// cameras) implement the same interface.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "studio4d/capture/capture.h"
+
+namespace studio4d::capture {
+
+// One instant as every camera saw it.
+struct FrameSet {
+  int index = 0;
+  double time_s = 0;  // index / fps
+  // BGR 8-bit per camera, in the source's camera order. An empty Mat: that
+  // camera's image is missing or unreadable, and errors[c] says why.
+  std::vector<cv::Mat> images;
+  std::vector<std::string> errors;
+  int num_missing() const;
+  // "cam03: <why>; cam07: <why>" (empty when every image is there).
+  std::string MissingSummary(const std::vector<std::string>& cameras) const;
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual const std::vector<std::string>& cameras() const = 0;
+  // The frame indices the source holds, ascending.
+  virtual const std::vector<int>& indices() const = 0;
+  virtual double fps() const = 0;
+  // Reads and decodes one frame from every camera. Never throws for a
+  // missing or corrupt image (see FrameSet::errors); safe to call from
+  // several threads at once.
+  virtual FrameSet Read(int index) const = 0;
+};
+
+enum class FrameKind { kTake, kBackground, kCalibration };
+
+// The images of one of a capture folder's kinds (frames/, background/,
+// calibration/), decoded as capture::ReadFrame does (debayered when
+// capture.json has "bayer": "RGGB").
+class ImageFolderSource : public FrameSource {
+ public:
+  ImageFolderSource(CaptureInfo capture, FrameKind kind);
+  const std::vector<std::string>& cameras() const override { return capture_.cameras; }
+  const std::vector<int>& indices() const override;
+  double fps() const override { return capture_.fps; }
+  FrameSet Read(int index) const override;
+  const CaptureInfo& capture() const { return capture_; }
+
+ private:
+  CaptureInfo capture_;
+  FrameKind kind_;
+};
+
+}  // namespace studio4d::capture

@@ -1,0 +1,81 @@
+// `studio4d run`: capture folder -> calibration, masks, meshes, textures and
+// reports in one command; a thin wrapper over pipeline::RunPipeline.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "studio4d/cli/commands.h"
+#include "studio4d/cli/stage_flags.h"
+#include "studio4d/core/error.h"
+#include "studio4d/core/logging.h"
+#include "studio4d/pipeline/run.h"
+#include "studio4d/segment/segmenter.h"
+
+namespace studio4d::cli {
+
+int RunRun(int argc, char** argv) {
+  CLI::App app(
+      "Turn a capture into a textured 4D sequence: calibrate (unless --calib), then per "
+      "frame, in memory, segment -> visual hull -> cleanup -> texture -> "
+      "OUT/meshes/NNNNNN.glb; writes OUT/sequence.json, report.json and report.html.",
+      "run");
+  pipeline::RunOptions options;
+  std::string capture, out, calib, bbox, texture = "atlas", method = "spherical";
+  app.add_option("--capture", capture,
+                 "capture folder (capture.json, background/, frames/)")
+      ->required();
+  app.add_option("--out", out, "result folder")->required();
+  app.add_option("--calib", calib,
+                 "calib.json of the rig (default: calibrate from the capture's "
+                 "calibration/ images)");
+  app.add_option("--frames", options.frames, "frame range A:B (B exclusive), A: or all");
+  app.add_option("--texture", texture, "atlas (graph-cut view selection), vertex or off")
+      ->capture_default_str();
+  app.add_option("--method", method, "segmentation: spherical (the paper's), rgb or mog2")
+      ->capture_default_str();
+  app.add_flag("--save-masks", options.save_masks,
+               "also write OUT/masks/<camera>/NNNNNN.png");
+  app.add_option("--threads", options.threads, "worker threads (0: all cores)")
+      ->capture_default_str();
+  app.add_option("--jpeg-quality", options.jpeg_quality, "JPEG quality of the atlases")
+      ->capture_default_str();
+  AddHullFlags(app, &options.processor.hull, &bbox);
+  AddCleanupFlags(app, &options.processor.cleanup);
+  AddTextureFlags(app, &options.processor.texturing);
+  if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
+  ApplyHullFlags(bbox, &options.processor.hull);
+  options.capture_dir = capture;
+  options.out_dir = out;
+  options.calib_path = calib;
+  options.processor.texture = pipeline::ParseTextureChoice(texture);
+  options.processor.segment.method = segment::ParseMethod(method);
+
+  const bool tty = isatty(fileno(stderr));
+  const auto start = std::chrono::steady_clock::now();
+  const pipeline::RunReport report = pipeline::RunPipeline(
+      options, [&](const pipeline::RunFrame& frame, int done, int total) {
+        const double elapsed =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                .count();
+        const double rate = done / std::max(elapsed, 1e-9);
+        const std::string line = fmt::format(
+            "run: {}/{} frames  {:.2f} frames/s  ETA {:.0f} s  (frame {}: {} triangles, "
+            "{:.0f} ms)",
+            done, total, rate, (total - done) / std::max(rate, 1e-9), frame.index,
+            frame.triangles, frame.times.total_ms + frame.write_ms);
+        if (tty) {
+          std::fprintf(stderr, "\r%s\033[K%s", line.c_str(), done == total ? "\n" : "");
+        } else if (done == total || done % std::max(1, total / 10) == 0) {
+          spdlog::info("{}", line);
+        }
+      });
+  std::printf("%s\nwrote %s (sequence.json, meshes/*.glb, report.html)\n",
+              report.ToString().c_str(), out.c_str());
+  return report.frames_done > 0 ? 0 : 1;
+}
+
+}  // namespace studio4d::cli

@@ -1,0 +1,253 @@
+// The per-frame stage chain (see frame_processor.h).
+#include "studio4d/pipeline/frame_processor.h"
+
+#include <chrono>
+#include <mutex>
+
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+
+#include "studio4d/core/error.h"
+#include "studio4d/mesh/cleanup.h"
+
+namespace studio4d::pipeline {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+}  // namespace
+
+TextureChoice ParseTextureChoice(const std::string& name) {
+  if (name == "atlas") return TextureChoice::kAtlas;
+  if (name == "vertex") return TextureChoice::kVertex;
+  if (name == "off") return TextureChoice::kOff;
+  ThrowInputError("--texture must be atlas, vertex or off, got '{}'", name);
+}
+
+const char* TextureChoiceName(TextureChoice choice) {
+  switch (choice) {
+    case TextureChoice::kAtlas:
+      return "atlas";
+    case TextureChoice::kVertex:
+      return "vertex";
+    case TextureChoice::kOff:
+      break;
+  }
+  return "off";
+}
+
+void CleanupOptions::Check() const {
+  if (!(min_component_area_fraction >= 0 && min_component_area_fraction < 1)) {
+    ThrowInputError("--min-component must be in [0, 1), got {}",
+                    min_component_area_fraction);
+  }
+  if (smooth_iterations < 0 || smooth_iterations > 1000) {
+    ThrowInputError("--smooth must be in [0, 1000], got {}", smooth_iterations);
+  }
+  if (target_triangles < 0)
+    ThrowInputError("--decimate must be >= 0, got {}", target_triangles);
+}
+
+void FrameProcessorOptions::Check() const {
+  try {
+    segment.Check();
+    hull.Check();
+  } catch (const InputError&) {
+    throw;
+  } catch (const Error& e) {
+    // The stages' own checks are preconditions; a user set these values.
+    ThrowInputError("bad option: {}", e.what());
+  }
+  cleanup.Check();
+  texturing.Check();
+}
+
+// What one worker needs for itself: segmenters are not thread-safe, and the
+// hull keeps per-frame scratch.
+struct WorkerState {
+  std::vector<std::unique_ptr<segment::Segmenter>> segmenters;
+  std::unique_ptr<hull::VisualHull> hull;
+};
+
+struct FrameProcessor::Impl {
+  core::Rig rig;
+  std::vector<std::string> names;
+  std::vector<std::vector<cv::Mat>> backgrounds;
+  FrameProcessorOptions options;
+  std::unique_ptr<texture::Texturer> texturer;
+  // Idle worker states. A pool, not thread-local storage: TBB may run
+  // another frame on a thread that waits inside this frame's parallel loop.
+  std::mutex mutex;
+  std::vector<std::unique_ptr<WorkerState>> idle;
+
+  std::unique_ptr<WorkerState> MakeState() const {
+    auto state = std::make_unique<WorkerState>();
+    state->segmenters.resize(rig.size());
+    for (int c = 0; c < rig.size(); ++c) {
+      try {
+        state->segmenters[c] = segment::MakeSegmenter(backgrounds[c], options.segment);
+      } catch (const InputError& e) {
+        ThrowInputError("camera {}: {}", rig.cameras[c].name, e.what());
+      }
+    }
+    state->hull = std::make_unique<hull::VisualHull>(rig, options.hull);
+    return state;
+  }
+  std::unique_ptr<WorkerState> Acquire() {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!idle.empty()) {
+        auto state = std::move(idle.back());
+        idle.pop_back();
+        return state;
+      }
+    }
+    return MakeState();
+  }
+  void Release(std::unique_ptr<WorkerState> state) {
+    std::lock_guard<std::mutex> lock(mutex);
+    idle.push_back(std::move(state));
+  }
+};
+
+FrameProcessor::FrameProcessor(const core::Rig& rig,
+                               std::vector<std::vector<cv::Mat>> backgrounds,
+                               const FrameProcessorOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  rig.Check();
+  if (static_cast<int>(backgrounds.size()) != rig.size()) {
+    ThrowInputError("{} cameras have background frames, the rig has {}",
+                    backgrounds.size(), rig.size());
+  }
+  impl_->rig = rig;
+  for (const core::Camera& camera : rig.cameras) impl_->names.push_back(camera.name);
+  impl_->backgrounds = std::move(backgrounds);
+  impl_->options = options;
+  if (options.texture != TextureChoice::kOff) {
+    texture::TextureOptions t = options.texturing;
+    t.mode = options.texture == TextureChoice::kVertex ? texture::Mode::kVertex
+                                                       : texture::Mode::kAtlas;
+    impl_->texturer = std::make_unique<texture::Texturer>(rig, t);
+  }
+  // One state now, so that bad backgrounds fail before the first frame.
+  impl_->idle.push_back(impl_->MakeState());
+}
+
+FrameProcessor::~FrameProcessor() = default;
+
+const core::Rig& FrameProcessor::rig() const { return impl_->rig; }
+const FrameProcessorOptions& FrameProcessor::options() const { return impl_->options; }
+
+FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
+                                    const texture::TemporalState* previous) const {
+  const auto start = Clock::now();
+  FrameResult result;
+  result.index = frame.index;
+  const int nc = impl_->rig.size();
+  if (static_cast<int>(frame.images.size()) != nc) {
+    ThrowInputError("frame {}: {} images for {} cameras", frame.index,
+                    frame.images.size(), nc);
+  }
+  if (frame.num_missing() > 0) {
+    // Without a camera's mask the hull would be carved by the others only
+    // and be wrong; such a frame is skipped and reported.
+    result.ok = false;
+    result.error = fmt::format("frame {} skipped: {}", frame.index,
+                               frame.MissingSummary(impl_->names));
+    return result;
+  }
+  for (int c = 0; c < nc; ++c) {
+    const core::Camera& cam = impl_->rig.cameras[c];
+    if (frame.images[c].cols != cam.width || frame.images[c].rows != cam.height) {
+      ThrowInputError(
+          "frame {}: camera '{}' image is {}x{} but the calibration says {}x{}; is this "
+          "the "
+          "right calibration?",
+          frame.index, cam.name, frame.images[c].cols, frame.images[c].rows, cam.width,
+          cam.height);
+    }
+  }
+  std::unique_ptr<WorkerState> state = impl_->Acquire();
+  struct ReleaseOnExit {
+    Impl* impl;
+    std::unique_ptr<WorkerState>* state;
+    ~ReleaseOnExit() {
+      if (*state) impl->Release(std::move(*state));
+    }
+  } release{impl_.get(), &state};
+
+  // 1. Masks, cameras in parallel.
+  auto phase = Clock::now();
+  std::vector<cv::Mat> masks(nc);
+  std::vector<segment::SegmentInfo> infos(nc);
+  tbb::parallel_for(0, nc, [&](int c) {
+    masks[c] = state->segmenters[c]->Segment(frame.images[c], &infos[c]);
+  });
+  for (int c = 0; c < nc; ++c) {
+    result.mask_foreground_fraction += infos[c].foreground_fraction / nc;
+    if (!infos[c].warning.empty()) {
+      result.warnings.push_back(
+          fmt::format("camera {}: {}", impl_->rig.cameras[c].name, infos[c].warning));
+    }
+  }
+  result.times.segment_ms = MsSince(phase);
+
+  // 2. Hull and marching cubes.
+  phase = Clock::now();
+  hull::HullResult hull_result;
+  try {
+    hull_result = state->hull->Compute(masks);
+  } catch (const InputError& e) {
+    ThrowInputError("frame {}: {}", frame.index, e.what());
+  }
+  result.hull = hull_result.summary;
+  result.times.hull_ms = MsSince(phase);
+
+  // 3. Cleanup.
+  phase = Clock::now();
+  mesh::Mesh& mesh = hull_result.mesh;
+  const CleanupOptions& cleanup = impl_->options.cleanup;
+  if (cleanup.min_component_area_fraction > 0 && mesh.num_triangles() > 0) {
+    mesh::ComponentFilterOptions filter;
+    filter.min_area_fraction = cleanup.min_component_area_fraction;
+    result.components_removed =
+        mesh::RemoveSmallComponents(&mesh, filter).components_removed;
+  }
+  if (cleanup.smooth_iterations > 0 && mesh.num_triangles() > 0) {
+    mesh::TaubinOptions taubin;
+    taubin.iterations = cleanup.smooth_iterations;
+    mesh::TaubinSmooth(&mesh, taubin);
+  }
+  if (cleanup.target_triangles > 0 && mesh.num_triangles() > cleanup.target_triangles) {
+    mesh::DecimateOptions decimate;
+    decimate.target_triangles = cleanup.target_triangles;
+    mesh::Decimate(&mesh, decimate);
+    if (mesh.has_normals()) mesh.ComputeNormals();
+  }
+  result.topology = mesh::AnalyzeTopology(mesh);
+  result.empty = mesh.num_triangles() == 0;
+  if (result.empty) result.warnings.push_back("empty visual hull: no mesh");
+  result.times.cleanup_ms = MsSince(phase);
+
+  // 4. Texture.
+  phase = Clock::now();
+  if (impl_->texturer && !result.empty) {
+    texture::TextureResult textured =
+        impl_->texturer->Texture(mesh, frame.images, masks, previous);
+    result.texture = textured.summary;
+    for (const std::string& w : textured.summary.warnings) result.warnings.push_back(w);
+    result.labels = std::move(textured.labels);
+    result.mesh = std::move(textured.mesh);
+  } else {
+    result.mesh = std::move(mesh);
+  }
+  result.times.texture_ms = MsSince(phase);
+  if (impl_->options.keep_masks) result.masks = std::move(masks);
+  result.times.total_ms = MsSince(start);
+  return result;
+}
+
+}  // namespace studio4d::pipeline

@@ -1,0 +1,104 @@
+// The frame path every driver shares: one instant's images from all cameras
+// -> masks (segment) -> visual hull (hull) -> cleanup (mesh) -> texture ->
+// a FrameResult in memory. Drivers (run, demo, live) decide where frames come
+// from (capture::FrameSource) and where results go (files, memory, a viewer);
+// the processor only computes.
+//
+// It holds what depends on the rig and the background only, built once: the
+// background models, the texturer's rasterizers, and per worker thread the
+// segmenters and the hull's silhouette tables. Process() may be called from
+// several threads at once (frames in parallel); each call also uses the
+// remaining cores for its cameras.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "studio4d/capture/frame_source.h"
+#include "studio4d/core/rig.h"
+#include "studio4d/hull/visual_hull.h"
+#include "studio4d/mesh/mesh.h"
+#include "studio4d/mesh/topology.h"
+#include "studio4d/segment/segmenter.h"
+#include "studio4d/texture/texturer.h"
+
+namespace studio4d::pipeline {
+
+enum class TextureChoice { kAtlas, kVertex, kOff };
+TextureChoice ParseTextureChoice(const std::string& name);  // atlas, vertex, off
+const char* TextureChoiceName(TextureChoice choice);
+
+struct CleanupOptions {
+  // Components below this fraction of the mesh's area go (default 0.01: a
+  // hull's floaters; 0 keeps everything).
+  double min_component_area_fraction = 0.01;
+  // Taubin smoothing iterations (default 0).
+  int smooth_iterations = 0;
+  // Decimate to at most this many triangles (default 0: off).
+  int target_triangles = 0;
+  void Check() const;  // InputError naming the field
+};
+
+struct FrameProcessorOptions {
+  segment::SegmentOptions segment;
+  hull::HullOptions hull;
+  CleanupOptions cleanup;
+  TextureChoice texture = TextureChoice::kAtlas;
+  // Mode is set from `texture`; the rest are the texturer's options.
+  texture::TextureOptions texturing;
+  // Keep the masks in the result (the driver may write them).
+  bool keep_masks = false;
+  void Check() const;  // InputError naming the field
+};
+
+struct StageTimes {
+  double segment_ms = 0, hull_ms = 0, cleanup_ms = 0, texture_ms = 0, total_ms = 0;
+};
+
+struct FrameResult {
+  int index = 0;
+  // False when the frame could not be made (a camera's image unreadable):
+  // `error` says why; the driver reports it and goes on.
+  bool ok = true;
+  std::string error;
+  bool empty = false;          // no surface: no mesh
+  std::vector<cv::Mat> masks;  // with keep_masks
+  mesh::Mesh mesh;             // textured unless texture is kOff
+  hull::HullSummary hull;
+  int components_removed = 0;
+  mesh::TopologyReport topology;
+  texture::TextureSummary texture;
+  std::vector<int> labels;              // texture camera per triangle (atlas)
+  double mask_foreground_fraction = 0;  // mean over cameras
+  StageTimes times;
+  std::vector<std::string> warnings;
+};
+
+class FrameProcessor {
+ public:
+  // `backgrounds[c]`: the background frames of camera c (BGR 8-bit), the
+  // rig's order. InputError on bad options, a rig/background mismatch.
+  FrameProcessor(const core::Rig& rig, std::vector<std::vector<cv::Mat>> backgrounds,
+                 const FrameProcessorOptions& options);
+  ~FrameProcessor();
+  FrameProcessor(const FrameProcessor&) = delete;
+  FrameProcessor& operator=(const FrameProcessor&) = delete;
+
+  const core::Rig& rig() const;
+  const FrameProcessorOptions& options() const;
+
+  // One frame. Never throws for a frame's own data (a missing image, an
+  // empty hull): the result says what happened. `previous` (may be null) is
+  // the previous frame's texture state for temporal stability.
+  FrameResult Process(const capture::FrameSet& frame,
+                      const texture::TemporalState* previous = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace studio4d::pipeline

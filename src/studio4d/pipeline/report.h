@@ -1,0 +1,25 @@
+// report.json and report.html of a run: per-stage timings, per-frame counts,
+// the rig and the options. The HTML is one self-contained file (inline SVG,
+// no scripts, no network) that any browser opens from disk.
+#pragma once
+
+#include <string>
+
+#include "studio4d/core/rig.h"
+#include "studio4d/pipeline/run.h"
+#include "studio4d/pipeline/workspace.h"
+
+namespace studio4d::pipeline {
+
+// Writes workspace.ReportJsonPath() and ReportHtmlPath() atomically.
+// `quality_json` (optional, a JSON object's text) adds the figures measured
+// against ground truth.
+void WriteRunReports(const Workspace& workspace, const core::Rig& rig,
+                     const RunOptions& options, const RunReport& report,
+                     const std::string& quality_json = "");
+
+// The HTML page alone (tests look at it).
+std::string RunReportHtml(const core::Rig& rig, const RunOptions& options,
+                          const RunReport& report, const std::string& quality_json);
+
+}  // namespace studio4d::pipeline

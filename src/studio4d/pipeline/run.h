@@ -1,0 +1,82 @@
+// `studio4d run`: a capture folder to a textured 4D sequence in one call.
+//
+//   calibrate (unless a calibration is given) -> background models ->
+//   for every frame, in memory: segment -> hull -> cleanup -> texture -> GLB
+//   -> sequence.json, report.json, report.html
+//
+// Frames stream through a TBB pipeline: a few are in flight at once (the
+// take is never held in memory), each uses the cores its stages can, and
+// results are written in frame order, each file atomically. The threads come
+// from the caller (an arena of RunOptions::threads), progress goes to the
+// caller's callback: the library draws no progress bar.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "studio4d/pipeline/frame_processor.h"
+#include "studio4d/pipeline/workspace.h"
+
+namespace studio4d::pipeline {
+
+struct RunOptions {
+  std::filesystem::path capture_dir;
+  std::filesystem::path out_dir;
+  // calib.json to use; empty: calibrate from the capture's calibration/
+  // images and write OUT/calib.json.
+  std::filesystem::path calib_path;
+  // Frame range "A:B" (B exclusive), "A:" or "" for all.
+  std::string frames;
+  FrameProcessorOptions processor;
+  // Write OUT/masks/<camera>/NNNNNN.png too (default false: masks stay in
+  // memory).
+  bool save_masks = false;
+  // Worker threads (default 0: every core).
+  int threads = 0;
+  // Frames in flight per thread (default 2: one being read while another
+  // is processed). Bounds the memory whatever the take's length.
+  int frames_per_thread = 2;
+  // JPEG quality of the atlas inside each GLB (default 90).
+  int jpeg_quality = 90;
+  void Check() const;  // InputError naming the field
+};
+
+struct RunFrame {
+  int index = 0;
+  bool ok = true;
+  std::string error;
+  bool empty = false;
+  int triangles = 0;
+  int vertices = 0;
+  bool watertight = false;
+  int64_t bytes = 0;  // of the GLB
+  double unseen_share = 0;
+  int charts = 0;
+  int atlas_width = 0, atlas_height = 0;
+  StageTimes times;
+  double write_ms = 0;
+  std::vector<std::string> warnings;
+};
+
+struct RunReport {
+  std::string calibration;  // "calibrated (RMS 0.064 px)" or "given: FILE"
+  double calibration_rms_px = 0;
+  double calibrate_s = 0;
+  std::vector<RunFrame> frames;
+  int frames_done = 0, frames_skipped = 0, frames_empty = 0;
+  double seconds = 0;
+  int threads = 0;
+  std::string ToString() const;  // a short table for a person
+};
+
+// Called after each frame is written, from one thread at a time.
+using RunProgress = std::function<void(const RunFrame& frame, int done, int total)>;
+
+// InputError on a bad capture, calibration or options, or an --out that is a
+// file. Frames whose images cannot be read are skipped and reported; the run
+// goes on.
+RunReport RunPipeline(const RunOptions& options, const RunProgress& progress = nullptr);
+
+}  // namespace studio4d::pipeline

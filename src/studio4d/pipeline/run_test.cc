@@ -1,0 +1,144 @@
+// The one-command run on a tiny synthetic capture: every output there and
+// consistent, reruns leave nothing stale, bad frames are skipped and named.
+#include "studio4d/pipeline/run.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "studio4d/core/file_io.h"
+#include "studio4d/core/test_util.h"
+#include "studio4d/mesh/gltf.h"
+#include "studio4d/synth/studio.h"
+
+namespace fs = std::filesystem;
+
+namespace studio4d::pipeline {
+namespace {
+
+// A tiny capture (5 cameras at 320x240, 4 frames), written once.
+const fs::path& TinyCapture() {
+  static core::TempDir* dir = new core::TempDir();
+  static const fs::path path = [] {
+    synth::SynthOptions options;
+    options.preset = synth::Preset::kTiny;
+    options.frames = 4;
+    options.calibration_frames = 4;
+    options.background_frames = 3;
+    synth::SyntheticStudio(options).WriteCapture(dir->path() / "capture");
+    return dir->path() / "capture";
+  }();
+  return path;
+}
+
+RunOptions TinyRun(const fs::path& out) {
+  RunOptions options;
+  options.capture_dir = TinyCapture();
+  options.calib_path = TinyCapture() / "truth" / "calib.json";
+  options.out_dir = out;
+  options.threads = 2;
+  options.processor.hull.voxel_size = 0.02;
+  return options;
+}
+
+nlohmann::json ReadJson(const fs::path& path) {
+  return nlohmann::json::parse(core::ReadTextFile(path));
+}
+
+TEST(RunTest, WritesATexturedSequenceWithItsReports) {
+  core::TempDir out;
+  std::vector<int> progress;
+  const RunReport report =
+      RunPipeline(TinyRun(out.path()), [&](const RunFrame& f, int done, int total) {
+        progress.push_back(f.index);
+        EXPECT_EQ(total, 4);
+        EXPECT_EQ(done, static_cast<int>(progress.size()));
+      });
+  EXPECT_EQ(progress, (std::vector<int>{0, 1, 2, 3}));  // written in frame order
+  EXPECT_EQ(report.frames_done, 4);
+  EXPECT_EQ(report.frames_skipped, 0);
+  const Workspace ws(out.path());
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(fs::exists(ws.MeshPath(i))) << i;
+    const mesh::Mesh m = mesh::ReadGltf(ws.MeshPath(i));
+    EXPECT_TRUE(m.has_texture());
+    EXPECT_GT(m.num_triangles(), 1000);
+    EXPECT_TRUE(report.frames[i].watertight);
+  }
+  const nlohmann::json seq = ReadJson(ws.SequencePath());
+  EXPECT_EQ(seq["format"], "studio4d-sequence");
+  EXPECT_EQ(seq["fps"], 25.0);
+  ASSERT_EQ(seq["frames"].size(), 4u);
+  EXPECT_EQ(seq["frames"][2]["file"], "meshes/000002.glb");
+  EXPECT_EQ(seq["frames"][2]["bytes"].get<int64_t>(),
+            static_cast<int64_t>(fs::file_size(ws.MeshPath(2))));
+  EXPECT_EQ(seq["cameras"].size(), 5u);
+  EXPECT_LT(seq["bbox"]["min"][2].get<double>(), 0.1);  // the actor stands on the floor
+  EXPECT_GT(seq["bbox"]["max"][2].get<double>(), 1.5);
+  const nlohmann::json rep = ReadJson(ws.ReportJsonPath());
+  EXPECT_EQ(rep["frames_done"], 4);
+  EXPECT_GT(rep["frames"][0]["ms"]["texture"].get<double>(), 0);
+  const std::string html = core::ReadTextFile(ws.ReportHtmlPath());
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_EQ(html.find("http://") == std::string::npos ||
+                html.find("http://www.w3.org/2000/svg") != std::string::npos,
+            true);
+  EXPECT_TRUE(fs::exists(ws.CalibPath()));
+  EXPECT_FALSE(fs::exists(ws.MasksDir()));  // masks stay in memory unless asked
+}
+
+TEST(RunTest, ARerunDescribesItselfOnly) {
+  core::TempDir out;
+  RunOptions options = TinyRun(out.path());
+  options.save_masks = true;
+  RunPipeline(options);
+  const Workspace ws(out.path());
+  ASSERT_TRUE(fs::exists(ws.MeshPath(3)));
+  ASSERT_TRUE(fs::exists(ws.MaskPath("cam00", 3)));
+  options.frames = "1:3";
+  const RunReport again = RunPipeline(options);
+  EXPECT_EQ(again.frames_done, 2);
+  EXPECT_EQ(ws.MeshIndices(), (std::vector<int>{1, 2}));
+  EXPECT_FALSE(fs::exists(ws.MaskPath("cam00", 3)));
+  EXPECT_EQ(ReadJson(ws.SequencePath())["frames"].size(), 2u);
+}
+
+TEST(RunTest, ACorruptImageSkipsItsFrameAndTheRestIsDone) {
+  core::TempDir dir;
+  fs::copy(TinyCapture(), dir.path() / "capture", fs::copy_options::recursive);
+  const fs::path bad = dir.path() / "capture" / "frames" / "cam02" / "000001.png";
+  std::string bytes = core::ReadTextFile(bad);
+  core::WriteFileAtomic(bad, bytes.substr(0, bytes.size() / 3));  // truncated
+  RunOptions options = TinyRun(dir.path() / "out");
+  options.capture_dir = dir.path() / "capture";
+  const RunReport report = RunPipeline(options);
+  EXPECT_EQ(report.frames_done, 3);
+  EXPECT_EQ(report.frames_skipped, 1);
+  EXPECT_FALSE(report.frames[1].ok);
+  EXPECT_NE(report.frames[1].error.find("cam02"), std::string::npos);
+  EXPECT_FALSE(fs::exists(Workspace(dir.path() / "out").MeshPath(1)));
+  EXPECT_TRUE(fs::exists(Workspace(dir.path() / "out").MeshPath(2)));
+}
+
+TEST(RunTest, BadInputIsOneClearError) {
+  core::TempDir dir;
+  // --out names a file.
+  core::WriteFileAtomic(dir.path() / "file", "x");
+  core::ExpectInputError([&] { RunPipeline(TinyRun(dir.path() / "file")); },
+                         "not a folder");
+  // A camera lacks a frame: the camera and the frame are named.
+  fs::copy(TinyCapture(), dir.path() / "capture", fs::copy_options::recursive);
+  fs::remove(dir.path() / "capture" / "frames" / "cam01" / "000002.png");
+  RunOptions options = TinyRun(dir.path() / "out");
+  options.capture_dir = dir.path() / "capture";
+  core::ExpectInputError([&] { RunPipeline(options); },
+                         "camera 'cam01' lacks frames frame 2");
+  // A calibration of other cameras.
+  RunOptions wrong = TinyRun(dir.path() / "out2");
+  wrong.processor.texturing.min_cos = 3;
+  core::ExpectInputError([&] { RunPipeline(wrong); }, "min_cos");
+}
+
+}  // namespace
+}  // namespace studio4d::pipeline

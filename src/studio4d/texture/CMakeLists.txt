@@ -1,0 +1,15 @@
+# Texturing: visibility against the rasterizer's depth, graph-cut view
+# selection (alpha-expansion on Boykov-Kolmogorov max-flow, libmaxflow),
+# seam levelling, atlas assembly, per-vertex colours.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET GLOBAL maxflow)
+
+studio4d_add_library(NAME texture
+  SRCS atlas.cc labeling.cc seam_leveling.cc texturer.cc
+  PUBLIC_DEPS studio4d::core studio4d::mesh opencv_core
+  PRIVATE_DEPS studio4d::render opencv_imgproc PkgConfig::MAXFLOW TBB::tbb
+)
+
+studio4d_add_test(texture labeling_test DEPS studio4d::texture)
+studio4d_add_test(texture atlas_test DEPS studio4d::texture)
+studio4d_add_test(texture texturer_test DEPS studio4d::texture studio4d::render studio4d::synth studio4d::eval studio4d::hull)

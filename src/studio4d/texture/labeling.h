@@ -1,0 +1,73 @@
+// Multi-label energy minimisation by alpha-expansion graph cuts (Boykov,
+// Veksler and Zabih, "Fast approximate energy minimization via graph cuts",
+// PAMI 2001), each expansion move solved exactly as a binary s-t min cut
+// (Kolmogorov and Zabih, "What energy functions can be minimized via graph
+// cuts?", PAMI 2004) with Boykov and Kolmogorov's max-flow (libmaxflow).
+//
+// The energy is E(f) = sum_p D_p(f_p) + sum_(p,q) w_pq [f_p != f_q] (Potts),
+// integer costs, so energies are exact and comparable. A label may be
+// infeasible for a node (kInfeasible): expansions never move a node onto it.
+// The texturer uses it with triangles as nodes and cameras as labels.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace studio4d::texture {
+
+inline constexpr int32_t kInfeasible = std::numeric_limits<int32_t>::max();
+
+struct LabelingProblem {
+  int num_nodes = 0;
+  int num_labels = 0;
+  // Data costs, node-major: data[p * num_labels + l] >= 0, or kInfeasible.
+  std::vector<int32_t> data;
+  // Undirected neighbour pairs and their Potts weights (>= 0).
+  std::vector<std::array<int, 2>> edges;
+  std::vector<int32_t> weights;
+
+  int32_t Data(int node, int label) const {
+    return data[static_cast<size_t>(node) * num_labels + label];
+  }
+  // Throws studio4d::Error naming the inconsistent field.
+  void Check() const;
+};
+
+struct AlphaExpansionOptions {
+  // Passes over all labels; stops earlier when a whole pass lowers the
+  // energy by less than `min_relative_decrease`. Default 4.
+  int max_cycles = 4;
+  // Default 1e-4: the last passes of a labelling that has settled move a
+  // few triangles for no visible change.
+  double min_relative_decrease = 1e-4;
+  void Check() const;
+};
+
+struct AlphaExpansionSummary {
+  // The energy of the initial labelling, then after each cycle.
+  std::vector<int64_t> energies;
+  // The energy after every accepted expansion move, in order (for tests:
+  // it never increases).
+  std::vector<int64_t> move_energies;
+  int expansions = 0;  // moves tried
+  int cycles = 0;
+};
+
+// Energy of a labelling; kInfeasible data terms make it
+// std::numeric_limits<int64_t>::max().
+int64_t LabelingEnergy(const LabelingProblem& problem, const std::vector<int>& labels);
+
+// Minimises the energy from `labels` (which must be feasible for every node),
+// in place. Each move is kept only if it lowers the energy.
+AlphaExpansionSummary AlphaExpansion(const LabelingProblem& problem,
+                                     std::vector<int>* labels,
+                                     const AlphaExpansionOptions& options = {});
+
+// Each node's cheapest feasible label (ties: the lowest label); -1 for a
+// node with none.
+std::vector<int> CheapestLabels(const LabelingProblem& problem);
+
+}  // namespace studio4d::texture
