@@ -22,3 +22,4 @@ studio4d_add_bench(hull_bench DEPS studio4d::hull studio4d::hull_scenes studio4d
 studio4d_add_bench(mesh_io_bench DEPS studio4d::mesh)
 studio4d_add_bench(render_bench DEPS studio4d::render)
 studio4d_add_bench(segment_bench DEPS studio4d::segment opencv_imgproc TBB::tbb)
+studio4d_add_bench(texture_bench DEPS studio4d::texture studio4d::hull studio4d::synth opencv_imgcodecs)

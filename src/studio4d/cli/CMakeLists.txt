@@ -10,6 +10,7 @@ add_executable(studio4d
   stage_flags.cc
   texture.cc
   run.cc
+  eval.cc
 )
 target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
 target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11)

@@ -33,5 +33,6 @@ int RunReconstruct(int argc, char** argv);
 int RunSegment(int argc, char** argv);
 int RunTexture(int argc, char** argv);
 int RunRun(int argc, char** argv);
+int RunEval(int argc, char** argv);
 
 }  // namespace studio4d::cli

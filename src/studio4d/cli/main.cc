@@ -36,6 +36,7 @@ const std::vector<Command>& Commands() {
        RunTexture},
       {"run", "capture -> textured 4D sequence in one command (sequence.json, report)",
        RunRun},
+      {"eval", "score a result against a synthetic capture's ground truth", RunEval},
   };
   return commands;
 }

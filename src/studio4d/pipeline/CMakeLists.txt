@@ -1,7 +1,8 @@
 # Orchestration of the stages: the per-frame path (FrameProcessor), the
 # result folder (Workspace), the one-command run and its reports, the demo.
 studio4d_add_library(NAME pipeline
-  SRCS demo.cc frame_processor.cc report.cc run.cc texture_meshes.cc workspace.cc
+  SRCS demo.cc evaluate.cc frame_processor.cc report.cc run.cc texture_meshes.cc
+       workspace.cc
   PUBLIC_DEPS studio4d::core studio4d::capture studio4d::segment studio4d::hull
               studio4d::mesh studio4d::texture studio4d::synth studio4d::eval
   PRIVATE_DEPS studio4d::calib nlohmann_json::nlohmann_json TBB::tbb

@@ -52,6 +52,9 @@ void RunOptions::Check() const {
   if (jpeg_quality < 1 || jpeg_quality > 100) {
     ThrowInputError("--jpeg-quality must be in [1, 100], got {}", jpeg_quality);
   }
+  if (!(board_height_m >= 0 && board_height_m < 1)) {
+    ThrowInputError("board_height_m must be in [0, 1) m, got {}", board_height_m);
+  }
   processor.Check();
 }
 
@@ -126,6 +129,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
                  capture.calibration_indices.size());
     calib::CalibrateOptions calib_options;
     calib_options.num_threads = threads;
+    calib_options.world.board_height_m = options.board_height_m;
     const calib::CalibrationResult result = arena.execute([&] {
       return calib::Calibrate(calib::ImagesFromCapture(capture), calib_options);
     });

@@ -27,6 +27,9 @@ struct RunOptions {
   // calib.json to use; empty: calibrate from the capture's calibration/
   // images and write OUT/calib.json.
   std::filesystem::path calib_path;
+  // When calibrating: height of the floor board's printed face above the
+  // floor (the plate's thickness), so that Z = 0 is the floor (default 0).
+  double board_height_m = 0.0;
   // Frame range "A:B" (B exclusive), "A:" or "" for all.
   std::string frames;
   FrameProcessorOptions processor;

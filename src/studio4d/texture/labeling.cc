@@ -108,7 +108,8 @@ AlphaExpansionSummary AlphaExpansion(const LabelingProblem& problem,
   std::vector<int> node_of(n, -1);  // graph node of p in the current move, or -1
   std::vector<int> members;
   std::vector<int64_t> keep_cost, switch_cost;
-  std::vector<int> proposal;
+  std::vector<int> switched;
+  std::vector<uint8_t> is_switched(n, 0);
   Graph graph(std::max(n, 1), std::max<int>(problem.edges.size(), 1));
 
   for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
@@ -161,18 +162,35 @@ AlphaExpansionSummary AlphaExpansion(const LabelingProblem& problem,
                            static_cast<double>(keep_cost[i] - low));
       }
       graph.maxflow();
-      proposal = labels;
+      // The move's energy change, from the switching nodes and their edges
+      // only (each edge between two switching nodes counted once).
+      switched.clear();
       for (size_t i = 0; i < members.size(); ++i) {
-        if (graph.what_segment(static_cast<int>(i)) == Graph::SINK) {
-          proposal[members[i]] = alpha;
+        if (graph.what_segment(static_cast<int>(i)) == Graph::SINK)
+          switched.push_back(members[i]);
+      }
+      if (switched.empty()) continue;
+      int64_t delta = 0;
+      for (int p : switched) is_switched[p] = 1;
+      for (int p : switched) {
+        delta +=
+            static_cast<int64_t>(problem.Data(p, alpha)) - problem.Data(p, labels[p]);
+        for (int k = offsets[p]; k < offsets[p + 1]; ++k) {
+          const int q = neighbours[k];
+          const int64_t w = neighbour_weights[k];
+          if (is_switched[q]) {
+            if (p < q) delta -= w * (labels[p] != labels[q]);  // both now alpha
+          } else {
+            delta += w * ((alpha != labels[q]) - (labels[p] != labels[q]));
+          }
         }
       }
-      const int64_t proposed = LabelingEnergy(problem, proposal);
-      if (proposed < energy) {
-        energy = proposed;
-        labels.swap(proposal);
+      if (delta < 0) {
+        for (int p : switched) labels[p] = alpha;
+        energy += delta;
         summary.move_energies.push_back(energy);
       }
+      for (int p : switched) is_switched[p] = 0;
     }
     summary.energies.push_back(energy);
     ++summary.cycles;

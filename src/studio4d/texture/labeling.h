@@ -40,9 +40,9 @@ struct AlphaExpansionOptions {
   // Passes over all labels; stops earlier when a whole pass lowers the
   // energy by less than `min_relative_decrease`. Default 4.
   int max_cycles = 4;
-  // Default 1e-4: the last passes of a labelling that has settled move a
+  // Default 1e-3: the last passes of a labelling that has settled move a
   // few triangles for no visible change.
-  double min_relative_decrease = 1e-4;
+  double min_relative_decrease = 1e-3;
   void Check() const;
 };
 

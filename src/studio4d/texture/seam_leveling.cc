@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/parallel_for.h>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
 
@@ -37,11 +38,11 @@ Eigen::Vector3f SampleBgr(const cv::Mat& image, float x, float y) {
 }
 
 Eigen::Vector3f SampleBgr3x3(const cv::Mat& image, float x, float y) {
-  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-  for (int dy = -1; dy <= 1; ++dy) {
-    for (int dx = -1; dx <= 1; ++dx) sum += SampleBgr(image, x + dx, y + dy);
-  }
-  return sum / 9.0f;
+  // Four bilinear samples half a pixel off centre weigh the 3x3 pixels
+  // around (x, y) like a tent filter, at a fraction of nine samples' cost.
+  return 0.25f *
+         (SampleBgr(image, x - 0.5f, y - 0.5f) + SampleBgr(image, x + 0.5f, y - 0.5f) +
+          SampleBgr(image, x - 0.5f, y + 0.5f) + SampleBgr(image, x + 0.5f, y + 0.5f));
 }
 
 std::vector<Eigen::Vector3f> LevelSeams(
@@ -133,11 +134,15 @@ std::vector<Eigen::Vector3f> LevelSeams(
   cg.setTolerance(options.tolerance);
   cg.compute(normal);
   Eigen::MatrixX3d g(unknowns, 3);
-  for (int ch = 0; ch < 3; ++ch) {
-    g.col(ch) = cg.solve(rhs.col(ch));
-    summary->iterations =
-        std::max(summary->iterations, static_cast<int>(cg.iterations()));
-  }
+  int iterations[3] = {0, 0, 0};
+  // The channels are independent systems with one matrix: solved side by
+  // side (solve() only reads the solver).
+  tbb::parallel_for(0, 3, [&](int ch) {
+    const Eigen::VectorXd x = cg.solve(rhs.col(ch));
+    g.col(ch) = x;
+    iterations[ch] = static_cast<int>(cg.iterations());
+  });
+  summary->iterations = std::max({iterations[0], iterations[1], iterations[2]});
 
   double after = 0;
   for (int v = 0; v < nv; ++v) {

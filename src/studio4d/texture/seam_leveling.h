@@ -8,8 +8,8 @@
 //   - along every edge inside a chart the offsets change slowly:
 //     smoothness * (g_(v,l) - g_(w,l)) = 0,
 //   - and, so that the solution is unique, regularization * g = 0,
-// where f_(v,l) is vertex v's colour in camera l (the mean of a 3x3 pixel
-// neighbourhood at its projection). The normal equations are solved by
+// where f_(v,l) is vertex v's colour in camera l (a tent-weighted mean of
+// the 3x3 pixels at its projection). The normal equations are solved by
 // conjugate gradients (Eigen), one right-hand side per colour channel.
 #pragma once
 
@@ -30,7 +30,9 @@ struct SeamLevelingOptions {
   // that seams close, large enough that each chart keeps its mean level).
   double regularization = 0.05;
   int max_iterations = 500;
-  double tolerance = 1e-4;  // conjugate gradients' relative residual
+  // Conjugate gradients' relative residual (default 1e-3: offsets of ~10
+  // levels to a hundredth of a level).
+  double tolerance = 1e-3;
   void Check() const;
 };
 
@@ -54,8 +56,8 @@ std::vector<Eigen::Vector3f> LevelSeams(
     const std::vector<cv::Mat>& images, const SeamLevelingOptions& options,
     SeamLevelingSummary* summary);
 
-// Mean BGR of the 3x3 pixels around (x, y) (pixel centres at integers),
-// bilinear, clamped at the border.
+// Mean BGR around (x, y) (pixel centres at integers), the 3x3 pixels
+// weighted as by a tent filter, clamped at the border.
 Eigen::Vector3f SampleBgr3x3(const cv::Mat& image, float x, float y);
 // Bilinear BGR at (x, y).
 Eigen::Vector3f SampleBgr(const cv::Mat& image, float x, float y);

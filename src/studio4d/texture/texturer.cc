@@ -220,6 +220,7 @@ void TextureOptions::Check() const {
   if (padding < 0 || padding > 16) bad("padding", "must be in [0, 16]");
   if (visibility_downscale < 1 || visibility_downscale > 8)
     bad("visibility_downscale", "must be in [1, 8]");
+  if (visibility_max_width < 64) bad("visibility_max_width", "must be >= 64");
   if (!((fallback_color.array() >= 0).all() && (fallback_color.array() <= 1).all()))
     bad("fallback_color", "must be RGB in [0, 1]");
   expansion.Check();
@@ -258,10 +259,10 @@ TemporalState TextureResult::NextState() const {
 
 struct Texturer::Impl {
   std::vector<std::unique_ptr<render::Rasterizer>> rasterizers;
-  int downscale = 1;
+  std::vector<int> downscale;  // of each camera's depth buffer
 
   CameraView View(const core::Camera& camera, const render::Rasterizer& raster,
-                  const mesh::Mesh& mesh,
+                  int downscale, const mesh::Mesh& mesh,
                   const std::vector<Eigen::Vector3f>& face_normals,
                   const std::vector<Eigen::Vector3f>& vertex_normals,
                   const cv::Mat& image, const cv::Mat& mask,
@@ -272,18 +273,26 @@ Texturer::Texturer(const core::Rig& rig, const TextureOptions& options)
     : rig_(rig), options_(options), impl_(std::make_unique<Impl>()) {
   options_.Check();
   rig_.Check();
-  impl_->downscale = options_.mode == Mode::kVertex ? options_.visibility_downscale : 1;
+  impl_->downscale.resize(rig_.size());
   impl_->rasterizers.resize(rig_.size());
   tbb::parallel_for(0, rig_.size(), [&](int c) {
-    impl_->rasterizers[c] = std::make_unique<render::Rasterizer>(
-        ScaledCamera(rig_.cameras[c], impl_->downscale));
+    const core::Camera& camera = rig_.cameras[c];
+    const int downscale =
+        options_.mode == Mode::kVertex
+            ? options_.visibility_downscale
+            : std::max(1, (camera.width + options_.visibility_max_width - 1) /
+                              options_.visibility_max_width);
+    impl_->downscale[c] = downscale;
+    impl_->rasterizers[c] =
+        std::make_unique<render::Rasterizer>(ScaledCamera(camera, downscale));
   });
 }
 
 Texturer::~Texturer() = default;
 
 CameraView Texturer::Impl::View(const core::Camera& camera,
-                                const render::Rasterizer& raster, const mesh::Mesh& mesh,
+                                const render::Rasterizer& raster, int downscale,
+                                const mesh::Mesh& mesh,
                                 const std::vector<Eigen::Vector3f>& face_normals,
                                 const std::vector<Eigen::Vector3f>& vertex_normals,
                                 const cv::Mat& image, const cv::Mat& mask,
@@ -499,8 +508,9 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     if (images[c].empty()) return;
     const cv::Mat no_mask;
     const cv::Mat& mask = (!masks.empty() && !masks[c].empty()) ? masks[c] : no_mask;
-    views[c] = impl_->View(rig_.cameras[c], *impl_->rasterizers[c], mesh, face_normals,
-                           vertex_normals, images[c], mask, options_, per_vertex);
+    views[c] =
+        impl_->View(rig_.cameras[c], *impl_->rasterizers[c], impl_->downscale[c], mesh,
+                    face_normals, vertex_normals, images[c], mask, options_, per_vertex);
   });
   summary.visibility_ms = MsSince(phase);
   const Adjacency adjacency = BuildAdjacency(mesh);

@@ -105,9 +105,14 @@ struct TextureOptions {
   // triangle whose nearest triangle in the previous frame used another
   // camera (default 0: off).
   double temporal_weight = 0.0;
-  // kVertex: the depth buffers are rendered at 1/visibility_downscale of the
-  // cameras' resolution (default 2; 1 renders at full resolution).
-  int visibility_downscale = 2;
+  // The depth buffers of the visibility test are rendered at most this wide
+  // (default 1024: the studio's 1624 px cameras at half resolution; the
+  // depth test needs centimetres, not pixels, and the footprints are still
+  // measured at full resolution).
+  int visibility_max_width = 1024;
+  // kVertex: the depth buffers at 1/visibility_downscale of the cameras'
+  // resolution (default 4: the cheap path of the live mode).
+  int visibility_downscale = 4;
   // Colour of a frame no camera sees at all (RGB in [0, 1]).
   Eigen::Vector3f fallback_color = Eigen::Vector3f(0.5f, 0.5f, 0.5f);
   // Throws InputError naming the bad field.
