@@ -38,8 +38,10 @@ struct LabelingProblem {
 
 struct AlphaExpansionOptions {
   // Passes over all labels; stops earlier when a whole pass lowers the
-  // energy by less than `min_relative_decrease`. Default 4.
-  int max_cycles = 4;
+  // energy by less than `min_relative_decrease`. Default 2: on the
+  // synthetic studio the first pass gives 98.5% of the energy drop, the
+  // second 1.4%, the third 0.1%.
+  int max_cycles = 2;
   // Default 1e-3: the last passes of a labelling that has settled move a
   // few triangles for no visible change.
   double min_relative_decrease = 1e-3;

@@ -89,7 +89,15 @@ std::vector<Eigen::Vector3f> LevelSeams(
   summary->unknowns = unknowns;
   if (unknowns == 0) return corner_offsets;
 
+  // Reserved up front: growing a vector of a million triplets copied them
+  // over and over (half of the levelling's time in a profile).
+  int64_t seam_pairs_total = 0;
+  for (int v = 0; v < nv; ++v) {
+    const int64_t k = static_cast<int64_t>(slots[v].size());
+    seam_pairs_total += k * (k - 1) / 2;
+  }
   std::vector<Eigen::Triplet<double>> triplets;
+  triplets.reserve(4 * (seam_pairs_total + 3 * static_cast<int64_t>(nt)) + unknowns);
   Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(unknowns, 3);
   // Adds w * (g_i - g_j - r)^2 to the normal equations.
   auto add_difference = [&](int i, int j, double w, const Eigen::Vector3d& r) {
