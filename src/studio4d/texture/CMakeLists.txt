@@ -13,3 +13,4 @@ studio4d_add_library(NAME texture
 studio4d_add_test(texture labeling_test DEPS studio4d::texture)
 studio4d_add_test(texture atlas_test DEPS studio4d::texture)
 studio4d_add_test(texture texturer_test DEPS studio4d::texture studio4d::render studio4d::synth studio4d::eval studio4d::hull)
+studio4d_add_test(texture real_dino_test DEPS studio4d::texture studio4d::eval studio4d::hull)
