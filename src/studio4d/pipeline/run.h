@@ -38,9 +38,11 @@ struct RunOptions {
   bool save_masks = false;
   // Worker threads (default 0: every core).
   int threads = 0;
-  // Frames in flight per thread (default 2: one being read while another
-  // is processed). Bounds the memory whatever the take's length.
-  int frames_per_thread = 2;
+  // Frames in flight per thread (default 1: each frame already spreads its
+  // cameras over the cores, and every frame in flight holds a worker's
+  // segmenters and hull tables). Bounds the memory whatever the take's
+  // length.
+  int frames_per_thread = 1;
   // JPEG quality of the atlas inside each GLB (default 90).
   int jpeg_quality = 90;
   void Check() const;  // InputError naming the field
