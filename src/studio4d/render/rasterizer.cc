@@ -63,9 +63,16 @@ struct ProjectedVertex {
 
 RenderResult Rasterizer::Render(const mesh::Mesh& mesh,
                                 const RenderOptions& options) const {
+  RenderResult result;
+  Render(mesh, options, &result);
+  return result;
+}
+
+void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
+                        RenderResult* output) const {
   options.Check();
   const int width = camera_.width, height = camera_.height;
-  RenderResult result;
+  RenderResult& result = *output;
   result.depth.create(height, width, CV_32F);
   result.depth.setTo(std::numeric_limits<float>::infinity());
   result.triangle_id.create(height, width, CV_32S);
@@ -203,10 +210,14 @@ RenderResult Rasterizer::Render(const mesh::Mesh& mesh,
   } else {
     for (int i = 0; i < num_tiles; ++i) raster_tile(i);
   }
-  if (!options.shade) return result;
+  if (!options.shade) {
+    result.color.release();
+    return;
+  }
 
   // 4. Deferred shading of the visible pixels only.
-  result.color = cv::Mat::zeros(height, width, CV_8UC3);
+  result.color.create(height, width, CV_8UC3);
+  result.color.setTo(cv::Scalar::all(0));
   const bool textured = mesh.has_texture();
   const bool coloured = mesh.has_colors();
   const bool smooth = options.smooth_normals && mesh.has_normals();
@@ -279,7 +290,6 @@ RenderResult Rasterizer::Render(const mesh::Mesh& mesh,
   } else {
     shade_rows(0, height);
   }
-  return result;
 }
 
 Eigen::Vector3f Rasterizer::Barycentrics(const mesh::Mesh& mesh, int id, int x,

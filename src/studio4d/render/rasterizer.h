@@ -74,6 +74,11 @@ class Rasterizer {
 
   const core::Camera& camera() const { return camera_; }
   RenderResult Render(const mesh::Mesh& mesh, const RenderOptions& options = {}) const;
+  // The same into `result`, reusing its buffers when they have the right
+  // size: per-frame callers (texturing renders 13 depth buffers a frame)
+  // then touch no fresh memory.
+  void Render(const mesh::Mesh& mesh, const RenderOptions& options,
+              RenderResult* result) const;
 
   // Undistorted normalised coordinates of pixel (x, y) (CV_32FC2 map).
   const cv::Mat& undistorted_map() const { return undistorted_; }

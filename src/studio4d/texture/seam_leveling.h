@@ -30,9 +30,9 @@ struct SeamLevelingOptions {
   // that seams close, large enough that each chart keeps its mean level).
   double regularization = 0.05;
   int max_iterations = 500;
-  // Conjugate gradients' relative residual (default 1e-3: offsets of ~10
-  // levels to a hundredth of a level).
-  double tolerance = 1e-3;
+  // Conjugate gradients' relative residual (default 5e-3: offsets of ~10
+  // levels to a tenth of a level or better).
+  double tolerance = 5e-3;
   void Check() const;
 };
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -260,6 +261,20 @@ TemporalState TextureResult::NextState() const {
 struct Texturer::Impl {
   std::vector<std::unique_ptr<render::Rasterizer>> rasterizers;
   std::vector<int> downscale;  // of each camera's depth buffer
+  mutable std::mutex buffers_mutex;
+  mutable std::vector<std::unique_ptr<render::RenderResult>> idle_buffers;
+
+  std::unique_ptr<render::RenderResult> AcquireBuffers() const {
+    std::lock_guard<std::mutex> lock(buffers_mutex);
+    if (idle_buffers.empty()) return std::make_unique<render::RenderResult>();
+    auto buffers = std::move(idle_buffers.back());
+    idle_buffers.pop_back();
+    return buffers;
+  }
+  void ReleaseBuffers(std::unique_ptr<render::RenderResult> buffers) const {
+    std::lock_guard<std::mutex> lock(buffers_mutex);
+    idle_buffers.push_back(std::move(buffers));
+  }
 
   CameraView View(const core::Camera& camera, const render::Rasterizer& raster,
                   int downscale, const mesh::Mesh& mesh,
@@ -303,7 +318,17 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   render::RenderOptions render_options;
   render_options.shade = false;
   render_options.parallel = false;  // cameras already run in parallel
-  const render::RenderResult rendered = raster.Render(mesh, render_options);
+  // Buffers from a pool, reused frame after frame (fresh pages cost more
+  // than the rendering on this VM). A pool, not thread-local storage:
+  // OpenCV's erode below may run another camera's View on this thread.
+  std::unique_ptr<render::RenderResult> buffers = AcquireBuffers();
+  struct Return {
+    const Impl* impl;
+    std::unique_ptr<render::RenderResult>* buffers;
+    ~Return() { impl->ReleaseBuffers(std::move(*buffers)); }
+  } give_back{this, &buffers};
+  render::RenderResult& rendered = *buffers;
+  raster.Render(mesh, render_options, &rendered);
   const cv::Mat& depth = rendered.depth;
 
   view.pixels.resize(nv);
