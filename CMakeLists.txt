@@ -43,6 +43,7 @@ endif()
 include(cmake/Studio4dHelpers.cmake)
 
 add_subdirectory(src/studio4d)
+add_subdirectory(viewer)
 if(STUDIO4D_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -9,6 +9,8 @@ packages=(
   libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
   libtinygltf-dev libstb-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libcpp-httplib-dev  # `studio4d view`: the viewer's HTTP server
+  nodejs chromium     # viewer/: bundling (npm ci, esbuild) and the headless browser tests
   opencv-doc  # OpenCV's sample chessboard photos: calib/real_images_test
 )
 
@@ -19,6 +21,12 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+
+# npm comes inside NodeSource's nodejs but is a separate package in Debian's;
+# ask for Debian's npm only when none is on the PATH (the two would conflict).
+if ! command -v npm >/dev/null 2>&1; then
+  missing+=(npm)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   exit 0

@@ -11,6 +11,7 @@ set(STUDIO4D_MODULES
   hull
   texture
   eval
+  view
   pipeline
   cli
 )

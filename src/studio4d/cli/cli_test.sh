@@ -68,6 +68,14 @@ check "synth wrote capture.json" test -f "$tmp/cap/capture.json"
 check "synth over an existing capture" bash -c "'$bin' synth --out '$tmp/cap' --preset tiny \
   --frames 1 --calibration-frames 2 --background-frames 1 2>/dev/null"
 
+# view and render: user errors are one line.
+check "view missing folder" one_line_error "result folder" "$bin" view "$tmp/none"
+check "render bad image type" one_line_error "--out" \
+  "$bin" render --mesh "$tmp/m.glb" --calib "$tmp/c.json" --camera cam00 --out "$tmp/x.tif"
+check "render missing calib" one_line_error "$tmp/none.json" \
+  "$bin" render --mesh "$tmp/m.glb" --calib "$tmp/none.json" --camera cam00 --out "$tmp/x.png"
+check "render wrote nothing" test ! -e "$tmp/x.png"
+
 dino=${SHARED_DIR:-}/data/oxford_dino/dino_Ps.txt
 if [ -f "$dino" ]; then
   check "import-calib dino" "$bin" import-calib --pmatrices "$dino" --size 720x576 \

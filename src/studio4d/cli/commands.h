@@ -31,5 +31,7 @@ int RunDemo(int argc, char** argv);
 int RunCalibrate(int argc, char** argv);
 int RunReconstruct(int argc, char** argv);
 int RunSegment(int argc, char** argv);
+int RunView(int argc, char** argv);
+int RunRender(int argc, char** argv);
 
 }  // namespace studio4d::cli

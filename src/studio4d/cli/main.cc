@@ -32,6 +32,9 @@ const std::vector<Command>& Commands() {
        RunSegment},
       {"reconstruct", "masks -> visual hull -> closed meshes per frame (PLY + GLB)",
        RunReconstruct},
+      {"render", "render a mesh from one calibrated camera (CPU rasterizer) to a PNG",
+       RunRender},
+      {"view", "serve a result folder and the free-viewpoint web viewer (HTTP)", RunView},
   };
   return commands;
 }

@@ -1,0 +1,18 @@
+# view: the HTTP server behind `studio4d view` (viewer files + a result folder).
+find_package(PkgConfig REQUIRED)
+# Debian builds cpp-httplib as a shared library with OpenSSL, zlib and brotli
+# enabled; its .pc file carries the matching defines, which the header needs.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+
+studio4d_add_library(NAME view
+  SRCS static_files.cc server.cc
+  PUBLIC_DEPS studio4d::core
+  PRIVATE_DEPS PkgConfig::HTTPLIB spdlog::spdlog Threads::Threads
+)
+# Where the build puts the viewer's bundle (viewer/CMakeLists.txt), so that
+# the binary finds it without being installed.
+target_compile_definitions(studio4d_view PRIVATE
+  STUDIO4D_VIEWER_BUILD_DIR="${CMAKE_BINARY_DIR}/viewer")
+
+studio4d_add_test(view static_files_test DEPS studio4d::view)
+studio4d_add_test(view server_test DEPS studio4d::view Threads::Threads)

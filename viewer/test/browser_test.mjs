@@ -1,0 +1,150 @@
+// Drives the viewer in headless Chromium (Debian's /usr/bin/chromium through
+// playwright-core; no browser download): loads a result, plays, scrubs,
+// steps, switches to camera k, screenshots it and compares the silhouette with
+// the CPU rasterizer's mask of the same frame from the same camera; measures
+// dropped frames while playing. Prints one "figure:" line per measurement.
+// Usage: node browser_test.mjs URL CAMERA FRAME MASK_PNG [MASK_WITH_DISTORTION_PNG] OUT_DIR
+import { chromium } from 'playwright-core';
+import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+
+const [url, cameraName, frameText, maskPath, maskDistPath, outDir] = process.argv.slice(2);
+const frame = Number(frameText);
+const MIN_IOU = 0.95;
+const failures = [];
+const t0 = performance.now();
+const elapsed = () => ((performance.now() - t0) / 1000).toFixed(1);
+function check(ok, what) {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
+  if (!ok) failures.push(what);
+}
+
+const profile = mkdtempSync(join(tmpdir(), 'studio4d-chromium-'));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: '/usr/bin/chromium',
+  headless: true,
+  args: ['--headless=new', '--no-sandbox', '--enable-unsafe-swiftshader',
+    '--use-angle=swiftshader', '--disable-gpu-sandbox', '--disable-background-networking',
+    '--disable-component-update', '--disable-sync', '--no-first-run'],
+  viewport: { width: 960, height: 540 },
+});
+try {
+  const page = context.pages()[0] || (await context.newPage());
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  const requests = [];
+  page.on('request', (r) => requests.push(r.url()));
+
+  // Black background and no antialiasing: the silhouette is then simply the
+  // non-black pixels, comparable with the rasterizer's coverage mask.
+  await page.goto(`${url}?bg=000000&aa=0`);
+  await page.evaluate(() => window.studio4d.ready);
+  const s0 = await page.evaluate(() => window.studio4d.state());
+  check(s0.frames >= 3, `sequence loaded: ${s0.frames} frames at ${s0.fps} fps`);
+  const cameras = await page.locator('#camera option').count();
+  check(cameras > 1, `camera menu lists ${cameras - 1} rig cameras`);
+  check(await page.locator('#report').isVisible(), 'report.html link shown');
+  await page.evaluate(() => window.studio4d.whenShown(0));
+  check(/frame 0 \//.test(await page.locator('#counter').textContent()), 'frame counter shows frame 0');
+
+  // Play with the default ring, then with a ring smaller than the sequence so
+  // that frames are fetched and decoded while playing (streaming).
+  async function playFor(seconds) {
+    await page.evaluate(() => window.studio4d.resetStats());
+    await page.click('#play');
+    await page.waitForTimeout(seconds * 1000);
+    await page.click('#play');
+    return page.evaluate(() => window.studio4d.stats());
+  }
+  for (const [label, query] of [['default ring', ''], ['ring of 2 ahead, 0 behind', '&ahead=2&behind=0']]) {
+    if (query) {
+      await page.goto(`${url}?bg=000000&aa=0${query}`);
+      await page.evaluate(() => window.studio4d.ready);
+      await page.evaluate(() => window.studio4d.whenShown(0));
+    }
+    const st = await playFor(4);
+    const decode = st.decodeMs.length ? st.decodeMs.reduce((a, b) => a + b) / st.decodeMs.length : 0;
+    console.log(`figure: dropped frames (${label}): ${st.dropped} of ${st.due} due in ` +
+      `${st.seconds.toFixed(1)} s (${st.droppedNotDecoded} not decoded in time, ` +
+      `${st.droppedSlowDraw} skipped by slow drawing; ${st.draws} draws = ` +
+      `${(st.draws / st.seconds).toFixed(0)} Hz; ${st.decodeMs.length} GLB loads, ` +
+      `mean fetch+decode ${decode.toFixed(1)} ms)`);
+    check(st.due > 50 && st.shown > 0, `played (${label}): ${st.due} frames due, ${st.shown} shown`);
+    check(st.droppedNotDecoded <= 0.05 * st.due, `(${label}) at most 5% dropped for want of decoding`);
+  }
+
+  // Scrub with the timeline, step with the buttons.
+  await page.locator('#timeline').fill('1');
+  await page.evaluate(() => window.studio4d.whenShown(1));
+  check((await page.evaluate(() => window.studio4d.state())).shown === 1, 'timeline scrub to frame 1');
+  await page.click('#step-forward');
+  await page.evaluate(() => window.studio4d.whenShown(2));
+  await page.click('#step-back');
+  const back = await page.evaluate(() => window.studio4d.whenShown(1).then(() => window.studio4d.state()));
+  check(back.shown === 1 && !back.playing, 'step forward then back: frame 1, paused');
+
+  // Camera k: the viewport at the camera's resolution, UI, floor and rig
+  // hidden, so that the screenshot is that camera's picture pixel for pixel.
+  const cam = await page.evaluate((name) => {
+    return fetch('result/sequence.json').then((r) => r.json())
+      .then((s) => ({ index: s.cameras.findIndex((c) => c.name === name), cam: s.cameras.find((c) => c.name === name) }));
+  }, cameraName);
+  await page.uncheck('#grid');
+  await page.uncheck('#rig');
+  await page.selectOption('#camera', String(cam.index));
+  await page.locator('#timeline').fill(String(frame));
+  await page.evaluate((f) => window.studio4d.whenShown(f), frame);
+  await page.setViewportSize({ width: cam.cam.width, height: cam.cam.height });
+  await page.keyboard.press('h');
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  const view = await page.evaluate(() => window.studio4d.state());
+  check(view.view === cam.index && view.shown === frame, `viewing frame ${frame} from ${cameraName}`);
+  const shot = await page.screenshot({ type: 'png' });
+  writeFileSync(join(outDir, `viewer_${cameraName}.png`), shot);
+
+  // Silhouette IoU, computed in the page (it decodes PNGs for free).
+  async function iou(maskFile) {
+    return page.evaluate(async ([a, b]) => {
+      const decode = async (base64) => {
+        const bitmap = await createImageBitmap(new Blob([Uint8Array.from(atob(base64), (c) => c.charCodeAt(0))]));
+        const canvas = new OffscreenCanvas(bitmap.width, bitmap.height);
+        const g = canvas.getContext('2d');
+        g.drawImage(bitmap, 0, 0);
+        return g.getImageData(0, 0, bitmap.width, bitmap.height);
+      };
+      const [viewer, mask] = [await decode(a), await decode(b)];
+      if (viewer.width !== mask.width || viewer.height !== mask.height) {
+        return { error: `sizes differ: ${viewer.width}x${viewer.height} vs ${mask.width}x${mask.height}` };
+      }
+      let both = 0, either = 0, inViewer = 0, inMask = 0;
+      for (let i = 0; i < viewer.data.length; i += 4) {
+        const v = Math.max(viewer.data[i], viewer.data[i + 1], viewer.data[i + 2]) > 10;
+        const m = mask.data[i] > 127;
+        both += v && m;
+        either += v || m;
+        inViewer += v;
+        inMask += m;
+      }
+      return { iou: either ? both / either : 0, inViewer, inMask };
+    }, [shot.toString('base64'), readFileSync(maskFile).toString('base64')]);
+  }
+  const pinhole = await iou(maskPath);
+  check(!pinhole.error && pinhole.iou >= MIN_IOU,
+    `camera-view silhouette vs CPU render (pinhole): IoU ${pinhole.iou?.toFixed(4)} >= ${MIN_IOU}` +
+    ` (${pinhole.inViewer} vs ${pinhole.inMask} px)${pinhole.error ? ` ${pinhole.error}` : ''}`);
+  console.log(`figure: silhouette IoU, viewer camera ${cameraName} frame ${frame} vs rasterizer without distortion: ${pinhole.iou?.toFixed(4)}`);
+  if (maskDistPath) {
+    const real = await iou(maskDistPath);
+    console.log(`figure: silhouette IoU vs rasterizer with the lens distortion (which the viewer ignores): ${real.iou?.toFixed(4)}`);
+  }
+  const offline = requests.filter((r) => !r.startsWith(new URL(url).origin));
+  check(offline.length === 0, `no requests beyond the studio4d server (${offline.length})`);
+  check(errors.length === 0, `no page errors${errors.length ? `: ${errors.join('; ')}` : ''}`);
+} finally {
+  await context.close();
+  rmSync(profile, { recursive: true, force: true });
+}
+console.log(`browser test: ${elapsed()} s, ${failures.length} failures`);
+process.exit(failures.length ? 1 : 0);
