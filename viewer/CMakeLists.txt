@@ -1,6 +1,7 @@
 # viewer/: the web viewer, bundled by esbuild from npm packages pinned in
-# package-lock.json, into ${CMAKE_BINARY_DIR}/viewer (where `studio4d view`
-# looks first), and its tests (node unit tests, headless Chromium).
+# package-lock.json, into ${CMAKE_BINARY_DIR}/share/studio4d/viewer (the
+# install layout, so `studio4d view` finds it relative to its binary in the
+# build tree and in an install alike), and its tests (node unit tests, headless Chromium).
 find_program(NODE_EXECUTABLE node)
 find_program(NPM_EXECUTABLE npm)
 if(NOT NODE_EXECUTABLE OR NOT NPM_EXECUTABLE)
@@ -10,7 +11,7 @@ if(NOT NODE_EXECUTABLE OR NOT NPM_EXECUTABLE)
 endif()
 
 set(viewer_src ${CMAKE_CURRENT_SOURCE_DIR})
-set(viewer_out ${CMAKE_BINARY_DIR}/viewer)
+set(viewer_out ${CMAKE_BINARY_DIR}/share/studio4d/viewer)
 set(npm_stamp ${viewer_src}/node_modules/.package-lock.json)
 
 # npm ci installs exactly the lock file; --prefer-offline takes packages from

@@ -12,7 +12,7 @@ studio4d_add_library(NAME view
 # Where the build puts the viewer's bundle (viewer/CMakeLists.txt), so that
 # the binary finds it without being installed.
 target_compile_definitions(studio4d_view PRIVATE
-  STUDIO4D_VIEWER_BUILD_DIR="${CMAKE_BINARY_DIR}/viewer")
+  STUDIO4D_VIEWER_BUILD_DIR="${CMAKE_BINARY_DIR}/share/studio4d/viewer")
 
 studio4d_add_test(view static_files_test DEPS studio4d::view)
 studio4d_add_test(view server_test DEPS studio4d::view Threads::Threads)

@@ -176,7 +176,7 @@ fs::path FindViewerDir() {
       ThrowInputError(
           "STUDIO4D_VIEWER_DIR={} holds no index.html and main.js; unset it or point it "
           "at "
-          "the built viewer (build/viewer after `make build`)",
+          "the built viewer (build/share/studio4d/viewer after `make build`)",
           env);
     }
     return env;
@@ -185,7 +185,6 @@ fs::path FindViewerDir() {
   std::error_code error;
   const fs::path exe = fs::read_symlink("/proc/self/exe", error);
   if (!error) {
-    candidates.push_back(exe.parent_path().parent_path() / "viewer");
     candidates.push_back(exe.parent_path().parent_path() / "share" / "studio4d" /
                          "viewer");
   }

@@ -52,9 +52,10 @@ class ViewServer {
 };
 
 // The folder holding the built viewer: $STUDIO4D_VIEWER_DIR if set, else the
-// first of <exe>/../viewer (build tree), <exe>/../share/studio4d/viewer
-// (installed) and the build folder this binary was compiled in that holds
-// index.html and main.js. InputError saying how to build it when none does.
+// first of <exe>/../share/studio4d/viewer (where the build puts it, beside
+// bin/, as an install would) and the one this binary was built with that
+// holds index.html and main.js. InputError saying how to build it when none
+// does.
 std::filesystem::path FindViewerDir();
 
 // Whether `host` is a loopback address (127.x.y.z, ::1, localhost).

@@ -6,11 +6,13 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <fstream>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -23,6 +25,17 @@ namespace fs = std::filesystem;
 void Write(const fs::path& file, const std::string& text) {
   fs::create_directories(file.parent_path());
   std::ofstream(file, std::ios::binary) << text;
+}
+
+// True once `answer` holds the headers and as many body bytes as
+// Content-Length says.
+bool Complete(const std::string& answer) {
+  const size_t end = answer.find("\r\n\r\n");
+  if (end == std::string::npos) return false;
+  const size_t field = answer.find("Content-Length: ");
+  if (field == std::string::npos || field > end) return true;
+  const size_t length = std::stoul(answer.substr(field + 16));
+  return answer.size() >= end + 4 + length;
 }
 
 // Sends `bytes` as they are (no client library that would clean the path up)
@@ -42,9 +55,15 @@ std::string Exchange(int port, const std::string& bytes) {
       if (n <= 0) break;
       sent += n;
     }
+    // A malformed request may leave the server waiting for the rest: give up
+    // after a second rather than hang.
+    timeval timeout{1, 0};
+    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
     char buffer[4096];
-    for (ssize_t n; (n = recv(fd, buffer, sizeof(buffer), 0)) > 0;)
+    for (ssize_t n; (n = recv(fd, buffer, sizeof(buffer), 0)) > 0;) {
       answer.append(buffer, n);
+      if (Complete(answer)) break;  // the server may keep the connection open
+    }
   }
   close(fd);
   return answer;
@@ -173,9 +192,12 @@ TEST_F(ServerTest, TraversalIsRefused) {
 }
 
 TEST_F(ServerTest, MalformedRequestsGetBadRequestAndServingGoesOn) {
-  for (const char* raw :
-       {"GARBAGE\r\n\r\n", "GET\r\n\r\n", "GET / HTTP/1.1\r\nno colon\r\n\r\n",
-        "GET /%zz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"}) {
+  const std::vector<std::string> requests = {
+      "GARBAGE\r\n\r\n", "GET\r\n\r\n",
+      "GET / HTTP/1.1\r\nHost: x",  // cut off in the headers
+      std::string("\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03", 11),  // a TLS hello
+      "GET /%zz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"};
+  for (const std::string& raw : requests) {
     const std::string answer = Exchange(port_, raw);
     // Either a 400 or a closed connection; never a file.
     EXPECT_TRUE(answer.empty() || answer.compare(0, 12, "HTTP/1.1 400") == 0 ||
