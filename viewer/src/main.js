@@ -5,9 +5,11 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
-import { THREE_FROM_STUDIO, makeRigCamera, setKProjection } from './camera_k.js';
+import {
+  THREE_FROM_STUDIO, imageRectInCanvas, makeRigCamera, setKProjection,
+} from './camera_k.js';
 import { FrameCache } from './frames.js';
-import { buildRig } from './rig.js';
+import { buildFloor, buildRig } from './rig.js';
 
 const params = new URLSearchParams(location.search);
 const base = params.get('result') || 'result/';
@@ -41,8 +43,8 @@ scene.add(studio);
 scene.add(new THREE.HemisphereLight(0xffffff, 0x404040, 1.6));
 const headlight = new THREE.DirectionalLight(0xffffff, 1.6);
 scene.add(headlight, headlight.target);
-const grid = new THREE.GridHelper(8, 16, 0x777777, 0x3a3a3a);
-scene.add(grid);
+let grid = buildFloor(8);
+studio.add(grid);
 let rigGroup = null;
 
 const orbitCamera = new THREE.PerspectiveCamera(45, window.innerWidth / window.innerHeight, 0.05, 200);
@@ -111,16 +113,22 @@ function setupScene() {
   if (rigGroup) studio.remove(rigGroup);
   rigGroup = buildRig(seq.cameras, 0.12 * radius);
   studio.add(rigGroup);
-  scene.remove(grid);
-  grid.copy(new THREE.GridHelper(2 * Math.ceil(radius + 1), 2 * Math.ceil(radius + 1), 0x777777, 0x3a3a3a));
-  scene.add(grid);
+  // A 1 m grid a metre beyond the cameras.
+  const size = 2 * Math.ceil(radius + 1);
+  studio.remove(grid);
+  grid.geometry.dispose();
+  grid = buildFloor(size);
+  studio.add(grid);
   for (const [k, cam] of seq.cameras.entries()) {
     const option = document.createElement('option');
     option.value = String(k);
     option.textContent = `camera ${cam.name} (${cam.width}x${cam.height})`;
     ui.camera.appendChild(option);
   }
-  orbitCamera.position.copy(centre).add(new THREE.Vector3(0, 0.6, 1).multiplyScalar(0.9 * radius));
+  // Start in front of the actor (studio -y), a little above, far enough to
+  // see it whole with the cameras nearest it.
+  orbitCamera.position.copy(centre)
+    .add(new THREE.Vector3(0, 0.45, 1).normalize().multiplyScalar(Math.max(3, 1.4 * radius)));
   controls.target.copy(centre);
   controls.update();
   updateTimeline();
@@ -383,6 +391,20 @@ function tick(now) {
   grid.visible = ui.grid.checked;
   if (rigGroup) rigGroup.visible = ui.rig.checked;
   updateLabels();
+  if (rigCamera) {
+    // Only the camera's image area shows the scene; the bars around it say
+    // where that camera's picture ends.
+    const [w, h] = canvasSize();
+    const cam = rigCamera.userData.rig;
+    const r = imageRectInCanvas(cam.width, cam.height, w, h);
+    renderer.setScissorTest(false);
+    renderer.setClearColor(0x08090b);
+    renderer.clear();
+    renderer.setScissor(r.x, r.y, r.scale * cam.width, r.scale * cam.height);
+    renderer.setScissorTest(true);
+  } else {
+    renderer.setScissorTest(false);
+  }
   renderer.render(scene, camera);
   if (state.playing) stats.draws++;
 }
@@ -401,6 +423,8 @@ window.studio4d = {
   // Resolves once frame i is on screen (after the next draw).
   whenShown: (i) => new Promise((resolve) => shownWaiters.push({ index: i, resolve })),
   ready: null,
+  // The three.js objects, for poking at from the console.
+  three: { THREE, scene, orbitCamera, controls, renderer },
 };
 
 window.studio4d.ready = fetchSequence().then((data) => {
