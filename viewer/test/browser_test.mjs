@@ -65,7 +65,7 @@ try {
       await page.evaluate(() => window.studio4d.ready);
       await page.evaluate(() => window.studio4d.whenShown(0));
     }
-    const st = await playFor(4);
+    const st = await playFor(3);
     const decode = st.decodeMs.length ? st.decodeMs.reduce((a, b) => a + b) / st.decodeMs.length : 0;
     console.log(`figure: dropped frames (${label}): ${st.dropped} of ${st.due} due in ` +
       `${st.seconds.toFixed(1)} s (${st.droppedNotDecoded} not decoded in time, ` +

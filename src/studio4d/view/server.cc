@@ -11,6 +11,7 @@
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 
 #include "studio4d/core/error.h"
 #include "studio4d/view/static_files.h"
@@ -141,6 +142,13 @@ ViewServer::ViewServer(const ViewServerOptions& options)
           spdlog::debug("{} {} -> {}", request.method, request.path, response.status);
         }
       });
+  // cpp-httplib's default sets SO_REUSEPORT, with which a second server on a
+  // taken port binds without error and the kernel splits the connections
+  // between the two. SO_REUSEADDR alone still allows a quick restart.
+  server.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   // The viewer reads a request's worth at a time; nothing legitimate posts.
   server.set_payload_max_length(1 << 16);
   if (options.port == 0) {

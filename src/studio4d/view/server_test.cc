@@ -211,6 +211,15 @@ TEST_F(ServerTest, MalformedRequestsGetBadRequestAndServingGoesOn) {
   EXPECT_EQ(Get(port_, "/result/sequence.json").status, 200);
 }
 
+TEST_F(ServerTest, ATakenPortIsAnErrorNotAShare) {
+  ViewServerOptions options;
+  options.result_dir = base_ / "result";
+  options.viewer_dir = base_ / "viewer";
+  options.port = port_;
+  core::ExpectInputError([&] { ViewServer second(options); }, "cannot listen");
+  EXPECT_EQ(Get(port_, "/").status, 200);
+}
+
 TEST(ServerOptions, LoopbackByDefaultAndChecked) {
   EXPECT_TRUE(IsLoopback(ViewServerOptions().host));
   EXPECT_FALSE(IsLoopback("0.0.0.0"));
