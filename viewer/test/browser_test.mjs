@@ -3,13 +3,17 @@
 // steps, switches to camera k, screenshots it and compares the silhouette with
 // the CPU rasterizer's mask of the same frame from the same camera; measures
 // dropped frames while playing. Prints one "figure:" line per measurement.
-// Usage: node browser_test.mjs URL CAMERA FRAME MASK_PNG [MASK_WITH_DISTORTION_PNG] OUT_DIR
+// Usage: node browser_test.mjs URL CAMERA FRAME MASK_PNG MASK_WITH_DISTORTION_PNG OUT_DIR
+//        CALIB_JSON RESULT_DIR   (to grow sequence.json while the viewer plays)
 import { chromium } from 'playwright-core';
+import { spawnSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
-import { join } from 'node:path';
+import { dirname, join } from 'node:path';
+import { fileURLToPath } from 'node:url';
 
-const [url, cameraName, frameText, maskPath, maskDistPath, outDir] = process.argv.slice(2);
+const [url, cameraName, frameText, maskPath, maskDistPath, outDir, calibPath, resultDir] =
+  process.argv.slice(2);
 const frame = Number(frameText);
 const MIN_IOU = 0.95;
 const failures = [];
@@ -42,13 +46,24 @@ try {
   await page.goto(`${url}?bg=000000&aa=0`);
   await page.evaluate(() => window.studio4d.ready);
   const s0 = await page.evaluate(() => window.studio4d.state());
-  check(s0.frames >= 3, `sequence loaded: ${s0.frames} frames at ${s0.fps} fps`);
+  check(s0.frames === 2, `sequence loaded: ${s0.frames} frames at ${s0.fps} fps`);
   const cameras = await page.locator('#camera option').count();
   check(cameras > 1, `camera menu lists ${cameras - 1} rig cameras`);
   check(await page.locator('#report').isVisible(), 'report.html link shown');
   await page.evaluate(() => window.studio4d.whenShown(0));
   check(/frame 0 \//.test(await page.locator('#counter').textContent()), 'frame counter shows frame 0');
   writeFileSync(join(outDir, 'viewer_free.png'), await page.screenshot({ type: 'png' }));
+
+  // A run still writing: sequence.json grows while the viewer plays, and the
+  // viewer picks the new frames up by itself.
+  await page.click('#play');
+  const grow = spawnSync(process.execPath, [join(dirname(fileURLToPath(import.meta.url)),
+    'make_sequence.mjs'), calibPath, '25', resultDir], { encoding: 'utf8' });
+  check(grow.status === 0, `sequence.json rewritten with all frames ${grow.stderr || ''}`);
+  const grown = await page.waitForFunction(() => window.studio4d.state().frames >= 4,
+    null, { timeout: 10000 }).then(() => true, () => false);
+  check(grown, 'viewer picked up the frames added while playing');
+  await page.click('#play');
 
   // Play with the default ring, then with a ring smaller than the sequence so
   // that frames are fetched and decoded while playing (streaming).

@@ -2,7 +2,9 @@
 # Browser test of `studio4d view`: makes a tiny synthetic result (synth +
 # reconstruct + sequence.json), serves it, renders the CPU reference masks,
 # and runs browser_test.mjs in headless Chromium. Run by ctest as
-# viewer/browser_test with STUDIO4D set to the binary.
+# viewer/browser_test with STUDIO4D set to the binary. sequence.json starts
+# with 2 of the 4 frames; the browser test adds the rest while the viewer
+# plays, as a run still writing would.
 set -euo pipefail
 bin=${STUDIO4D:?set STUDIO4D to the studio4d binary}
 node=${NODE:-node}
@@ -28,7 +30,7 @@ secs() {  # seconds since start, one decimal
 "$bin" synth --preset tiny --frames 4 --out "$tmp/capture"
 "$bin" reconstruct --capture "$tmp/capture" --calib "$tmp/capture/truth/calib.json" \
   --masks "$tmp/capture/truth/masks" --out "$tmp/result"
-"$node" "$here/make_sequence.mjs" "$tmp/capture/truth/calib.json" 25 "$tmp/result"
+"$node" "$here/make_sequence.mjs" "$tmp/capture/truth/calib.json" 25 "$tmp/result" 2
 echo '<html><body>report of the test fixture</body></html>' >"$tmp/result/report.html"
 echo "fixture ready after $(secs) s"
 
@@ -67,7 +69,8 @@ echo "server at $url after $(secs) s"
 mkdir -p "$tmp/shots"
 status=0
 "$node" "$here/browser_test.mjs" "$url" "$camera" "$frame" "$tmp/cpu_mask.png" \
-  "$tmp/cpu_mask_distorted.png" "$tmp/shots" || status=$?
+  "$tmp/cpu_mask_distorted.png" "$tmp/shots" "$tmp/capture/truth/calib.json" "$tmp/result" ||
+  status=$?
 # Keep the pictures for a person to look at when asked to.
 if [ -n "${STUDIO4D_KEEP_SHOTS:-}" ]; then
   mkdir -p "$STUDIO4D_KEEP_SHOTS"

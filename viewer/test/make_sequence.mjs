@@ -2,10 +2,11 @@
 // reconstruct` (meshes/NNNNNN.glb) from the capture's calib and fps, in the
 // format `studio4d run` writes (docs/viewer.md), so the viewer's tests do not
 // depend on `run`. Usage: node make_sequence.mjs CALIB_JSON FPS RESULT_DIR
+// [MAX_FRAMES] (only the first MAX_FRAMES meshes: a run still writing).
 import { readFileSync, readdirSync, statSync, writeFileSync, renameSync } from 'node:fs';
 import { join } from 'node:path';
 
-const [calibPath, fpsText, resultDir] = process.argv.slice(2);
+const [calibPath, fpsText, resultDir, maxFramesText] = process.argv.slice(2);
 if (!resultDir) {
   console.error('usage: node make_sequence.mjs CALIB_JSON FPS RESULT_DIR');
   process.exit(2);
@@ -34,7 +35,8 @@ function glbBounds(file) {
 }
 
 const meshes = join(resultDir, 'meshes');
-const files = readdirSync(meshes).filter((f) => /^\d{6}\.glb$/.test(f)).sort();
+const files = readdirSync(meshes).filter((f) => /^\d{6}\.glb$/.test(f)).sort()
+  .slice(0, maxFramesText ? Number(maxFramesText) : undefined);
 const bbox = { min: [Infinity, Infinity, Infinity], max: [-Infinity, -Infinity, -Infinity] };
 const frames = files.map((f) => {
   const index = Number(f.slice(0, 6));
