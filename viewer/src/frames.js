@@ -113,10 +113,25 @@ export class FrameCache {
   // Keeps the ring around playhead i: loads the missing frames nearest first
   // and disposes of those outside it (except `keep`, the frame on screen).
   update(i, direction, loop, keep) {
-    const wanted = this.window(i, direction, loop);
+    this.keepOnly(this.window(i, direction, loop), [keep]);
+  }
+
+  // The same for several playheads on one sequence (instances of a scene):
+  // the union of their rings, each one's nearest frames first.
+  updateMany(heads, keep) {
+    const windows = heads.map((i) => this.window(i, 1, true));
+    const wanted = [];
+    const longest = Math.max(0, ...windows.map((w) => w.length));
+    for (let k = 0; k < longest; k++) {
+      for (const w of windows) if (k < w.length && !wanted.includes(w[k])) wanted.push(w[k]);
+    }
+    this.keepOnly(wanted, keep);
+  }
+
+  keepOnly(wanted, keep) {
     for (const j of wanted) this.ensure(j);
     for (const [j, e] of this.entries) {
-      if (j === keep || wanted.includes(j)) continue;
+      if (keep.includes(j) || wanted.includes(j)) continue;
       if (e.scene) disposeScene(e.scene);
       this.entries.delete(j);
     }

@@ -10,9 +10,13 @@ import {
 } from './camera_k.js';
 import { FrameCache } from './frames.js';
 import { buildFloor, buildRig } from './rig.js';
+import { ScenePlayer } from './scene.js';
 
 const params = new URLSearchParams(location.search);
 const base = params.get('result') || 'result/';
+// ?scene=result/scene.json plays a mixed-reality scene instead of one result.
+const sceneUrl = params.get('scene');
+let player = null;
 const $ = (id) => document.getElementById(id);
 const ui = {
   play: $('play'), back: $('step-back'), forward: $('step-forward'), timeline: $('timeline'),
@@ -110,6 +114,12 @@ function setupScene() {
     const c = [0, 1].map((i) => -(R[0][i] * cam.t[0] + R[1][i] * cam.t[1] + R[2][i] * cam.t[2]));
     radius = Math.max(radius, Math.hypot(c[0], c[1]));
   }
+  if (player) {
+    for (const instance of player.instances) {
+      const p = instance.group.parent.position;
+      radius = Math.max(radius, Math.hypot(p.x, p.y) + 1.5);
+    }
+  }
   if (rigGroup) studio.remove(rigGroup);
   rigGroup = buildRig(seq.cameras, 0.12 * radius);
   studio.add(rigGroup);
@@ -150,6 +160,7 @@ function updateTimeline() {
 let lastRefresh = 0;
 let refreshing = false;
 function maybeRefresh(now, want) {
+  if (player) return; // a scene's sequences are finished takes
   const n = frameCount();
   const nearEnd = state.playing ? (n - want) / fps < 3 : want >= n - 1;
   if (refreshing || now - lastRefresh < 2000 || !(n === 0 || nearEnd)) return;
@@ -373,11 +384,16 @@ function tick(now) {
   if (n > 0) {
     if (state.playing) advance(dt);
     const want = frameAt(state.time);
-    if (state.playing) countDue(want);
-    const ready = cache.ready(want);
-    if (ready) show(want, ready);
-    else if (state.playing) stats.stallTicks++;
-    cache.update(want, 1, state.loop, state.shown);
+    if (player) {
+      player.update(state.time);
+      state.shown = want;
+    } else {
+      if (state.playing) countDue(want);
+      const ready = cache.ready(want);
+      if (ready) show(want, ready);
+      else if (state.playing) stats.stallTicks++;
+      cache.update(want, 1, state.loop, state.shown);
+    }
     for (let k = shownWaiters.length - 1; k >= 0; k--) {
       if (shownWaiters[k].index === state.shown) shownWaiters.splice(k, 1)[0].resolve();
     }
@@ -421,13 +437,27 @@ window.studio4d = {
     decodeMs: [...cache.decodeMs],
   }),
   // Resolves once frame i is on screen (after the next draw).
+  sceneState: () => (player ? player.state() : null),
   whenShown: (i) => new Promise((resolve) => shownWaiters.push({ index: i, resolve })),
   ready: null,
   // The three.js objects, for poking at from the console.
   three: { THREE, scene, orbitCamera, controls, renderer },
 };
 
-window.studio4d.ready = fetchSequence().then((data) => {
+// A scene becomes a sequence of scene time steps at 25 fps, so the timeline,
+// the counter and the controls work for both.
+async function loadScene() {
+  player = new ScenePlayer(loader, studio, scene);
+  await player.load(sceneUrl);
+  $('title').textContent = 'studio4d scene';
+  const steps = Math.max(1, Math.round(player.duration * 25));
+  return {
+    fps: 25, frames: Array.from({ length: steps }, (_, i) => ({ index: i })), cameras: [],
+    bbox: null,
+  };
+}
+
+window.studio4d.ready = (sceneUrl ? loadScene() : fetchSequence()).then((data) => {
   seq = data;
   setupScene();
   const startCamera = params.get('camera');

@@ -160,6 +160,32 @@ try {
     const real = await iou(maskDistPath);
     console.log(`figure: silhouette IoU vs rasterizer with the lens distortion (which the viewer ignores): ${real.iou?.toFixed(4)}`);
   }
+  // A mixed-reality scene: three instances of the result at time offsets of
+  // 0, 1 and 2 frames, side by side, must show three different frames.
+  writeFileSync(join(resultDir, 'scene.json'), JSON.stringify({
+    format: 'studio4d-scene', version: 1,
+    environment: { floor: true, sky: ['#5b86c5', '#e6edf5'] },
+    instances: [0, 1, 2].map((k) => ({
+      name: `actor ${k}`, sequence: '.', position: [1.2 * (k - 1), 0, 0], time_offset: k / 25,
+    })),
+  }));
+  await page.setViewportSize({ width: 960, height: 540 });
+  await page.goto(`${url}?scene=result/scene.json`);
+  await page.evaluate(() => window.studio4d.ready);
+  const placed = await page.waitForFunction(
+    () => window.studio4d.sceneState().every((i) => i.frame >= 0), null, { timeout: 10000 },
+  ).then(() => true, () => false);
+  const instances = await page.evaluate(() => window.studio4d.sceneState());
+  const frames = instances.map((i) => i.frame);
+  check(placed && new Set(frames).size === 3,
+    `scene: three instances show three different frames (${frames.join(', ')})`);
+  writeFileSync(join(outDir, 'viewer_scene.png'), await page.screenshot({ type: 'png' }));
+  await page.click('#play');
+  await page.waitForTimeout(500);
+  await page.click('#play');
+  const later = (await page.evaluate(() => window.studio4d.sceneState())).map((i) => i.frame);
+  check(new Set(later).size === 3, `scene: still three different frames after playing (${later.join(', ')})`);
+
   const offline = requests.filter((r) => !r.startsWith(new URL(url).origin));
   check(offline.length === 0, `no requests beyond the studio4d server (${offline.length})`);
   check(errors.length === 0, `no page errors${errors.length ? `: ${errors.join('; ')}` : ''}`);
