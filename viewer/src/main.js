@@ -441,7 +441,7 @@ window.studio4d = {
   whenShown: (i) => new Promise((resolve) => shownWaiters.push({ index: i, resolve })),
   ready: null,
   // The three.js objects, for poking at from the console.
-  three: { THREE, scene, orbitCamera, controls, renderer },
+  three: { THREE, scene, orbitCamera, controls, renderer, loader },
 };
 
 // A scene becomes a sequence of scene time steps at 25 fps, so the timeline,

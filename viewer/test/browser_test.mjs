@@ -80,6 +80,8 @@ try {
       await page.evaluate(() => window.studio4d.ready);
       await page.evaluate(() => window.studio4d.whenShown(0));
     }
+    // Measure playing, not the first load: start with the ring filled.
+    await page.waitForFunction(() => window.studio4d.state().decoded >= 3, null, { timeout: 15000 });
     const st = await playFor(3);
     const decode = st.decodeMs.length ? st.decodeMs.reduce((a, b) => a + b) / st.decodeMs.length : 0;
     console.log(`figure: dropped frames (${label}): ${st.dropped} of ${st.due} due in ` +
@@ -183,8 +185,30 @@ try {
   await page.click('#play');
   await page.waitForTimeout(500);
   await page.click('#play');
+  // Paused: once every instance's frame is decoded they differ again.
+  await page.waitForFunction(
+    () => new Set(window.studio4d.sceneState().map((i) => i.frame)).size === 3, null,
+    { timeout: 5000 },
+  ).catch(() => {});
   const later = (await page.evaluate(() => window.studio4d.sceneState())).map((i) => i.frame);
   check(new Set(later).size === 3, `scene: still three different frames after playing (${later.join(', ')})`);
+
+  // The same scene exported by `studio4d compose --animated`: three.js's own
+  // glTF loader must read it, with one animation track per time step.
+  const glb = join(resultDir, 'scene_animated.glb');
+  const compose = spawnSync(process.env.STUDIO4D,
+    ['compose', join(resultDir, 'scene.json'), '--animated', '--out', glb], { encoding: 'utf8' });
+  check(compose.status === 0, `studio4d compose --animated ${compose.stderr.trim()}`);
+  const loaded = await page.evaluate(async () => {
+    const gltf = await window.studio4d.three.loader.loadAsync('result/scene_animated.glb');
+    let meshes = 0;
+    gltf.scene.traverse((o) => { meshes += o.isMesh ? 1 : 0; });
+    const [clip] = gltf.animations;
+    return { clips: gltf.animations.length, tracks: clip?.tracks.length, duration: clip?.duration, meshes };
+  });
+  check(loaded.clips === 1 && loaded.tracks === 4 && loaded.meshes === 3 * 4 + 1 &&
+    Math.abs(loaded.duration - 4 / 25) < 1e-6,
+  `three.js loads the animated export: ${JSON.stringify(loaded)}`);
 
   const offline = requests.filter((r) => !r.startsWith(new URL(url).origin));
   check(offline.length === 0, `no requests beyond the studio4d server (${offline.length})`);

@@ -9,6 +9,7 @@ add_executable(studio4d
   segment.cc
   render.cc
   view.cc
+  compose.cc
 )
 target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
 target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11)

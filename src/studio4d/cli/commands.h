@@ -33,5 +33,6 @@ int RunReconstruct(int argc, char** argv);
 int RunSegment(int argc, char** argv);
 int RunView(int argc, char** argv);
 int RunRender(int argc, char** argv);
+int RunCompose(int argc, char** argv);
 
 }  // namespace studio4d::cli

@@ -35,6 +35,9 @@ const std::vector<Command>& Commands() {
       {"render", "render a mesh from one calibrated camera (CPU rasterizer) to a PNG",
        RunRender},
       {"view", "serve a result folder and the free-viewpoint web viewer (HTTP)", RunView},
+      {"compose",
+       "export a mixed-reality scene (scene.json) as one GLB, still or animated",
+       RunCompose},
   };
   return commands;
 }
