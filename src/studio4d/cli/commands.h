@@ -34,5 +34,8 @@ int RunSegment(int argc, char** argv);
 int RunTexture(int argc, char** argv);
 int RunRun(int argc, char** argv);
 int RunEval(int argc, char** argv);
+int RunView(int argc, char** argv);
+int RunRender(int argc, char** argv);
+int RunCompose(int argc, char** argv);
 
 }  // namespace studio4d::cli

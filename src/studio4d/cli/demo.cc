@@ -41,8 +41,8 @@ int RunDemo(int argc, char** argv) {
   const pipeline::DemoReport report = pipeline::RunDemo(options);
   std::printf(
       "\n%s\nwrote %s: meshes/*.glb (open in any glTF viewer), sequence.json, "
-      "report.html (open in a browser)\n",
-      report.ToString().c_str(), out.c_str());
+      "report.html (open in a browser)\nwatch it: studio4d view %s\n",
+      report.ToString().c_str(), out.c_str(), out.c_str());
   return 0;
 }
 

@@ -37,6 +37,12 @@ const std::vector<Command>& Commands() {
       {"run", "capture -> textured 4D sequence in one command (sequence.json, report)",
        RunRun},
       {"eval", "score a result against a synthetic capture's ground truth", RunEval},
+      {"render", "render a mesh from one calibrated camera (CPU rasterizer) to a PNG",
+       RunRender},
+      {"view", "serve a result folder and the free-viewpoint web viewer (HTTP)", RunView},
+      {"compose",
+       "export a mixed-reality scene (scene.json) as one GLB, still or animated",
+       RunCompose},
   };
   return commands;
 }
