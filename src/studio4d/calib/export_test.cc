@@ -8,6 +8,7 @@
 
 #include "studio4d/calib/board_test_util.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/core/rig_formats.h"
 #include "studio4d/core/test_util.h"
 
 namespace studio4d::calib {
@@ -77,6 +78,30 @@ TEST(Export, ColmapModelHasPosesAndHalfPixelShift) {
     ++seen;
   }
   EXPECT_EQ(seen, rig.size());
+}
+
+// The COLMAP reader (core/rig_formats.h) is the inverse of the export: every
+// camera comes back to 1e-9, through both camera models the export writes.
+TEST(Export, ColmapModelRoundTripsThroughTheImporter) {
+  core::Rig rig = TestRig();
+  ASSERT_NE(rig.cameras[0].dist[4], 0);  // FULL_OPENCV
+  ASSERT_EQ(rig.cameras[1].dist[4], 0);  // OPENCV
+  core::TempDir dir;
+  WriteColmapText(rig, dir.path());
+  const core::CalibImport back = core::ImportCalibration({dir.path()}, {});
+  EXPECT_EQ(back.format, core::CalibFormat::kColmap);
+  ASSERT_EQ(back.rig.size(), rig.size());
+  for (int i = 0; i < rig.size(); ++i) {
+    const core::Camera& a = rig.cameras[i];
+    const core::Camera& b = back.rig.cameras[i];
+    EXPECT_EQ(b.name, a.name);
+    EXPECT_EQ(b.width, a.width);
+    EXPECT_EQ(b.height, a.height);
+    EXPECT_LT((b.K - a.K).cwiseAbs().maxCoeff(), 1e-9) << a.name;
+    for (int k = 0; k < 5; ++k) EXPECT_NEAR(b.dist[k], a.dist[k], 1e-9) << a.name;
+    EXPECT_LT((b.R - a.R).cwiseAbs().maxCoeff(), 1e-9) << a.name;
+    EXPECT_LT((b.t - a.t).cwiseAbs().maxCoeff(), 1e-9) << a.name;
+  }
 }
 
 }  // namespace

@@ -141,6 +141,15 @@ fs::path CaptureInfo::TruthMeshPath(int index) const {
   return root / "truth" / "meshes" / fmt::format("{:06d}.ply", index);
 }
 
+std::vector<int> IndexCameraFolders(const fs::path& dir,
+                                    const std::vector<std::string>& cameras) {
+  std::vector<std::map<int, fs::path>> per_camera;
+  if (!fs::is_directory(dir)) ThrowInputError("{}: folder not found", dir.string());
+  fs::path d = dir.lexically_normal();
+  if (d.filename().empty()) d = d.parent_path();  // "masks/"
+  return IndexKind(d.parent_path(), d.filename().string(), cameras, &per_camera);
+}
+
 CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options) {
   const fs::path json_path = root / "capture.json";
   if (!fs::is_directory(root)) {

@@ -74,6 +74,12 @@ struct OpenCaptureOptions {
 CaptureInfo OpenCapture(const std::filesystem::path& root,
                         const OpenCaptureOptions& options = {});
 
+// The frame indices of an image tree `dir`/<camera>/NNNNNN.<ext> (a masks
+// folder, say), with the same checks as OpenCapture: every camera needs a
+// folder and the same indices. InputError naming the camera otherwise.
+std::vector<int> IndexCameraFolders(const std::filesystem::path& dir,
+                                    const std::vector<std::string>& cameras);
+
 // Colour images (BGR 8-bit) of one camera; InputError naming the file if bad.
 cv::Mat ReadFrame(const CaptureInfo& capture, int camera, int index);
 cv::Mat ReadBackground(const CaptureInfo& capture, int camera, int index);

@@ -5,41 +5,73 @@
 #include "studio4d/cli/commands.h"
 #include "studio4d/core/error.h"
 #include "studio4d/core/rig.h"
+#include "studio4d/core/rig_formats.h"
 
 namespace studio4d::cli {
 
 int RunImportCalib(int argc, char** argv) {
-  CLI::App app("Convert cameras calibrated elsewhere to calib.json (DESIGN.md).",
-               "import-calib");
-  std::string pmatrices, size, out;
-  std::vector<std::string> yaml;
+  CLI::App app(
+      "Convert cameras calibrated elsewhere to calib.json (DESIGN.md): Middlebury "
+      "*_par.txt, COLMAP text models, OpenCV YAML (one camera, or stereoCalibrate's "
+      "M1 D1 M2 D2 R T), P-matrix lists. The format is recognised from the files "
+      "unless --format names it. Rotations orthogonal only to their printed digits "
+      "are replaced by the nearest rotation (with a warning).",
+      "import-calib");
+  std::vector<std::string> inputs, yaml, names;
+  std::string pmatrices, size, out, format = "auto";
   bool no_mirror = false;
+  app.add_option("--in", inputs,
+                 "calibration file(s): a *_par.txt, a COLMAP folder (or its "
+                 "cameras.txt), OpenCV YAML (stereo: intrinsics.yml extrinsics.yml), a "
+                 "P-matrix list, a calib.json");
+  app.add_option("--format", format,
+                 "auto, middlebury, colmap, opencv-stereo, opencv-yaml, pmatrices, "
+                 "calib-json")
+      ->capture_default_str();
   app.add_option("--pmatrices", pmatrices,
-                 "P-matrix list: line 1 the count, then 'NAME p11 ... p34' per camera");
+                 "P-matrix list: line 1 the count, then 'NAME p11 ... p34' per camera "
+                 "(same as --in FILE --format pmatrices)");
   app.add_option("--size", size,
-                 "image size WxH for --pmatrices (P matrices carry none)");
+                 "image size WxH where the file has none (P matrices; Middlebury "
+                 "without its images beside the file; stereo YAML without it)");
   app.add_flag("--no-mirror", no_mirror,
                "refuse left-handed P matrices instead of mirroring the world in x");
   app.add_option("--opencv-yaml", yaml,
                  "NAME=FILE: OpenCV FileStorage intrinsics (repeatable)");
+  app.add_option("--names", names, "opencv-stereo: names of the two cameras")
+      ->expected(2);
   app.add_option("--out", out, "calib.json to write")->required();
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
-  if (pmatrices.empty() == yaml.empty()) {
-    ThrowInputError("give exactly one of --pmatrices or --opencv-yaml");
+  if (!pmatrices.empty()) {
+    inputs.push_back(pmatrices);
+    if (format == "auto") format = "pmatrices";
+  }
+  if (inputs.empty() == yaml.empty()) {
+    ThrowInputError("give the calibration with --in FILE (or --pmatrices), or cameras "
+                    "with --opencv-yaml NAME=FILE; not both");
+  }
+  core::CalibImportOptions options;
+  options.format = core::ParseCalibFormat(format);
+  options.mirror_left_handed = !no_mirror;
+  if (!size.empty() &&
+      (std::sscanf(size.c_str(), "%dx%d", &options.width, &options.height) != 2 ||
+       options.width <= 0 || options.height <= 0)) {
+    ThrowInputError("--size must be WxH (e.g. 720x576), got '{}'", size);
+  }
+  if (names.size() == 2) {
+    options.stereo_names[0] = names[0];
+    options.stereo_names[1] = names[1];
   }
   core::Rig rig;
-  if (!pmatrices.empty()) {
-    core::PMatrixImportOptions options;
-    if (std::sscanf(size.c_str(), "%dx%d", &options.width, &options.height) != 2 ||
-        options.width <= 0 || options.height <= 0) {
-      ThrowInputError("--size must be WxH (e.g. 720x576), got '{}'", size);
-    }
-    options.mirror_left_handed = !no_mirror;
-    const core::PMatrixImport imported = core::ReadPMatrixList(pmatrices, options);
+  if (!inputs.empty()) {
+    const std::vector<std::filesystem::path> paths(inputs.begin(), inputs.end());
+    const core::CalibImport imported = core::ImportCalibration(paths, options);
     if (imported.mirrored_x) {
       spdlog::warn("{}: left-handed P matrices; world mirrored in x (X' = (-x, y, z))",
-                   pmatrices);
+                   inputs[0]);
     }
+    spdlog::info("{}: {} format, {} cameras", inputs[0],
+                 core::CalibFormatName(imported.format), imported.rig.size());
     rig = imported.rig;
   } else {
     for (const auto& entry : yaml) {
@@ -50,11 +82,7 @@ int RunImportCalib(int argc, char** argv) {
       rig.cameras.push_back(
           core::ReadOpenCvYaml(entry.substr(eq + 1), entry.substr(0, eq)));
     }
-    try {
-      rig.Check();
-    } catch (const Error& e) {
-      ThrowInputError("{}", e.what());
-    }
+    core::ValidateImportedRig("--opencv-yaml", &rig);
   }
   core::WriteCalibJson(rig, out);
   spdlog::info("wrote {} ({} cameras)", out, rig.size());

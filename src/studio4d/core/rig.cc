@@ -7,6 +7,8 @@
 
 #include <Eigen/LU>
 #include <Eigen/QR>
+#include <Eigen/SVD>
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -43,6 +45,113 @@ void Rig::Check() const {
     S4D_CHECK(names.insert(camera.name).second, "rig: camera name '{}' appears twice",
               camera.name);
     camera.Check();
+  }
+}
+
+namespace {
+
+// "K[1][2]" of the first non-finite entry, or empty.
+template <typename M>
+std::string FirstNonFinite(const M& m, const char* field) {
+  for (int r = 0; r < m.rows(); ++r) {
+    for (int c = 0; c < m.cols(); ++c) {
+      if (std::isfinite(m(r, c))) continue;
+      if (m.cols() == 1) return fmt::format("{}[{}] is {}", field, r, m(r, c));
+      return fmt::format("{}[{}][{}] is {}", field, r, c, m(r, c));
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+CameraRepair ValidateImportedCamera(const std::string& source, Camera* camera) {
+  Camera& c = *camera;
+  auto fail = [&](const std::string& what) {
+    ThrowInputError("{}: camera '{}': {}", source, c.name, what);
+  };
+  if (c.name.empty()) ThrowInputError("{}: a camera has an empty name", source);
+  if (c.width <= 0 || c.height <= 0) {
+    fail(fmt::format("image size must be positive, got {}x{}", c.width, c.height));
+  }
+  for (const std::string& bad :
+       {FirstNonFinite(c.K, "K"), FirstNonFinite(c.R, "R"), FirstNonFinite(c.t, "t")}) {
+    if (!bad.empty()) fail(bad + "; every entry must be a finite number");
+  }
+  for (int i = 0; i < 5; ++i) {
+    if (!std::isfinite(c.dist[i])) {
+      fail(fmt::format("dist[{}] is {}; every entry must be a finite number", i,
+                       c.dist[i]));
+    }
+  }
+  CameraRepair repair;
+  if (c.K(1, 0) != 0 || c.K(2, 0) != 0 || c.K(2, 1) != 0) {
+    fail(fmt::format("K must be upper triangular [fx s cx; 0 fy cy; 0 0 1], got bottom "
+                     "row [{} {} {}] and K[1][0] = {}",
+                     c.K(2, 0), c.K(2, 1), c.K(2, 2), c.K(1, 0)));
+  }
+  if (!(c.K(2, 2) > 0)) fail(fmt::format("K[2][2] must be 1, got {}", c.K(2, 2)));
+  if (c.K(2, 2) != 1.0) {
+    // K and K / K(2,2) project alike (homogeneous pixels).
+    c.K /= c.K(2, 2);
+    c.K(2, 2) = 1.0;
+    repair.k_rescaled = true;
+  }
+  if (!(c.fx() > 0)) fail(fmt::format("focal length fx = K[0][0] = {} must be > 0", c.fx()));
+  if (!(c.fy() > 0)) fail(fmt::format("focal length fy = K[1][1] = {} must be > 0", c.fy()));
+  const double deviation = (c.R * c.R.transpose() - Eigen::Matrix3d::Identity()).norm();
+  repair.rotation_deviation = deviation;
+  if (!(deviation <= kRotationTolerance)) {
+    fail(fmt::format("R is not a rotation: |R R^T - I| = {:.3g} (tolerance {:g}); "
+                     "check that R is the 3x3 cam_from_world rotation, row-major",
+                     deviation, kRotationTolerance));
+  }
+  if (c.R.determinant() < 0) {
+    fail(fmt::format("R is a reflection (det = {:.6f}), not a rotation; the file may "
+                     "use a left-handed world frame",
+                     c.R.determinant()));
+  }
+  // Rounding in printed rotations is ~1e-6; our own files round-trip to ~1e-16
+  // and are left bit for bit as they are.
+  if (deviation > 1e-12) {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(c.R,
+                                                Eigen::ComputeFullU | Eigen::ComputeFullV);
+    c.R = svd.matrixU() * svd.matrixV().transpose();
+    repair.rotation_repaired = true;
+  }
+  return repair;
+}
+
+void ValidateImportedRig(const std::string& source, Rig* rig) {
+  if (rig->cameras.empty()) ThrowInputError("{}: no cameras", source);
+  std::set<std::string> names;
+  int repaired = 0, rescaled = 0;
+  double worst = 0;
+  std::string worst_name;
+  for (Camera& camera : rig->cameras) {
+    if (!names.insert(camera.name).second) {
+      ThrowInputError("{}: camera name '{}' appears twice; names must be unique", source,
+                      camera.name);
+    }
+    const CameraRepair r = ValidateImportedCamera(source, &camera);
+    rescaled += r.k_rescaled;
+    if (!r.rotation_repaired) continue;
+    ++repaired;
+    spdlog::debug("{}: camera '{}': |R R^T - I| = {:.2g}, re-orthonormalised", source,
+                  camera.name, r.rotation_deviation);
+    if (r.rotation_deviation > worst) {
+      worst = r.rotation_deviation;
+      worst_name = camera.name;
+    }
+  }
+  if (repaired > 0) {
+    spdlog::warn(
+        "{}: {} of {} rotations are orthogonal only to rounding (worst: camera '{}', "
+        "|R R^T - I| = {:.2g}); replaced by the nearest rotations",
+        source, repaired, rig->size(), worst_name, worst);
+  }
+  if (rescaled > 0) {
+    spdlog::warn("{}: {} cameras have K[2][2] != 1; K divided by it", source, rescaled);
   }
 }
 
@@ -163,15 +272,11 @@ Rig CalibFromJsonString(const std::string& text, const std::string& source) {
     c.R = reader.Matrix3(reader.Field(cj, "R", at), at + ".R");
     c.t = reader.Vector<3>(reader.Field(cj, "t", at), at + ".t");
     if (cj.contains("rms_px")) c.rms_px = reader.Number(cj["rms_px"], at + ".rms_px");
-    try {
-      c.Check();
-    } catch (const Error& e) {
-      reader.Fail(at, e.what());
-    }
     if (rig.Find(c.name) >= 0) reader.Fail(at, "camera name appears twice");
     rig.cameras.push_back(std::move(c));
   }
   if (root.contains("rms_px")) rig.rms_px = reader.Number(root["rms_px"], "rms_px");
+  ValidateImportedRig(source, &rig);
   return rig;
 }
 
@@ -263,18 +368,17 @@ Camera ReadOpenCvYaml(const fs::path& path, const std::string& camera_name) {
     if (t.total() != 3) ThrowInputError("{}: t must have 3 values", source);
     c.t = {t.at<double>(0), t.at<double>(1), t.at<double>(2)};
   }
-  try {
-    c.Check();
-  } catch (const Error& e) {
-    ThrowInputError("{}: {}", source, e.what());
-  }
-  return c;
+  // A single camera: one warning line naming it if its rotation was repaired.
+  Rig one;
+  one.cameras.push_back(std::move(c));
+  ValidateImportedRig(source, &one);
+  return std::move(one.cameras[0]);
 }
 
 Camera CameraFromProjectionMatrix(const Eigen::Matrix<double, 3, 4>& P_in, int width,
                                   int height, const std::string& name, bool mirror_x) {
   Eigen::Matrix<double, 3, 4> P = P_in;
-  S4D_CHECK(P.allFinite(), "P matrix of '{}' has non-finite entries", name);
+  if (!P.allFinite()) ThrowInputError("P matrix of '{}' has non-finite entries", name);
   Eigen::Matrix3d M = P.leftCols<3>();
   const double det = M.determinant();
   if (std::abs(det) < 1e-300) ThrowInputError("P matrix of '{}' is singular", name);
@@ -329,7 +433,26 @@ void PMatrixImportOptions::Check() const {
 PMatrixImport ReadPMatrixList(const fs::path& path, const PMatrixImportOptions& options) {
   options.Check();
   const std::string source = path.string();
-  std::istringstream in(ReadTextFile(path));
+  const std::string text = ReadTextFile(path);
+  {
+    // A K R t list has the same shape with 21 numbers: say so rather than
+    // reading its rotation as the next camera's name.
+    std::istringstream lines(text);
+    std::string first, second;
+    std::getline(lines, first);
+    std::getline(lines, second);
+    std::istringstream tokens(second);
+    int n = -1;
+    for (std::string token; tokens >> token;) ++n;
+    if (n > 0 && n != 12) {
+      ThrowInputError(
+          "{}: line 2 has {} numbers after the image name, not the 12 of a 3x4 P "
+          "matrix{}; {}",
+          source, n, n == 21 ? " (21 = K R t: a Middlebury *_par.txt file)" : "",
+          "formats: " + std::string(kCalibFormatList));
+    }
+  }
+  std::istringstream in(text);
   long long count = 0;
   if (!(in >> count) || count <= 0 || count > 100000) {
     ThrowInputError("{}: line 1 must be the number of cameras", source);
@@ -369,6 +492,7 @@ PMatrixImport ReadPMatrixList(const fs::path& path, const PMatrixImportOptions& 
       ThrowInputError("{}: {}", source, e.what());
     }
   }
+  ValidateImportedRig(source, &result.rig);
   return result;
 }
 

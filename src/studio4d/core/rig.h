@@ -26,6 +26,38 @@ struct Rig {
   void Check() const;
 };
 
+// The calibration formats studio4d reads, for error messages that must say
+// which exist (see rig_formats.h for the readers and their --format names).
+inline constexpr const char* kCalibFormatList =
+    "calib-json (calib.json), pmatrices (count, then 'NAME p11..p34'), middlebury "
+    "(*_par.txt: count, then 'NAME k11..k33 r11..r33 t1 t2 t3'), colmap (cameras.txt + "
+    "images.txt), opencv-yaml (camera_matrix, distortion_coefficients), opencv-stereo "
+    "(M1 D1 M2 D2 R T or K1 D1 K2 D2 R T)";
+
+// Largest |R R^T - I| (Frobenius) accepted in a rotation read from a user's
+// file. Real tools print rotations to 6-8 digits (about 1e-6); 1e-3 is still
+// a rotation to 0.03 degrees, while anything beyond it is a different matrix
+// (a transposed, scaled or mistyped one), not rounding.
+inline constexpr double kRotationTolerance = 1e-3;
+
+// What ValidateImportedCamera repaired.
+struct CameraRepair {
+  double rotation_deviation = 0;  // |R R^T - I| before re-orthonormalising
+  bool rotation_repaired = false;
+  bool k_rescaled = false;  // K divided by its K(2,2)
+};
+
+// Checks a camera read from a user's file, field by field, and repairs what
+// real files get slightly wrong: a rotation orthogonal only within
+// kRotationTolerance becomes the nearest rotation (SVD), a K with K(2,2) != 1
+// is rescaled. Anything else wrong (non-positive size or focal length, NaN or
+// Inf, a reflection, K not upper triangular) is an InputError naming
+// `source`, the camera and the field. After it, camera->Check() holds.
+CameraRepair ValidateImportedCamera(const std::string& source, Camera* camera);
+// ValidateImportedCamera on every camera, plus unique non-empty names; logs one
+// warning per file that names the worst repaired camera and its deviation.
+void ValidateImportedRig(const std::string& source, Rig* rig);
+
 // calib.json: {"cameras": [{"name", "width", "height", "K", "dist", "R", "t",
 // "rms_px"}], "rms_px"}. Matrices are row-major nested arrays.
 Rig ReadCalibJson(const std::filesystem::path& path);

@@ -133,12 +133,17 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   core::Rig rig;
   rig.rms_px = calib.rms_px;
   for (const auto& name : capture.cameras) rig.cameras.push_back(calib.Get(name));
-  const std::vector<int> frames =
-      capture::SelectFrames(capture.frame_indices, options.frames);
+  // Masks alone suffice: a capture made from a data set's images may have no
+  // frames/ (or the take was deleted once segmented); then the masks' own
+  // indices are the frames.
+  const std::vector<int> available =
+      capture.frame_indices.empty()
+          ? capture::IndexCameraFolders(options.masks_dir, capture.cameras)
+          : capture.frame_indices;
+  const std::vector<int> frames = capture::SelectFrames(available, options.frames);
   if (frames.empty()) {
     ThrowInputError("{}: no frames in range '{}' (the capture has {})",
-                    options.capture_dir.string(), options.frames,
-                    capture.frame_indices.size());
+                    options.capture_dir.string(), options.frames, available.size());
   }
   // Every mask must be there before any work starts: a missing one is the
   // commonest mistake (a wrong --masks folder) and should not cost a run.
