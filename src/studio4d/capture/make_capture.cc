@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <random>
 
-#include <spdlog/spdlog.h>
 #include <fmt/args.h>
+#include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -22,8 +22,8 @@ namespace {
 bool IsImageName(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-  for (const char* e : {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".pnm", ".bmp", ".tif",
-                        ".tiff"}) {
+  for (const char* e :
+       {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".pnm", ".bmp", ".tif", ".tiff"}) {
     if (ext == e) return true;
   }
   return false;

@@ -7,12 +7,14 @@ add_executable(studio4d
   calibrate.cc
   reconstruct.cc
   segment.cc
+  make_capture.cc
 )
 target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
 target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11)
 target_link_libraries(studio4d PRIVATE studio4d::calib)
 target_link_libraries(studio4d PRIVATE studio4d::hull)
 target_link_libraries(studio4d PRIVATE studio4d::segment)
+target_link_libraries(studio4d PRIVATE studio4d::capture)
 set_target_properties(studio4d PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 if(STUDIO4D_BUILD_TESTS)

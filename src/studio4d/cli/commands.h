@@ -31,5 +31,6 @@ int RunDemo(int argc, char** argv);
 int RunCalibrate(int argc, char** argv);
 int RunReconstruct(int argc, char** argv);
 int RunSegment(int argc, char** argv);
+int RunMakeCapture(int argc, char** argv);
 
 }  // namespace studio4d::cli

@@ -47,8 +47,9 @@ int RunImportCalib(int argc, char** argv) {
     if (format == "auto") format = "pmatrices";
   }
   if (inputs.empty() == yaml.empty()) {
-    ThrowInputError("give the calibration with --in FILE (or --pmatrices), or cameras "
-                    "with --opencv-yaml NAME=FILE; not both");
+    ThrowInputError(
+        "give the calibration with --in FILE (or --pmatrices), or cameras "
+        "with --opencv-yaml NAME=FILE; not both");
   }
   core::CalibImportOptions options;
   options.format = core::ParseCalibFormat(format);

@@ -17,13 +17,18 @@ int RunReconstruct(int argc, char** argv) {
       "reconstruct");
   hull::ReconstructOptions options;
   std::string capture, calib, masks, out, bbox;
-  app.add_option("--capture", capture, "capture folder (capture.json: cameras, frames)")
+  app.add_option("--capture", capture,
+                 "capture folder (capture.json: cameras; frames/ is not needed)")
       ->required();
   app.add_option("--calib", calib, "calib.json of the rig")->required();
-  app.add_option("--masks", masks, "masks folder: <cam>/NNNNNN.png, 0/255")->required();
+  app.add_option("--masks", masks,
+                 "masks folder: <cam>/NNNNNN.png, 0/255; its indices are the frames "
+                 "when the capture has no frames/")
+      ->required();
   app.add_option("--out", out, "result folder")->required();
-  app.add_option("--voxel", options.hull.voxel_size, "voxel edge in metres")
-      ->capture_default_str();
+  auto* voxel = app.add_option("--voxel", options.hull.voxel_size,
+                               "voxel edge in metres (default: from the box and the "
+                               "cameras' resolution, at most 0.01)");
   app.add_option("--bbox", bbox,
                  "x0,y0,z0,x1,y1,z1 (m); default: capture.json's \"volume\" if any, else "
                  "from the silhouette cones");
@@ -32,9 +37,9 @@ int RunReconstruct(int argc, char** argv) {
                  "keep voxels that all but this many of the cameras seeing them call "
                  "foreground (segmentation errors)")
       ->capture_default_str();
-  app.add_option("--min-views", options.hull.min_views,
-                 "cameras that must see a voxel for it to count")
-      ->capture_default_str();
+  auto* min_views = app.add_option("--min-views", options.hull.min_views,
+                                   "cameras that must see a voxel for it to count "
+                                   "(default: a majority of the cameras)");
   app.add_option("--min-component", options.min_component_area_fraction,
                  "drop components below this fraction of the mesh's area (0: keep all)")
       ->capture_default_str();
@@ -50,6 +55,8 @@ int RunReconstruct(int argc, char** argv) {
                  "worker threads over frames (0: all cores)")
       ->capture_default_str();
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
+  options.auto_voxel = voxel->count() == 0;
+  options.auto_min_views = min_views->count() == 0;
   if (!(options.hull.voxel_size > 0) || options.hull.voxel_size > 1) {
     ThrowInputError("--voxel must be in (0, 1] metres, got {}", options.hull.voxel_size);
   }

@@ -23,10 +23,23 @@ int RunSegment(int argc, char** argv) {
   segment::SphericalOptions& sph = options.segment.spherical;
   segment::CleanOptions& clean = options.segment.clean;
   app.add_option("--capture", capture_dir,
-                 "capture folder (capture.json, background/, frames/)")
+                 "capture folder (capture.json, frames/, and background/ for the "
+                 "methods that need it)")
       ->required();
   app.add_option("--out", out, "result folder; masks go to OUT/masks/")->required();
-  app.add_option("--method", method, "spherical (the paper's), rgb or mog2")
+  app.add_option("--method", method,
+                 "spherical (the paper's), rgb or mog2 (these need background/ "
+                 "plates); chroma (green/blue screen) or dark (black background)")
+      ->capture_default_str();
+  std::string key = "green";
+  app.add_option("--key", key, "chroma: the screen's colour, green or blue")
+      ->capture_default_str();
+  app.add_option("--key-ratio", options.segment.chroma.ratio,
+                 "chroma: screen where the key channel is this many times the others")
+      ->capture_default_str();
+  app.add_option("--dark-threshold", options.segment.dark.threshold,
+                 "dark: foreground above this brightest-channel level (0: Otsu per "
+                 "image)")
       ->capture_default_str();
   app.add_option("--frames", frames, "frame range A:B (B exclusive), A: or all");
   app.add_option("--k", sph.k, "spherical: threshold mu_D + k * s")
@@ -54,6 +67,11 @@ int RunSegment(int argc, char** argv) {
   app.add_flag("--no-truth", no_truth, "do not score against truth/masks");
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
   options.segment.method = segment::ParseMethod(method);
+  if (key != "green" && key != "blue") {
+    ThrowInputError("--key must be green or blue, got '{}'", key);
+  }
+  options.segment.chroma.key =
+      key == "green" ? segment::KeyColour::kGreen : segment::KeyColour::kBlue;
   options.frames = frames;
   options.score_truth = !no_truth;
   try {

@@ -5,10 +5,10 @@
 #include <set>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
-#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -86,9 +86,10 @@ CameraRepair ValidateImportedCamera(const std::string& source, Camera* camera) {
   }
   CameraRepair repair;
   if (c.K(1, 0) != 0 || c.K(2, 0) != 0 || c.K(2, 1) != 0) {
-    fail(fmt::format("K must be upper triangular [fx s cx; 0 fy cy; 0 0 1], got bottom "
-                     "row [{} {} {}] and K[1][0] = {}",
-                     c.K(2, 0), c.K(2, 1), c.K(2, 2), c.K(1, 0)));
+    fail(
+        fmt::format("K must be upper triangular [fx s cx; 0 fy cy; 0 0 1], got bottom "
+                    "row [{} {} {}] and K[1][0] = {}",
+                    c.K(2, 0), c.K(2, 1), c.K(2, 2), c.K(1, 0)));
   }
   if (!(c.K(2, 2) > 0)) fail(fmt::format("K[2][2] must be 1, got {}", c.K(2, 2)));
   if (c.K(2, 2) != 1.0) {
@@ -97,25 +98,29 @@ CameraRepair ValidateImportedCamera(const std::string& source, Camera* camera) {
     c.K(2, 2) = 1.0;
     repair.k_rescaled = true;
   }
-  if (!(c.fx() > 0)) fail(fmt::format("focal length fx = K[0][0] = {} must be > 0", c.fx()));
-  if (!(c.fy() > 0)) fail(fmt::format("focal length fy = K[1][1] = {} must be > 0", c.fy()));
+  if (!(c.fx() > 0))
+    fail(fmt::format("focal length fx = K[0][0] = {} must be > 0", c.fx()));
+  if (!(c.fy() > 0))
+    fail(fmt::format("focal length fy = K[1][1] = {} must be > 0", c.fy()));
   const double deviation = (c.R * c.R.transpose() - Eigen::Matrix3d::Identity()).norm();
   repair.rotation_deviation = deviation;
   if (!(deviation <= kRotationTolerance)) {
-    fail(fmt::format("R is not a rotation: |R R^T - I| = {:.3g} (tolerance {:g}); "
-                     "check that R is the 3x3 cam_from_world rotation, row-major",
-                     deviation, kRotationTolerance));
+    fail(
+        fmt::format("R is not a rotation: |R R^T - I| = {:.3g} (tolerance {:g}); "
+                    "check that R is the 3x3 cam_from_world rotation, row-major",
+                    deviation, kRotationTolerance));
   }
   if (c.R.determinant() < 0) {
-    fail(fmt::format("R is a reflection (det = {:.6f}), not a rotation; the file may "
-                     "use a left-handed world frame",
-                     c.R.determinant()));
+    fail(
+        fmt::format("R is a reflection (det = {:.6f}), not a rotation; the file may "
+                    "use a left-handed world frame",
+                    c.R.determinant()));
   }
   // Rounding in printed rotations is ~1e-6; our own files round-trip to ~1e-16
   // and are left bit for bit as they are.
   if (deviation > 1e-12) {
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(c.R,
-                                                Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(
+        c.R, Eigen::ComputeFullU | Eigen::ComputeFullV);
     c.R = svd.matrixU() * svd.matrixV().transpose();
     repair.rotation_repaired = true;
   }

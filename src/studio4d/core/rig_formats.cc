@@ -23,8 +23,8 @@ namespace studio4d::core {
 namespace {
 
 constexpr CalibFormat kAllFormats[] = {
-    CalibFormat::kAuto,       CalibFormat::kCalibJson, CalibFormat::kPMatrices,
-    CalibFormat::kMiddlebury, CalibFormat::kColmap,    CalibFormat::kOpenCvYaml,
+    CalibFormat::kAuto,        CalibFormat::kCalibJson, CalibFormat::kPMatrices,
+    CalibFormat::kMiddlebury,  CalibFormat::kColmap,    CalibFormat::kOpenCvYaml,
     CalibFormat::kOpenCvStereo};
 
 [[noreturn]] void ThrowUnknownFormat(const std::string& source, const std::string& why) {
@@ -98,9 +98,10 @@ class YamlSet {
       const std::string text = ReadTextFile(path);
       auto storage = std::make_unique<cv::FileStorage>();
       try {
-        storage->open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY |
-                                (path.extension() == ".xml" ? cv::FileStorage::FORMAT_XML
-                                                            : cv::FileStorage::FORMAT_YAML));
+        storage->open(text,
+                      cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                          (path.extension() == ".xml" ? cv::FileStorage::FORMAT_XML
+                                                      : cv::FileStorage::FORMAT_YAML));
       } catch (const cv::Exception& e) {
         ThrowInputError("{}: not a valid OpenCV YAML/XML file: {}", path.string(), e.err);
       }
@@ -207,7 +208,8 @@ std::array<double, 5> ToDistortion(const cv::Mat& m, const std::string& source,
                                    const std::string& key) {
   const cv::Mat d = m.reshape(1, 1);
   if (d.total() < 4) {
-    ThrowInputError("{}: {} needs 4 or more coefficients, got {}", source, key, d.total());
+    ThrowInputError("{}: {} needs 4 or more coefficients, got {}", source, key,
+                    d.total());
   }
   std::array<double, 5> dist = {0, 0, 0, 0, 0};
   for (int i = 0; i < static_cast<int>(d.total()); ++i) {
@@ -312,14 +314,16 @@ CalibFormat SniffCalibFormat(const std::vector<fs::path>& inputs) {
                        "an OpenCV file without camera_matrix, or M1/M2 and R, T");
   }
   if (inputs.size() != 1) {
-    ThrowInputError("{} and {} others: only COLMAP (a folder) and OpenCV stereo (two "
-                    "YAML files) take several files; formats: {}",
-                    first.string(), inputs.size() - 1, kCalibFormatList);
+    ThrowInputError(
+        "{} and {} others: only COLMAP (a folder) and OpenCV stereo (two "
+        "YAML files) take several files; formats: {}",
+        first.string(), inputs.size() - 1, kCalibFormatList);
   }
   if (first.extension() == ".json") return CalibFormat::kCalibJson;
   // Text lists: a count, then one line per camera whose length tells the kind.
   const std::vector<TextLine> lines = NonBlank(ReadLines(first));
-  if (lines.size() >= 2 && lines[0].tokens.size() == 1 && ParseNumber(lines[0].tokens[0])) {
+  if (lines.size() >= 2 && lines[0].tokens.size() == 1 &&
+      ParseNumber(lines[0].tokens[0])) {
     const size_t n = lines[1].tokens.size();
     if (n == 13) return CalibFormat::kPMatrices;
     if (n == 22) return CalibFormat::kMiddlebury;
@@ -490,7 +494,8 @@ Rig ReadColmapText(const fs::path& dir) {
     c.K = in->second.K;
     c.dist = in->second.dist;
     if (rig.Find(c.name) >= 0) {
-      ThrowInputError("{}:{}: image '{}' appears twice", images_source, line.number, name);
+      ThrowInputError("{}:{}: image '{}' appears twice", images_source, line.number,
+                      name);
     }
     rig.cameras.push_back(std::move(c));
   }
@@ -596,9 +601,10 @@ CalibImport ImportCalibration(const std::vector<fs::path>& inputs,
     case CalibFormat::kColmap: {
       const auto dir = ColmapDir(inputs);
       if (!dir) {
-        ThrowInputError("{}: a COLMAP text model is a folder with cameras.txt and "
-                        "images.txt",
-                        first.string());
+        ThrowInputError(
+            "{}: a COLMAP text model is a folder with cameras.txt and "
+            "images.txt",
+            first.string());
       }
       result.rig = ReadColmapText(*dir);
       break;

@@ -237,8 +237,8 @@ TEST(Colmap, ReadsEveryModelStudio4dCanRepresent) {
 }
 
 // A stereo calibration as cv::FileStorage writes it (stereo_calib.cpp's keys).
-void WriteStereo(const fs::path& intrinsics, const fs::path& extrinsics,
-                 bool k_names, const cv::Mat& R, const cv::Mat& T) {
+void WriteStereo(const fs::path& intrinsics, const fs::path& extrinsics, bool k_names,
+                 const cv::Mat& R, const cv::Mat& T) {
   cv::Mat m1 = (cv::Mat_<double>(3, 3) << 800, 0, 320, 0, 805, 240, 0, 0, 1);
   cv::Mat m2 = (cv::Mat_<double>(3, 3) << 810, 0, 318, 0, 812, 242, 0, 0, 1);
   cv::Mat d1 = (cv::Mat_<double>(1, 5) << -0.2, 0.05, 0.001, 0.0005, 0);

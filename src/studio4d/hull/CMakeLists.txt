@@ -22,3 +22,4 @@ set_source_files_properties(silhouette.cc PROPERTIES COMPILE_OPTIONS
   "-fno-trapping-math;-ffp-contract=off")
 studio4d_add_test(hull synth_hull_test DEPS studio4d::hull studio4d::synth studio4d::eval)
 studio4d_add_test(hull reconstruct_test DEPS studio4d::hull studio4d::synth nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
+studio4d_add_test(hull temple_test DEPS studio4d::hull studio4d::segment studio4d::capture)

@@ -1,6 +1,7 @@
 // Per-frame reconstruction over a capture folder: read, hull, clean, write.
 #include "studio4d/hull/reconstruct.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <mutex>
@@ -54,6 +55,54 @@ std::optional<Box> CaptureVolume(const fs::path& capture_dir) {
         "{}: \"volume\" must be {{\"min\": [x, y, z], \"max\": [x, y, z]}} ({})",
         path.string(), e.what());
   }
+}
+
+std::string BoxText(const Box& b) {
+  // Millimetres matter for small objects: four decimals of a metre.
+  return fmt::format(
+      "[{:.4f}, {:.4f}, {:.4f}]..[{:.4f}, {:.4f}, {:.4f}] m ({:.1f} x "
+      "{:.1f} x {:.1f} cm)",
+      b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z(),
+      100 * b.size().x(), 100 * b.size().y(), 100 * b.size().z());
+}
+
+// Median over the cameras of the size of a pixel at the box's centre (m).
+double PixelFootprint(const core::Rig& rig, const Box& box) {
+  const Eigen::Vector3d centre = 0.5 * (box.min + box.max);
+  std::vector<double> sizes;
+  for (const auto& c : rig.cameras) {
+    const double z = c.CamFromWorld(centre).z();
+    if (z > 0) sizes.push_back(z / std::max(c.fx(), c.fy()));
+  }
+  if (sizes.empty()) return 0;
+  std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
+  return sizes[sizes.size() / 2];
+}
+
+// The automatic box of one frame, refined: the first carve runs at
+// hull.auto_voxel_size (4 cm, for a studio), which leaves a box several
+// centimetres too large on each side; for an object a few of those across, the
+// carve is repeated inside that box at a voxel of the object's scale.
+// Returns the box and sets options->auto_voxel_size / auto_search_box to what
+// the frames' own automatic boxes should use.
+Box RefinedAutoBox(const core::Rig& rig, const std::vector<cv::Mat>& masks,
+                   HullOptions* options) {
+  Box box;
+  for (int pass = 0; pass < 3; ++pass) {
+    VisualHull hull(rig, *options);
+    const Box next = hull.AutoBoundingBox(masks);
+    if (!next.valid()) return box;
+    box = next;
+    const double scale = std::max(box.size().maxCoeff() / 48.0, PixelFootprint(rig, box));
+    if (!(scale < 0.75 * options->auto_voxel_size)) break;
+    spdlog::debug("automatic box {} at voxel {:.4g} m; again at {:.4g} m", BoxText(box),
+                  options->auto_voxel_size, scale);
+    // The next carve looks only a little beyond this box (its slack is a voxel).
+    const Eigen::Vector3d pad = Eigen::Vector3d::Constant(options->auto_voxel_size);
+    options->auto_search_box = Box{box.min - pad, box.max + pad};
+    options->auto_voxel_size = scale;
+  }
+  return box;
 }
 
 nlohmann::json SummaryJson(const HullSummary& s) {
@@ -159,17 +208,71 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     }
   }
   HullOptions hull_options = options.hull;
-  if (!hull_options.bbox) hull_options.bbox = CaptureVolume(options.capture_dir);
-  if (hull_options.bbox) {
-    spdlog::info("hull box [{:.2f},{:.2f},{:.2f}]..[{:.2f},{:.2f},{:.2f}] m, voxel {} m",
-                 hull_options.bbox->min.x(), hull_options.bbox->min.y(),
-                 hull_options.bbox->min.z(), hull_options.bbox->max.x(),
-                 hull_options.bbox->max.y(), hull_options.bbox->max.z(),
-                 hull_options.voxel_size);
-  } else {
-    spdlog::info("hull box from the silhouette cones, voxel {} m",
-                 hull_options.voxel_size);
+  if (options.auto_min_views) {
+    hull_options.min_views = std::max(2, rig.size() / 2 + 1);
+    spdlog::info("hull: a voxel must be seen by {} of the {} cameras (--min-views)",
+                 hull_options.min_views, rig.size());
   }
+  if (!hull_options.bbox) hull_options.bbox = CaptureVolume(options.capture_dir);
+  // The box that sizes the voxel: the given one, or the refined automatic box
+  // of the first frame (each frame still finds its own).
+  Box sizing_box;
+  if (hull_options.bbox) {
+    sizing_box = *hull_options.bbox;
+    spdlog::info("hull box {}", BoxText(sizing_box));
+  } else {
+    std::vector<cv::Mat> masks;
+    for (const auto& name : capture.cameras) {
+      masks.push_back(core::ReadGrayImage(options.masks_dir / name /
+                                          fmt::format("{:06d}.png", frames.front())));
+    }
+    try {
+      sizing_box = RefinedAutoBox(rig, masks, &hull_options);
+    } catch (const InputError& e) {
+      ThrowInputError("frame {}: {}", frames.front(), e.what());
+    }
+    if (sizing_box.valid()) {
+      spdlog::info("hull box from the silhouette cones of frame {}: {}", frames.front(),
+                   BoxText(sizing_box));
+      if (frames.size() == 1) {
+        hull_options.bbox = sizing_box;  // found already; not again in the loop
+      } else {
+        // Later frames may move out of this frame's box: they search the
+        // whole space again, at the refined scale.
+        hull_options.auto_search_box.reset();
+      }
+    }
+  }
+  if (sizing_box.valid()) {
+    const double longest = sizing_box.size().maxCoeff();
+    const double footprint = PixelFootprint(rig, sizing_box);
+    if (options.auto_voxel) {
+      const double chosen = std::min(hull_options.voxel_size,
+                                     std::max(footprint, longest / kAutoGridVoxels));
+      if (chosen < hull_options.voxel_size) {
+        spdlog::info(
+            "hull: voxel {:.4g} m for a {:.3g} m box (a pixel is {:.3g} m there; "
+            "--voxel to choose)",
+            chosen, longest, footprint);
+      }
+      hull_options.voxel_size = chosen;
+    }
+    const double across = longest / hull_options.voxel_size;
+    const double suggested = std::max(footprint, longest / kAutoGridVoxels);
+    if (across < 24) {
+      spdlog::warn(
+          "hull: the grid is only {:.0f} voxels across the {:.3g} m box, so the mesh "
+          "will be coarse; try --voxel {:.2g}",
+          across, longest, suggested);
+    } else if (across > 2000) {
+      spdlog::warn(
+          "hull: the grid is {:.0f} voxels across the {:.3g} m box, which is slow and "
+          "far finer than the {:.2g} m pixels; try --voxel {:.2g}",
+          across, longest, footprint, suggested);
+    }
+  }
+  spdlog::info("hull: voxel {:.4g} m, min views {}, max missing {}",
+               hull_options.voxel_size, hull_options.min_views, hull_options.max_missing);
   const fs::path mesh_dir = options.out_dir / "meshes";
   fs::create_directories(mesh_dir);
 

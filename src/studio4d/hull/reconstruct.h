@@ -18,6 +18,9 @@
 
 namespace studio4d::hull {
 
+// Voxels across the longest side of the box that auto_voxel aims at.
+inline constexpr int kAutoGridVoxels = 160;
+
 struct ReconstructOptions {
   std::filesystem::path capture_dir;  // capture.json and the camera names
   std::filesystem::path calib_path;   // calib.json
@@ -41,6 +44,20 @@ struct ReconstructOptions {
   bool write_glb = true;
   // Worker threads over frames (default 0: all cores).
   int threads = 0;
+  // Choose hull.min_views from the rig instead: a majority of the cameras
+  // (at least 2). A sparse ring of cameras around a small object sees the
+  // object from all of them, while regions that only two cameras see make the
+  // hull of a 10 cm temple half a metre wide. Default false (the CLI sets it
+  // when --min-views is not given).
+  bool auto_min_views = false;
+  // Choose hull.voxel_size from the box and the cameras' resolution: about
+  // kAutoGridVoxels across the box's longest side, never finer than a pixel's
+  // footprint at the box and never coarser than hull.voxel_size (so the
+  // studio keeps its 1 cm). With an automatic box, the box's own coarse
+  // carve is refined to the object's scale first. Default false (the CLI
+  // sets it when --voxel is not given). Either way a grid far too coarse or
+  // too fine for the box is warned about.
+  bool auto_voxel = false;
   void Check() const;
 };
 

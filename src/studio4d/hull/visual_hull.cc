@@ -59,6 +59,8 @@ void HullOptions::Check() const {
             "HullOptions::auto_voxel_size must be > 0, got {}", auto_voxel_size);
   S4D_CHECK(!bbox || bbox->valid(),
             "HullOptions::bbox must have min < max on every axis");
+  S4D_CHECK(!auto_search_box || auto_search_box->valid(),
+            "HullOptions::auto_search_box must have min < max on every axis");
   S4D_CHECK(max_missing >= 0, "HullOptions::max_missing must be >= 0, got {}",
             max_missing);
   S4D_CHECK(min_views >= 1, "HullOptions::min_views must be >= 1, got {}", min_views);
@@ -635,7 +637,7 @@ struct VisualHull::Impl {
       lo = lo.cwiseMin(Eigen::Vector3i(r.x, r.y, r.z));
       hi = hi.cwiseMax(Eigen::Vector3i(r.x + size, r.y + size, r.z + size));
     };
-    const Box initial = InitialBox();
+    const Box initial = options.auto_search_box ? *options.auto_search_box : InitialBox();
     strict = true;
     std::vector<CellRec> blocks;
     try {

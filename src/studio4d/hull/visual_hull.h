@@ -55,6 +55,9 @@ struct HullOptions {
   std::optional<Box> bbox;
   // Voxel size of the coarse carve that finds the box automatically. Default 4 cm.
   double auto_voxel_size = 0.04;
+  // Where that carve looks. Absent (default): around the camera centres, a
+  // metre beyond them; a previous, coarser automatic box narrows it.
+  std::optional<Box> auto_search_box;
   // Robustness to segmentation errors: a point survives when at most this many
   // of the cameras that see it call it background. Default 0 (the exact hull).
   int max_missing = 0;

@@ -5,6 +5,7 @@
 studio4d_add_library(NAME segment
   SRCS
     background_model.cc
+    key_colour.cc
     mask_metrics.cc
     morphology.cc
     segment_capture.cc
@@ -20,6 +21,7 @@ target_compile_options(studio4d_segment PRIVATE -fno-math-errno)
 studio4d_add_test(segment background_model_test DEPS studio4d::segment)
 studio4d_add_test(segment spherical_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment morphology_test DEPS studio4d::segment opencv_imgproc)
+studio4d_add_test(segment key_colour_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment segmenter_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment segment_capture_test DEPS studio4d::segment studio4d::capture)
 studio4d_add_test(segment synth_quality_test DEPS studio4d::segment studio4d::synth)

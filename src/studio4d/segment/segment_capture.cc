@@ -33,11 +33,13 @@ SegmentCaptureReport SegmentCapture(const capture::CaptureInfo& capture,
   const auto start = std::chrono::steady_clock::now();
   if (capture.num_cameras() == 0)
     ThrowInputError("{}: capture has no cameras", capture.root.string());
-  if (capture.background_indices.empty()) {
+  const bool needs_background = MethodNeedsBackground(options.segment.method);
+  if (needs_background && capture.background_indices.empty()) {
     ThrowInputError(
-        "{}: no background frames; segmentation needs images of the empty studio in "
-        "background/<camera>/NNNNNN.png",
-        capture.root.string());
+        "{}: no background frames; method {} needs images of the empty studio in "
+        "background/<camera>/NNNNNN.png (without them use --method chroma for a "
+        "green/blue screen or dark for a black background)",
+        capture.root.string(), MethodName(options.segment.method));
   }
   const std::vector<int> frames =
       capture::SelectFrames(capture.frame_indices, options.frames);
@@ -58,7 +60,8 @@ SegmentCaptureReport SegmentCapture(const capture::CaptureInfo& capture,
     try {
       const std::string& name = capture.cameras[cam];
       std::vector<cv::Mat> background;
-      for (int index : capture.background_indices) {
+      for (int index :
+           needs_background ? capture.background_indices : std::vector<int>{}) {
         background.push_back(capture::ReadBackground(capture, cam, index));
       }
       std::unique_ptr<Segmenter> segmenter;
@@ -76,6 +79,8 @@ SegmentCaptureReport SegmentCapture(const capture::CaptureInfo& capture,
         } catch (const InputError& e) {
           ThrowInputError("{} (frame {} of camera {})", e.what(), index, name);
         }
+        spdlog::debug("segment: camera {} frame {}: threshold {:.4g}, {:.2f}% foreground",
+                      name, index, info.threshold, 100 * info.foreground_fraction);
         if (!info.warning.empty()) {
           ++warnings[cam];
           spdlog::warn("segment: camera {} frame {}: {}", name, index, info.warning);

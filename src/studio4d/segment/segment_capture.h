@@ -42,7 +42,8 @@ struct SegmentCaptureReport {
   double seconds = 0;
 };
 
-// InputError on a capture without background frames, frames whose size
+// InputError on a capture without background frames (for the methods that
+// need them), frames whose size
 // differs from the background's, or a malformed frame range.
 SegmentCaptureReport SegmentCapture(const capture::CaptureInfo& capture,
                                     const SegmentCaptureOptions& options,

@@ -21,15 +21,27 @@ const char* MethodName(Method method) {
       return "rgb";
     case Method::kMog2:
       return "mog2";
+    case Method::kChroma:
+      return "chroma";
+    case Method::kDark:
+      return "dark";
   }
   return "?";
 }
 
 Method ParseMethod(const std::string& name) {
-  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2}) {
+  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2, Method::kChroma,
+                   Method::kDark}) {
     if (name == MethodName(m)) return m;
   }
-  ThrowInputError("unknown segmentation method '{}'; use spherical, rgb or mog2", name);
+  ThrowInputError(
+      "unknown segmentation method '{}'; use spherical, rgb or mog2 (with background "
+      "plates), chroma (green/blue screen) or dark (black background)",
+      name);
+}
+
+bool MethodNeedsBackground(Method method) {
+  return method != Method::kChroma && method != Method::kDark;
 }
 
 void RgbOptions::Check() const {
@@ -49,6 +61,8 @@ void SegmentOptions::Check() const {
   spherical.Check();
   rgb.Check();
   mog2.Check();
+  chroma.Check();
+  dark.Check();
   clean.Check();
 }
 
@@ -179,6 +193,39 @@ class Mog2Segmenter : public Segmenter {
   cv::Ptr<cv::BackgroundSubtractorMOG2> model_;
 };
 
+// The known-colour methods: no model, each frame on its own.
+class KeyColourSegmenter : public Segmenter {
+ public:
+  explicit KeyColourSegmenter(const SegmentOptions& options)
+      : Segmenter(options.clean),
+        method_(options.method),
+        chroma_(options.chroma),
+        dark_(options.dark) {}
+
+  cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
+    if (method_ == Method::kChroma) {
+      info->threshold = chroma_.ratio;
+      return ChromaKeyMask(frame, chroma_);
+    }
+    int threshold = 0;
+    cv::Mat mask = DarkBackgroundMask(frame, dark_, &threshold);
+    info->threshold = threshold;
+    if (dark_.threshold == 0 &&
+        (threshold == dark_.min_auto || threshold == dark_.max_auto)) {
+      info->warning = fmt::format(
+          "the automatic threshold hit its bound ({}); the background may not be dark, "
+          "or the object not bright: check the mask or give the threshold",
+          threshold);
+    }
+    return mask;
+  }
+
+ private:
+  Method method_;
+  ChromaOptions chroma_;
+  DarkOptions dark_;
+};
+
 }  // namespace
 
 std::unique_ptr<Segmenter> MakeSegmenter(const std::vector<cv::Mat>& background_frames,
@@ -191,6 +238,9 @@ std::unique_ptr<Segmenter> MakeSegmenter(const std::vector<cv::Mat>& background_
       return std::make_unique<RgbSegmenter>(background_frames, options);
     case Method::kMog2:
       return std::make_unique<Mog2Segmenter>(background_frames, options);
+    case Method::kChroma:
+    case Method::kDark:
+      return std::make_unique<KeyColourSegmenter>(options);
   }
   S4D_CHECK(false, "unknown method {}", static_cast<int>(options.method));
   return nullptr;

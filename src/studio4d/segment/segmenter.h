@@ -11,17 +11,22 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "studio4d/segment/key_colour.h"
 #include "studio4d/segment/morphology.h"
 #include "studio4d/segment/spherical.h"
 
 namespace studio4d::segment {
 
-enum class Method { kSpherical, kRgb, kMog2 };
+// kChroma and kDark compare each pixel with a known background colour
+// (key_colour.h) and need no background frames.
+enum class Method { kSpherical, kRgb, kMog2, kChroma, kDark };
 
-// "spherical", "rgb", "mog2".
+// "spherical", "rgb", "mog2", "chroma", "dark".
 const char* MethodName(Method method);
 // InputError naming the valid names on anything else.
 Method ParseMethod(const std::string& name);
+// False for the methods that need no background frames.
+bool MethodNeedsBackground(Method method);
 
 struct RgbOptions {
   // Object pixels: the largest channel difference to the background median
@@ -52,6 +57,8 @@ struct SegmentOptions {
   SphericalOptions spherical;
   RgbOptions rgb;
   Mog2Options mog2;
+  ChromaOptions chroma;
+  DarkOptions dark;
   CleanOptions clean;
 
   void Check() const;
@@ -85,7 +92,8 @@ class Segmenter {
 };
 
 // A segmenter for one camera from its background frames (BGR 8-bit, one
-// size). InputError if there are none or they disagree (background_model.h).
+// size). InputError if there are none or they disagree (background_model.h);
+// kChroma and kDark ignore them (there may be none).
 std::unique_ptr<Segmenter> MakeSegmenter(const std::vector<cv::Mat>& background_frames,
                                          const SegmentOptions& options);
 
