@@ -50,6 +50,15 @@ printf '2\na 1 0 0 0 0 1 0 0 0 0 1 5\nb 1 0 0\n' >"$tmp/bad.txt"
 check "import-calib truncated list" one_line_error "'b'" \
   "$bin" import-calib --pmatrices "$tmp/bad.txt" --size 720x576 --out "$tmp/calib.json"
 check "no calib.json after a failure" test ! -e "$tmp/calib.json"
+printf 'hello\n1 2 3\n' >"$tmp/what.txt"
+check "import-calib unknown format lists the formats" one_line_error "formats: calib-json" \
+  "$bin" import-calib --in "$tmp/what.txt" --out "$tmp/calib.json"
+check "import-calib unknown --format" one_line_error "opencv-stereo" \
+  "$bin" import-calib --in "$tmp/what.txt" --format bundler --out "$tmp/calib.json"
+check "make-capture without images" one_line_error "images folder not found" \
+  "$bin" make-capture --images "$tmp/none" --calib "$tmp/none.json" --out "$tmp/mc"
+check "segment unknown method names the new ones" one_line_error "dark" \
+  "$bin" segment --capture "$tmp/none" --method greenscreen --out "$tmp/seg"
 
 # synth: bad options are one line and leave nothing behind.
 check "synth unknown preset" one_line_error "unknown preset 'huge'" \
@@ -73,6 +82,30 @@ if [ -f "$dino" ]; then
   check "import-calib dino" "$bin" import-calib --pmatrices "$dino" --size 720x576 \
     --out "$tmp/dino.json" 2>/dev/null
   check "dino calib.json has 36 cameras" bash -c "grep -c '\"name\"' '$tmp/dino.json' | grep -qx 36"
+fi
+
+temple=${SHARED_DIR:-}/data/middlebury_temple
+if [ -f "$temple/templeSR_par.txt" ]; then
+  # The worked example of docs/real-data.md, command by command.
+  check "import-calib temple (format sniffed)" bash -c "'$bin' import-calib \
+    --in '$temple/templeSR_par.txt' --out '$tmp/temple.json' 2>/dev/null"
+  check "make-capture temple" bash -c "'$bin' make-capture --images '$temple' \
+    --calib '$tmp/temple.json' --out '$tmp/temple' 2>/dev/null"
+  check "temple capture has no background" test ! -e "$tmp/temple/background"
+  check "segment temple without background plates" bash -c "'$bin' segment \
+    --capture '$tmp/temple' --method dark --out '$tmp/tout' 2>/dev/null"
+  rm -rf "$tmp/temple/frames"  # reconstruct needs only the masks
+  check "reconstruct temple without frames/" bash -c "'$bin' reconstruct \
+    --capture '$tmp/temple' --calib '$tmp/temple.json' --masks '$tmp/tout/masks' \
+    --out '$tmp/tout' 2>/dev/null"
+  check "temple mesh is watertight" bash -c "grep -q '\"non_watertight_frames\": 0' \
+    '$tmp/tout/reconstruct.json' && test -s '$tmp/tout/meshes/000000.glb'"
+  printf '2\nv1.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 1\nv2.png 1 0 0 0 1 0 0 0 1 1 0.1 0 0 1 0 0 0 1 0 0 1\n' \
+    >"$tmp/bad_par.txt"
+  check "a rotation far from orthogonal is one line naming the camera" \
+    one_line_error "camera 'v2': R is not a rotation" \
+    "$bin" import-calib --in "$tmp/bad_par.txt" --size 640x480 --out "$tmp/bad.json"
+  check "and no source line in it" bash -c "! grep -q '\.cc:' '$tmp/err'"
 fi
 
 echo "cli_test: $passes passed, $failures failed"

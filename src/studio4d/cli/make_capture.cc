@@ -18,8 +18,7 @@ int RunMakeCapture(int argc, char** argv) {
       "make-capture");
   capture::MakeCaptureOptions options;
   std::string images, calib, masks, out;
-  app.add_option("--images", images, "folder of the images, one per camera")
-      ->required();
+  app.add_option("--images", images, "folder of the images, one per camera")->required();
   app.add_option("--calib", calib, "calib.json naming the cameras (import-calib)")
       ->required();
   app.add_option("--masks", masks, "folder of masks, one per camera (optional)");

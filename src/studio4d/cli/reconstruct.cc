@@ -49,6 +49,9 @@ int RunReconstruct(int argc, char** argv) {
   app.add_option("--decimate", options.target_triangles,
                  "decimate to at most this many triangles (0: off)")
       ->capture_default_str();
+  app.add_flag("--dataset-frame", options.dataset_frame,
+               "write the meshes in the data set's own frame when import-calib "
+               "mirrored its left-handed P matrices (calib.json world_mirrored_x)");
   bool no_glb = false;
   app.add_flag("--no-glb", no_glb, "write only the PLY meshes");
   app.add_option("--threads", options.threads,

@@ -240,7 +240,8 @@ std::string CalibToJsonString(const Rig& rig) {
                        {"t", {c.t.x(), c.t.y(), c.t.z()}},
                        {"rms_px", c.rms_px}});
   }
-  const json root = {{"cameras", cameras}, {"rms_px", rig.rms_px}};
+  json root = {{"cameras", cameras}, {"rms_px", rig.rms_px}};
+  if (rig.mirrored_x) root["world_mirrored_x"] = true;
   return root.dump(2) + "\n";
 }
 
@@ -281,6 +282,12 @@ Rig CalibFromJsonString(const std::string& text, const std::string& source) {
     rig.cameras.push_back(std::move(c));
   }
   if (root.contains("rms_px")) rig.rms_px = reader.Number(root["rms_px"], "rms_px");
+  if (root.contains("world_mirrored_x")) {
+    if (!root["world_mirrored_x"].is_boolean()) {
+      reader.Fail("\"world_mirrored_x\"", "expected true or false");
+    }
+    rig.mirrored_x = root["world_mirrored_x"].get<bool>();
+  }
   ValidateImportedRig(source, &rig);
   return rig;
 }
@@ -498,6 +505,7 @@ PMatrixImport ReadPMatrixList(const fs::path& path, const PMatrixImportOptions& 
     }
   }
   ValidateImportedRig(source, &result.rig);
+  result.rig.mirrored_x = result.mirrored_x;
   return result;
 }
 

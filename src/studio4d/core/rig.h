@@ -16,6 +16,11 @@ struct Rig {
   std::vector<Camera> cameras;
   // Overall RMS reprojection error of the calibration (0 if unknown).
   double rms_px = 0.0;
+  // The world is the source data set's mirrored in x, X' = (-x, y, z): set by
+  // the import of left-handed P matrices (no proper rotations exist in their
+  // own frame). calib.json "world_mirrored_x"; reconstruct can write meshes
+  // back in the data set's frame.
+  bool mirrored_x = false;
 
   int size() const { return static_cast<int>(cameras.size()); }
   // Index of the camera with this name, or -1.

@@ -104,7 +104,8 @@ TEST(Rig, ReadsThePMatrixListOfTheDinoDataset) {
   const PMatrixImport imported =
       ReadPMatrixList(data / "oxford_dino/dino_Ps.txt", options);
   ASSERT_EQ(imported.rig.size(), 36);
-  EXPECT_TRUE(imported.mirrored_x);  // SOURCE.txt: det(P[:, :3]) < 0
+  EXPECT_TRUE(imported.mirrored_x);      // SOURCE.txt: det(P[:, :3]) < 0
+  EXPECT_TRUE(imported.rig.mirrored_x);  // kept in calib.json for reconstruct
   EXPECT_EQ(imported.rig.cameras[0].name, "viff.000");
   // SOURCE.txt: camera centres on the unit circle in z = 0, view 0 at (-1, 0, 0)
   // (mirrored in x here: (1, 0, 0)); one shared, skewed K.

@@ -273,6 +273,12 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   }
   spdlog::info("hull: voxel {:.4g} m, min views {}, max missing {}",
                hull_options.voxel_size, hull_options.min_views, hull_options.max_missing);
+  const bool unmirror = options.dataset_frame && calib.mirrored_x;
+  if (options.dataset_frame) {
+    spdlog::info(unmirror
+                     ? "meshes in the data set's frame: x mirrored back (X = -x')"
+                     : "the calibration's frame is the data set's: meshes as they are");
+  }
   const fs::path mesh_dir = options.out_dir / "meshes";
   fs::create_directories(mesh_dir);
 
@@ -328,6 +334,13 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     fr.cleanup_ms = MsSince(cleanup_start);
     fr.empty = mesh.num_triangles() == 0;
     const auto write_start = Clock::now();
+    if (!fr.empty && unmirror) {
+      for (auto& p : mesh.positions) p.x() = -p.x();
+      for (auto& n : mesh.normals) n.x() = -n.x();
+      // A reflection turns the winding inside out; swapping two corners
+      // turns it back.
+      for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+    }
     if (!fr.empty) {
       const std::string stem = fmt::format("{:06d}", index);
       mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
@@ -391,6 +404,7 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   const nlohmann::json j = {{"voxel_size", hull_options.voxel_size},
                             {"max_missing", hull_options.max_missing},
                             {"min_views", hull_options.min_views},
+                            {"dataset_frame", unmirror},
                             {"frames", frames_json},
                             {"empty_frames", report.empty_frames},
                             {"non_watertight_frames", report.non_watertight_frames},

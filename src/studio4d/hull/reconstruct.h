@@ -58,6 +58,11 @@ struct ReconstructOptions {
   // sets it when --voxel is not given). Either way a grid far too coarse or
   // too fine for the box is warned about.
   bool auto_voxel = false;
+  // When the calibration's world is a mirrored data set's (core::Rig::
+  // mirrored_x, from left-handed P matrices), write the meshes back in the
+  // data set's own frame: x negated, triangles re-wound so they still face
+  // out. Default false (the meshes are in the calibration's frame).
+  bool dataset_frame = false;
   void Check() const;
 };
 

@@ -131,6 +131,45 @@ TEST_F(ReconstructTest, EmptyHullIsFlaggedNotFatal) {
   EXPECT_TRUE(fs::exists(o.out_dir / "meshes" / "000001.ply"));
 }
 
+double SignedVolume(const mesh::Mesh& m) {
+  double v = 0;
+  for (const auto& t : m.triangles) {
+    v += m.positions[t[0]].cast<double>().dot(
+             m.positions[t[1]].cast<double>().cross(m.positions[t[2]].cast<double>())) /
+         6.0;
+  }
+  return v;
+}
+
+// A calibration of mirrored P matrices (import-calib's x-mirror) gives meshes
+// in the data set's own frame on request: x negated, still facing out.
+TEST_F(ReconstructTest, DatasetFrameMirrorsTheMeshBackAndKeepsItFacingOut) {
+  core::Rig rig = core::ReadCalibJson(capture() / "truth" / "calib.json");
+  rig.mirrored_x = true;
+  const fs::path calib = dir_->path() / "mirrored_calib.json";
+  core::WriteCalibJson(rig, calib);
+  EXPECT_TRUE(core::ReadCalibJson(calib).mirrored_x);
+  ReconstructOptions plain = Options(capture() / "truth" / "masks", "out_plain");
+  plain.frames = "0:1";
+  plain.calib_path = calib;
+  ReconstructOptions back = plain;
+  back.out_dir = dir_->path() / "out_dataset";
+  back.dataset_frame = true;
+  Reconstruct(plain);
+  Reconstruct(back);
+  const mesh::Mesh a = mesh::ReadPly(plain.out_dir / "meshes" / "000000.ply");
+  const mesh::Mesh b = mesh::ReadPly(back.out_dir / "meshes" / "000000.ply");
+  ASSERT_EQ(a.positions.size(), b.positions.size());
+  ASSERT_GT(a.num_triangles(), 100);
+  for (size_t i = 0; i < a.positions.size(); ++i) {
+    EXPECT_EQ(b.positions[i], Eigen::Vector3f(-a.positions[i].x(), a.positions[i].y(),
+                                              a.positions[i].z()));
+  }
+  EXPECT_GT(SignedVolume(a), 0);
+  EXPECT_NEAR(SignedVolume(b), SignedVolume(a), 1e-9);
+  EXPECT_TRUE(mesh::AnalyzeTopology(b).IsClosedManifold());
+}
+
 TEST(ParseBoxTest, GoodAndBad) {
   const Box b = ParseBox("-1,-1.5,0,1,1.5,2.2");
   EXPECT_DOUBLE_EQ(b.min.y(), -1.5);

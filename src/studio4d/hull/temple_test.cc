@@ -42,8 +42,8 @@ TEST(Temple, RealViewsGiveAWatertightHullWithinOneAndAHalfCentimetresOfThePublis
   // segment --method dark
   segment::SegmentCaptureOptions seg;
   seg.segment.method = segment::Method::kDark;
-  const segment::SegmentCaptureReport seg_report =
-      segment::SegmentCapture(capture::OpenCapture(make.out_dir), seg, dir.path() / "out");
+  const segment::SegmentCaptureReport seg_report = segment::SegmentCapture(
+      capture::OpenCapture(make.out_dir), seg, dir.path() / "out");
   EXPECT_EQ(seg_report.num_warnings, 0);
   // reconstruct --capture temple --calib calib.json --masks out/masks
   ReconstructOptions options;
@@ -69,14 +69,14 @@ TEST(Temple, RealViewsGiveAWatertightHullWithinOneAndAHalfCentimetresOfThePublis
   const Eigen::Vector3d published_lo(-0.073568, 0.021728, -0.012445);
   const Eigen::Vector3d published_hi(0.028855, 0.181892, 0.062736);
   const Eigen::Vector3d below = published_lo - lo, above = hi - published_hi;
-  std::printf("temple: mesh box [%.4f %.4f %.4f]..[%.4f %.4f %.4f]; beyond the "
-              "published box by min %.1f %.1f %.1f mm, max %.1f %.1f %.1f mm; %d "
-              "triangles, voxel %.2f mm, %.1f s in all\n",
-              lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), 1e3 * below.x(),
-              1e3 * below.y(), 1e3 * below.z(), 1e3 * above.x(), 1e3 * above.y(),
-              1e3 * above.z(), mesh.num_triangles(), 1e3 * report.frames[0].hull.voxel_size,
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-                  .count());
+  std::printf(
+      "temple: mesh box [%.4f %.4f %.4f]..[%.4f %.4f %.4f]; beyond the "
+      "published box by min %.1f %.1f %.1f mm, max %.1f %.1f %.1f mm; %d "
+      "triangles, voxel %.2f mm, %.1f s in all\n",
+      lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), 1e3 * below.x(), 1e3 * below.y(),
+      1e3 * below.z(), 1e3 * above.x(), 1e3 * above.y(), 1e3 * above.z(),
+      mesh.num_triangles(), 1e3 * report.frames[0].hull.voxel_size,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   for (int a = 0; a < 3; ++a) {
     // Contains the published box, to within 1.5 mm (4 pixels at the temple):
     // measured, the hull stops 1.2 mm short of it at +y and 0.8 mm at -z, the

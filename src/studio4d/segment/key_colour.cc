@@ -128,11 +128,10 @@ cv::Mat DarkBackgroundMask(const cv::Mat& bgr, const DarkOptions& options,
       ++histogram[v[x]];
     }
   }
-  const int threshold =
-      options.threshold > 0
-          ? options.threshold
-          : std::clamp(ValleyBelow(histogram, OtsuThreshold(histogram)),
-                       options.min_auto, options.max_auto);
+  const int threshold = options.threshold > 0
+                            ? options.threshold
+                            : std::clamp(ValleyBelow(histogram, OtsuThreshold(histogram)),
+                                         options.min_auto, options.max_auto);
   if (threshold_used) *threshold_used = threshold;
   return brightest > threshold;
 }

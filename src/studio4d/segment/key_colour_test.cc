@@ -85,7 +85,8 @@ Scene DarkScene() {
 
 TEST(ChromaKey, FindsObjectsOfEveryColourButTheKeyOnShadedScreens) {
   for (const bool green : {true, false}) {
-    const Scene scene = ScreenScene(green ? cv::Vec3b(40, 190, 50) : cv::Vec3b(200, 90, 30));
+    const Scene scene =
+        ScreenScene(green ? cv::Vec3b(40, 190, 50) : cv::Vec3b(200, 90, 30));
     ChromaOptions options;
     options.key = green ? KeyColour::kGreen : KeyColour::kBlue;
     const cv::Mat raw = ChromaKeyMask(scene.image, options);
@@ -127,14 +128,14 @@ TEST(KeyColourSegmenter, WorksWithoutBackgroundFramesAndCleansLikeTheOthers) {
   EXPECT_GT(CompareMasks(mask, scene.truth).f1, 0.995);
   EXPECT_EQ(CompareMasks(mask, scene.truth).false_positive, 0);
   EXPECT_TRUE(info.warning.empty()) << info.warning;
-  EXPECT_GT(CompareMasks(segmenter->RawMask(scene.image, &info), scene.truth)
-                .false_positive,
-            100);
+  EXPECT_GT(
+      CompareMasks(segmenter->RawMask(scene.image, &info), scene.truth).false_positive,
+      100);
   options.method = ParseMethod("chroma");
   const Scene screen = ScreenScene(cv::Vec3b(40, 190, 50));
-  EXPECT_GT(CompareMasks(MakeSegmenter({}, options)->Segment(screen.image), screen.truth)
-                .f1,
-            0.995);
+  EXPECT_GT(
+      CompareMasks(MakeSegmenter({}, options)->Segment(screen.image), screen.truth).f1,
+      0.995);
   core::ExpectInputError([] { ParseMethod("greenscreen"); }, "chroma");
 }
 
@@ -150,7 +151,8 @@ TEST(KeyColourSegmenter, SegmentsACaptureThatHasNoBackgroundFolder) {
   core::ExpectInputError([&] { SegmentCapture(capture, options, dir.path() / "out"); },
                          "--method chroma");
   options.segment.method = Method::kDark;
-  const SegmentCaptureReport report = SegmentCapture(capture, options, dir.path() / "out");
+  const SegmentCaptureReport report =
+      SegmentCapture(capture, options, dir.path() / "out");
   EXPECT_EQ(report.num_frames, 1);
   const cv::Mat mask = core::ReadGrayImage(MaskPath(dir.path() / "out", "b", 0));
   EXPECT_GT(CompareMasks(mask, scene.truth).f1, 0.995);
