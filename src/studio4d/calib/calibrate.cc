@@ -628,8 +628,8 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
     result.rig.Check();
   } catch (const InputError&) {
     throw;
-  } catch (const Error& e) {
-    ThrowInputError("the calibration produced an invalid rig: {}", e.what());
+  } catch (const CheckError& e) {
+    ThrowInputError("the calibration produced an invalid rig: {}", e.message());
   }
   return result;
 }

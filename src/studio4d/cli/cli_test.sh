@@ -57,6 +57,9 @@ check "import-calib unknown --format" one_line_error "opencv-stereo" \
   "$bin" import-calib --in "$tmp/what.txt" --format bundler --out "$tmp/calib.json"
 check "make-capture without images" one_line_error "images folder not found" \
   "$bin" make-capture --images "$tmp/none" --calib "$tmp/none.json" --out "$tmp/mc"
+check "a bad option is one line without a source line" one_line_error "chroma.ratio" \
+  "$bin" segment --capture "$tmp/none" --method chroma --key-ratio 0.5 --out "$tmp/seg"
+check "and no source line in it" bash -c "! grep -q '\.cc:' '$tmp/err'"
 check "segment unknown method names the new ones" one_line_error "dark" \
   "$bin" segment --capture "$tmp/none" --method greenscreen --out "$tmp/seg"
 

@@ -78,8 +78,8 @@ int RunSegment(int argc, char** argv) {
     options.Check();
   } catch (const InputError&) {
     throw;
-  } catch (const Error& e) {
-    ThrowInputError("bad option: {}", e.what());
+  } catch (const CheckError& e) {
+    ThrowInputError("bad option: {}", e.message());
   }
   const capture::CaptureInfo capture = capture::OpenCapture(capture_dir);
   const segment::SegmentCaptureReport report =

@@ -9,8 +9,9 @@ void ThrowCheckFailure(const char* file, int line, const char* condition,
                        const std::string& message) {
   // Keep only the path below src/ so messages do not depend on the checkout.
   const char* shown = std::strstr(file, "studio4d/");
-  throw Error(fmt::format("{}:{}: check failed: {}{}{}", shown ? shown : file, line,
-                          condition, message.empty() ? "" : ": ", message));
+  throw CheckError(fmt::format("{}:{}: check failed: {}{}{}", shown ? shown : file, line,
+                               condition, message.empty() ? "" : ": ", message),
+                   message.empty() ? std::string(condition) : message);
 }
 
 }  // namespace studio4d::internal

@@ -28,6 +28,19 @@ class InputError : public Error {
   using Error::Error;
 };
 
+// What S4D_CHECK throws: what() carries file:line and the condition, for a
+// developer; message() is the sentence alone, for a caller that turns a
+// failed option check into an InputError a user reads (no source line).
+class CheckError : public Error {
+ public:
+  CheckError(const std::string& what, std::string message)
+      : Error(what), message_(std::move(message)) {}
+  const std::string& message() const { return message_; }
+
+ private:
+  std::string message_;
+};
+
 namespace internal {
 [[noreturn]] void ThrowCheckFailure(const char* file, int line, const char* condition,
                                     const std::string& message);

@@ -665,8 +665,8 @@ VisualHull::VisualHull(const core::Rig& rig, const HullOptions& options)
     rig.Check();
   } catch (const InputError&) {
     throw;
-  } catch (const Error& e) {
-    ThrowInputError("visual hull: bad rig: {}", e.what());
+  } catch (const CheckError& e) {
+    ThrowInputError("visual hull: bad rig: {}", e.message());
   }
   if (rig.size() == 0) ThrowInputError("visual hull: the rig has no cameras");
   if (rig.size() > 64) {
