@@ -131,16 +131,6 @@ TEST_F(ReconstructTest, EmptyHullIsFlaggedNotFatal) {
   EXPECT_TRUE(fs::exists(o.out_dir / "meshes" / "000001.ply"));
 }
 
-double SignedVolume(const mesh::Mesh& m) {
-  double v = 0;
-  for (const auto& t : m.triangles) {
-    v += m.positions[t[0]].cast<double>().dot(
-             m.positions[t[1]].cast<double>().cross(m.positions[t[2]].cast<double>())) /
-         6.0;
-  }
-  return v;
-}
-
 // A calibration of mirrored P matrices (import-calib's x-mirror) gives meshes
 // in the data set's own frame on request: x negated, still facing out.
 TEST_F(ReconstructTest, DatasetFrameMirrorsTheMeshBackAndKeepsItFacingOut) {
@@ -165,8 +155,8 @@ TEST_F(ReconstructTest, DatasetFrameMirrorsTheMeshBackAndKeepsItFacingOut) {
     EXPECT_EQ(b.positions[i], Eigen::Vector3f(-a.positions[i].x(), a.positions[i].y(),
                                               a.positions[i].z()));
   }
-  EXPECT_GT(SignedVolume(a), 0);
-  EXPECT_NEAR(SignedVolume(b), SignedVolume(a), 1e-9);
+  EXPECT_GT(mesh::SignedVolume(a), 0);
+  EXPECT_NEAR(mesh::SignedVolume(b), mesh::SignedVolume(a), 1e-9);
   EXPECT_TRUE(mesh::AnalyzeTopology(b).IsClosedManifold());
 }
 
