@@ -41,6 +41,8 @@ int RunSynth(int argc, char** argv) {
   app.add_option("--background-frames", options.background_frames,
                  "frames of the empty studio")
       ->capture_default_str();
+  app.add_flag("--auto-exposure", options.auto_exposure,
+               "cameras' gain steps by +-20% and white balance shifts during the take");
   app.add_option("--noise", options.noise_sigma, "sensor noise sigma in 8-bit levels")
       ->capture_default_str();
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;

@@ -8,6 +8,7 @@ studio4d_add_library(NAME segment
     key_colour.cc
     mask_metrics.cc
     morphology.cc
+    photometric.cc
     segment_capture.cc
     segmenter.cc
     spherical.cc
@@ -22,6 +23,7 @@ studio4d_add_test(segment background_model_test DEPS studio4d::segment)
 studio4d_add_test(segment spherical_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment morphology_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment key_colour_test DEPS studio4d::segment opencv_imgproc)
+studio4d_add_test(segment photometric_test DEPS studio4d::segment)
 studio4d_add_test(segment segmenter_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment segment_capture_test DEPS studio4d::segment studio4d::capture)
 studio4d_add_test(segment synth_quality_test DEPS studio4d::segment studio4d::synth)

@@ -2,6 +2,7 @@
 #include "studio4d/segment/segmenter.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include <fmt/format.h>
@@ -10,6 +11,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/segment/background_model.h"
+#include "studio4d/segment/photometric.h"
 
 namespace studio4d::segment {
 
@@ -96,7 +98,17 @@ class SphericalSegmenter : public Segmenter {
 
   cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
     CheckFrameMatchesBackground(frame, background_, "frame");
-    SphericalDifference(frame, background_planes_, options_, &diff_, &histogram_);
+    const cv::Mat* input = &frame;
+    if (options_.photometric_compensation) {
+      const ChannelGains gains = EstimateChannelGains(frame, background_.median());
+      // Below half a percent the gain is noise; leave the frame bit for bit.
+      if (std::any_of(gains.bgr.begin(), gains.bgr.end(),
+                      [](double g) { return std::abs(g - 1.0) > 0.005; })) {
+        CompensateFrame(frame, background_.median(), gains, &compensated_);
+        input = &compensated_;
+      }
+    }
+    SphericalDifference(*input, background_planes_, options_, &diff_, &histogram_);
     const RobustThreshold t = RobustThresholdFromHistogram(histogram_, options_);
     cv::Mat mask;
     ThresholdDifference(diff_, t.threshold, &mask);
@@ -115,6 +127,7 @@ class SphericalSegmenter : public Segmenter {
   SphericalOptions options_;
   BackgroundModel background_;
   SphericalBackground background_planes_;
+  cv::Mat compensated_;
   cv::Mat diff_;
   std::vector<uint32_t> histogram_;
 };

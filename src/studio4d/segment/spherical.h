@@ -68,6 +68,12 @@ struct SphericalOptions {
   // threshold becomes absolute, max_background_median + k * min_noise_scale,
   // so large changes stay foreground, and the segmenter warns.
   double max_background_median = 60.0;
+  // Divide out a per-channel gain between the frame and the background,
+  // estimated per frame from the pixels the background explains
+  // (photometric.h), before the difference: auto-exposure and white balance
+  // that drift during a take move rho and, near white, the angles too.
+  // Default true; the kernel below (SphericalDifference) never compensates.
+  bool photometric_compensation = true;
 
   void Check() const;
 };

@@ -67,6 +67,52 @@ TEST(SynthQuality, SphericalBeatsBothBaselinesOnTheSmallPreset) {
   EXPECT_GT(spherical.mean_f1, mog2.mean_f1);
 }
 
+// Issue 13's bar: cameras whose auto-exposure steps by +-20% and whose white
+// balance shifts during the take (synth auto_exposure) keep the paper's
+// method at F1 >= 0.98, within 0.005 of the same take without the drift,
+// thanks to the photometric compensation; without it the drift costs more.
+TEST(SynthQuality, AutoExposureIsCompensated) {
+  auto run = [](bool auto_exposure, bool compensate) {
+    synth::SynthOptions so;
+    so.preset = synth::Preset::kSmall;
+    so.frames = 3;
+    so.seed = 3;
+    so.auto_exposure = auto_exposure;
+    const synth::SyntheticStudio studio(so);
+    SegmentOptions options;
+    options.spherical.photometric_compensation = compensate;
+    Scores s;
+    int count = 0;
+    std::vector<synth::FrameImages> frames;
+    for (int f = 0; f < so.frames; ++f) frames.push_back(studio.RenderFrame(f));
+    for (int c = 0; c < studio.num_cameras(); ++c) {
+      std::vector<cv::Mat> background;
+      for (int b = 0; b < so.background_frames; ++b) {
+        background.push_back(studio.RenderBackground(c, b));
+      }
+      auto segmenter = MakeSegmenter(background, options);
+      for (const synth::FrameImages& frame : frames) {
+        const double f1 =
+            CompareMasks(segmenter->Segment(frame.images[c]), frame.masks[c]).f1;
+        s.mean_f1 += f1;
+        s.min_f1 = std::min(s.min_f1, f1);
+        ++count;
+      }
+    }
+    s.mean_f1 /= count;
+    std::printf("auto-exposure %-3s compensation %-3s: mean F1 %.4f, worst %.4f\n",
+                auto_exposure ? "on" : "off", compensate ? "on" : "off", s.mean_f1,
+                s.min_f1);
+    return s;
+  };
+  const Scores steady = run(false, true);
+  const Scores drifting = run(true, true);
+  const Scores uncompensated = run(true, false);
+  EXPECT_GE(drifting.mean_f1, 0.98);
+  EXPECT_GE(drifting.mean_f1, steady.mean_f1 - 0.005);
+  EXPECT_GT(drifting.mean_f1, uncompensated.mean_f1);
+}
+
 TEST(SynthQuality, TheFloorShadowIsBackground) {
   // The same take with and without the actor's shadows: the spherical masks
   // must hardly change, because the shadow is not foreground.
@@ -109,6 +155,9 @@ TEST(SynthQuality, FastPathEqualsTheReferenceOnStudioFrames) {
     }
     const cv::Mat median = BackgroundModel::FromFrames(background).median();
     SegmentOptions options;
+    // The kernel against the formula-by-formula reference; the reference has
+    // no photometric compensation (photometric_test covers it).
+    options.spherical.photometric_compensation = false;
     auto segmenter = MakeSegmenter(background, options);
     for (int f = 0; f < so.frames; ++f) {
       const cv::Mat frame = studio.RenderFrame(f).images[c];

@@ -422,8 +422,8 @@ Actor SyntheticStudio::ActorAt(int frame) const {
   return Actor(options_.motion, frame / fps(), actor_options);
 }
 
-cv::Mat SyntheticStudio::Finish(int camera, const cv::Mat& radiance, double gain,
-                                uint64_t noise_key) const {
+cv::Mat SyntheticStudio::Finish(int camera, const cv::Mat& radiance,
+                                const cv::Vec3f& gain, uint64_t noise_key) const {
   (void)camera;
   // A slight optical blur (real lenses are not perfectly sharp; it also mixes
   // colours across the silhouette like a real sensor's pixel footprint). The
@@ -434,7 +434,8 @@ cv::Mat SyntheticStudio::Finish(int camera, const cv::Mat& radiance, double gain
   cv::Mat out(radiance.size(), CV_8UC3);
   const std::vector<float>& gauss = GaussianTable();
   uint64_t state = noise_key | 1;
-  const float scale = float(kExposure * gain), sigma = float(options_.noise_sigma);
+  const cv::Vec3f scale = gain * float(kExposure);
+  const float sigma = float(options_.noise_sigma);
   for (int y = 0; y < out.rows; ++y) {
     const cv::Vec3f* in = blurred.ptr<cv::Vec3f>(y);
     cv::Vec3b* o = out.ptr<cv::Vec3b>(y);
@@ -443,7 +444,7 @@ cv::Mat SyntheticStudio::Finish(int camera, const cv::Mat& radiance, double gain
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
-        const float v = in[x][k] * scale + sigma * gauss[state & 0xffff];
+        const float v = in[x][k] * scale[k] + sigma * gauss[state & 0xffff];
         o[x][k] = cv::saturate_cast<uint8_t>(v);
       }
     }
@@ -453,7 +454,7 @@ cv::Mat SyntheticStudio::Finish(int camera, const cv::Mat& radiance, double gain
 
 cv::Mat SyntheticStudio::RenderBackground(int camera, int index) const {
   S4D_CHECK(camera >= 0 && camera < num_cameras(), "camera {} out of range", camera);
-  return Finish(camera, cache_[camera]->background, 1.0,
+  return Finish(camera, cache_[camera]->background, cv::Vec3f::all(1.0f),
                 Key(options_.seed, 0x6267, camera, index));
 }
 
@@ -489,7 +490,7 @@ cv::Mat SyntheticStudio::RenderCalibration(int camera, int index) const {
   const uint64_t noise_key = Key(options_.seed, 0x6362, camera, index);
   // Most cameras do not see a handheld board at all: the empty room.
   if (!any || x1 < -2 || y1 < -2 || x0 > cam.width + 1 || y0 > cam.height + 1)
-    return Finish(camera, cache.background, gain, noise_key);
+    return Finish(camera, cache.background, cv::Vec3f::all(float(gain)), noise_key);
   const int px0 = std::max(0, int(std::floor(x0)) - 2),
             py0 = std::max(0, int(std::floor(y0)) - 2);
   const int px1 = std::min(cam.width - 1, int(std::ceil(x1)) + 2);
@@ -622,7 +623,7 @@ cv::Mat SyntheticStudio::RenderCalibration(int camera, int index) const {
       out = out * float(1 - weight) + cv::Vec3f::all(float(weight * value));
     }
   }
-  return Finish(camera, radiance, gain, noise_key);
+  return Finish(camera, radiance, cv::Vec3f::all(float(gain)), noise_key);
 }
 
 FrameImages SyntheticStudio::RenderFrame(int frame) const {
@@ -736,7 +737,19 @@ FrameImages SyntheticStudio::RenderFrame(int frame) const {
       }
     }
     out.masks[cam] = rendered.Mask();
-    out.images[cam] = Finish(cam, radiance, gain, Key(options_.seed, 0x6672, cam, frame));
+    cv::Vec3f gains = cv::Vec3f::all(float(gain));
+    if (options_.auto_exposure) {
+      // Steps, not drifts: what a camera's exposure control does when the
+      // scene's brightness changes (an actor walking in), out of phase
+      // across cameras so that every frame has all three levels somewhere.
+      constexpr double kExposureSteps[3] = {1.0, 1.2, 0.8};
+      const double exposure = kExposureSteps[(frame / 2 + cam) % 3];
+      const double balance = 0.06 * ((frame / 2 + 2 * cam) % 3 - 1);  // -6%, 0, +6%
+      gains = cv::Vec3f(float(gain * exposure * (1 - balance)), float(gain * exposure),
+                        float(gain * exposure * (1 + balance)));
+    }
+    out.images[cam] =
+        Finish(cam, radiance, gains, Key(options_.seed, 0x6672, cam, frame));
   }
   return out;
 }

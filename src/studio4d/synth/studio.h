@@ -63,6 +63,12 @@ struct SynthOptions {
   // and the amplitude of the frame-to-frame flicker. Defaults 1.03 and 0.01.
   double take_gain = 1.03;
   double flicker = 0.01;
+  // Auto-exposure and auto white balance of cameras that react when a person
+  // walks in: during the take each camera's gain steps between 1, 1.2 and
+  // 0.8 (every other frame, out of phase across cameras) and its red and
+  // blue shift by up to 6% against each other; highlights clip at 255. The
+  // background frames are unaffected. Default false.
+  bool auto_exposure = false;
   // Strength of the actor's floor shadows in [0, 1]. Default 1.
   double shadow_strength = 1.0;
   // Marching-cubes step of the truth surface; 0 picks by preset (tiny 2 cm,
@@ -125,7 +131,8 @@ class SyntheticStudio {
 
  private:
   struct CameraCache;
-  cv::Mat Finish(int camera, const cv::Mat& radiance, double gain,
+  // `gain` per channel (BGR): exposure times white balance.
+  cv::Mat Finish(int camera, const cv::Mat& radiance, const cv::Vec3f& gain,
                  uint64_t noise_key) const;
 
   SynthOptions options_;
