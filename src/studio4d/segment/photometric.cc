@@ -17,8 +17,8 @@ ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& backgroun
                 frame.size() == background.size(),
             "EstimateChannelGains needs two BGR 8-bit images of one size");
   const int64_t pixels = static_cast<int64_t>(frame.rows) * frame.cols;
-  const int step = std::max(
-      1, static_cast<int>(std::sqrt(static_cast<double>(pixels) / std::max(1, max_samples))));
+  const int step = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(pixels) /
+                                                          std::max(1, max_samples))));
   std::array<std::vector<float>, 3> ratios;
   for (int y = step / 2; y < frame.rows; y += step) {
     const cv::Vec3b* f = frame.ptr<cv::Vec3b>(y);
@@ -41,6 +41,15 @@ ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& backgroun
     gains.bgr[c] = r[r.size() / 2];
   }
   return gains;
+}
+
+bool PlausibleCameraGains(const ChannelGains& gains) {
+  const double mean = (gains.bgr[0] + gains.bgr[1] + gains.bgr[2]) / 3.0;
+  if (!(mean >= 0.5 && mean <= 2.0)) return false;
+  for (double g : gains.bgr) {
+    if (!(g >= 0.8 * mean && g <= 1.25 * mean)) return false;
+  }
+  return true;
 }
 
 void CompensateFrame(const cv::Mat& frame, const cv::Mat& background,

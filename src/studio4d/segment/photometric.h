@@ -26,6 +26,13 @@ struct ChannelGains {
 ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
                                   int max_samples = 20000);
 
+// Whether gains look like a camera's exposure and white balance, not like a
+// different scene: their mean within [0.5, 2] and each channel within
+// [0.8, 1.25] of the mean. A frame filled by someone in front of the lens
+// "fits" the background with gains like (3, 0.9, 4): that frame is
+// foreground, not a white-balance change, and is not compensated.
+bool PlausibleCameraGains(const ChannelGains& gains);
+
 // frame / gains per channel, rounded; a channel at >= 254 in the frame whose
 // background * gain is >= 250 takes the background's value.
 void CompensateFrame(const cv::Mat& frame, const cv::Mat& background,

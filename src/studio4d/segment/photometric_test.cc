@@ -54,6 +54,14 @@ TEST(Photometric, EstimatesTheGainsDespiteTheActorAndUndoesThem) {
   EXPECT_LT(frame.at<cv::Vec3b>(10, 10)[2] / gains.bgr[2], 200.0);
 }
 
+TEST(Photometric, OnlyCameraLikeGainsArePlausible) {
+  EXPECT_TRUE(PlausibleCameraGains({{0.92, 1.2, 1.28}, 1000}));
+  EXPECT_TRUE(PlausibleCameraGains({{0.8 * 0.94, 0.8, 0.8 * 1.06}, 1000}));
+  // Someone in front of the lens, skin against a green room.
+  EXPECT_FALSE(PlausibleCameraGains({{3.0, 0.94, 4.1}, 1000}));
+  EXPECT_FALSE(PlausibleCameraGains({{0.3, 0.3, 0.3}, 1000}));  // lights off
+}
+
 TEST(Photometric, UnchangedFramesAndTooFewPixelsGiveUnitGains) {
   const cv::Mat background = Background();
   const ChannelGains same = EstimateChannelGains(background, background);

@@ -102,7 +102,8 @@ class SphericalSegmenter : public Segmenter {
     if (options_.photometric_compensation) {
       const ChannelGains gains = EstimateChannelGains(frame, background_.median());
       // Below half a percent the gain is noise; leave the frame bit for bit.
-      if (std::any_of(gains.bgr.begin(), gains.bgr.end(),
+      if (PlausibleCameraGains(gains) &&
+          std::any_of(gains.bgr.begin(), gains.bgr.end(),
                       [](double g) { return std::abs(g - 1.0) > 0.005; })) {
         CompensateFrame(frame, background_.median(), gains, &compensated_);
         input = &compensated_;
