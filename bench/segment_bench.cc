@@ -7,7 +7,9 @@
 #include <tbb/global_control.h>
 #include <opencv2/core.hpp>
 
+#include "studio4d/segment/background_model.h"
 #include "studio4d/segment/morphology.h"
+#include "studio4d/segment/photometric.h"
 #include "studio4d/segment/segmenter.h"
 #include "studio4d/segment/spherical.h"
 #include "studio4d/segment/test_scene.h"
@@ -119,6 +121,42 @@ void BM_Whole(benchmark::State& state, Method method) {
 }
 BENCHMARK_CAPTURE(BM_Whole, spherical, Method::kSpherical)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Whole, rgb, Method::kRgb)->Unit(benchmark::kMillisecond);
+
+// The spherical method without its photometric compensation (the scene's 8%
+// illumination change makes the compensation run), to price it.
+void BM_WholeUncompensated(benchmark::State& state) {
+  SegmentOptions options;
+  options.spherical.photometric_compensation = false;
+  auto segmenter = MakeSegmenter(StudioScene().background, options);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(segmenter->Segment(StudioScene().frame).data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_WholeUncompensated)->Unit(benchmark::kMillisecond);
+
+void BM_GainEstimate(benchmark::State& state) {
+  const cv::Mat background =
+      BackgroundModel::FromFrames(StudioScene().background).median();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(EstimateChannelGains(StudioScene().frame, background));
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_GainEstimate)->Unit(benchmark::kMillisecond);
+
+void BM_Compensate(benchmark::State& state) {
+  const cv::Mat background =
+      BackgroundModel::FromFrames(StudioScene().background).median();
+  const ChannelGains gains = EstimateChannelGains(StudioScene().frame, background);
+  cv::Mat out;
+  for (auto _ : state) {
+    CompensateFrame(StudioScene().frame, background, gains, &out);
+    benchmark::DoNotOptimize(out.data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK(BM_Compensate)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Whole, mog2, Method::kMog2)->Unit(benchmark::kMillisecond);
 
 }  // namespace

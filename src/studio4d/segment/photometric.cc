@@ -13,6 +13,8 @@ namespace studio4d::segment {
 
 ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
                                   int max_samples) {
+  // 8000 samples put the median's standard error near 0.1% for a background
+  // whose ratios spread by 5%; more cost time for nothing.
   S4D_CHECK(frame.type() == CV_8UC3 && background.type() == CV_8UC3 &&
                 frame.size() == background.size(),
             "EstimateChannelGains needs two BGR 8-bit images of one size");
@@ -52,31 +54,52 @@ bool PlausibleCameraGains(const ChannelGains& gains) {
   return true;
 }
 
+namespace {
+
+// Compiled for baseline x86-64 and for AVX2, the loader picking one, as the
+// spherical kernels are (spherical.cc); float multiply-add without
+// contraction rounds alike in both.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define S4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define S4D_VECTOR_CLONES
+#endif
+
+S4D_VECTOR_CLONES
+void CompensateRow(const uint8_t* __restrict f, const uint8_t* __restrict b,
+                   const float* __restrict inverse, const uint8_t* __restrict clip_from,
+                   int n, uint8_t* __restrict o) {
+  for (int i = 0; i < n; ++i) {
+    const float v = std::min(static_cast<float>(f[i]) * inverse[i] + 0.5f, 255.0f);
+    const uint8_t scaled = static_cast<uint8_t>(static_cast<int>(v));
+    const bool clipped = (f[i] >= 254) & (b[i] >= clip_from[i]);
+    o[i] = clipped ? b[i] : scaled;
+  }
+}
+
+}  // namespace
+
 void CompensateFrame(const cv::Mat& frame, const cv::Mat& background,
                      const ChannelGains& gains, cv::Mat* out) {
   S4D_CHECK(frame.type() == CV_8UC3 && background.type() == CV_8UC3 &&
                 frame.size() == background.size(),
             "CompensateFrame needs two BGR 8-bit images of one size");
   out->create(frame.size(), CV_8UC3);
-  // Per channel and input level: the compensated level, by table.
-  std::array<std::array<uint8_t, 256>, 3> table;
-  std::array<int, 3> clip_background;  // background levels that clip after the gain
-  for (int c = 0; c < 3; ++c) {
-    for (int v = 0; v < 256; ++v) {
-      table[c][v] = cv::saturate_cast<uint8_t>(std::lround(v / gains.bgr[c]));
-    }
-    clip_background[c] = static_cast<int>(std::ceil(250.0 / gains.bgr[c]));
+  // Per element of an interleaved row: 1/gain and the background level from
+  // which the compensated background would clip. Flat per-element arrays and
+  // float arithmetic keep the loop free of lookups and branches, so it
+  // vectorises (a per-channel table lookup took three times as long).
+  const int n = frame.cols * 3;
+  std::vector<float> inverse(n);
+  std::vector<uint8_t> clip_from(n);
+  for (int i = 0; i < n; ++i) {
+    const double g = gains.bgr[i % 3];
+    inverse[i] = static_cast<float>(1.0 / g);
+    clip_from[i] = static_cast<uint8_t>(std::min(255.0, std::ceil(250.0 / g)));
   }
   for (int y = 0; y < frame.rows; ++y) {
-    const cv::Vec3b* f = frame.ptr<cv::Vec3b>(y);
-    const cv::Vec3b* b = background.ptr<cv::Vec3b>(y);
-    cv::Vec3b* o = out->ptr<cv::Vec3b>(y);
-    for (int x = 0; x < frame.cols; ++x) {
-      for (int c = 0; c < 3; ++c) {
-        const bool clipped = f[x][c] >= 254 && b[x][c] >= clip_background[c];
-        o[x][c] = clipped ? b[x][c] : table[c][f[x][c]];
-      }
-    }
+    CompensateRow(frame.ptr<uint8_t>(y), background.ptr<uint8_t>(y), inverse.data(),
+                  clip_from.data(), n, out->ptr<uint8_t>(y));
   }
 }
 

@@ -24,7 +24,7 @@ struct ChannelGains {
 // values are in [16, 240] (away from noise floor and clipping). Gains of 1
 // when fewer than 100 pixels qualify.
 ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
-                                  int max_samples = 20000);
+                                  int max_samples = 8000);
 
 // Whether gains look like a camera's exposure and white balance, not like a
 // different scene: their mean within [0.5, 2] and each channel within

@@ -37,7 +37,7 @@ TEST(Photometric, EstimatesTheGainsDespiteTheActorAndUndoesThem) {
   const cv::Rect actor(150, 60, 110, 140);  // 20% of the image
   frame(actor).setTo(cv::Scalar(40, 90, 160));
   const ChannelGains gains = EstimateChannelGains(frame, background);
-  EXPECT_GT(gains.samples, 10000);
+  EXPECT_GT(gains.samples, 5000);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(gains.bgr[c], truth[c], 0.01) << c;
   cv::Mat compensated;
   CompensateFrame(frame, background, gains, &compensated);
