@@ -305,5 +305,33 @@ TEST(OpenCvStereo, ReadsBothNamingConventionsFromFilesOpenCvWrote) {
   ExpectUserError([&] { ImportCalibration({all}, {}); }, "--size");
 }
 
+TEST(OpenCvYaml, OneCameraWithARoundedRotationLoadsAndAWrongOneIsNamed) {
+  const TempDir dir;
+  const Camera truth = TestCamera(1);
+  auto write = [&](double bump) {
+    cv::Mat K(3, 3, CV_64F), R(3, 3, CV_64F), t(3, 1, CV_64F);
+    for (int i = 0; i < 9; ++i) {
+      K.at<double>(i / 3, i % 3) = truth.K(i / 3, i % 3);
+      R.at<double>(i / 3, i % 3) = std::round(truth.R(i / 3, i % 3) * 1e6) / 1e6;
+    }
+    R.at<double>(1, 1) += bump;
+    for (int i = 0; i < 3; ++i) t.at<double>(i) = truth.t(i);
+    cv::FileStorage fs((dir.path() / "cam07.yml").string(), cv::FileStorage::WRITE);
+    fs << "image_width" << 640 << "image_height" << 480 << "camera_matrix" << K
+       << "distortion_coefficients" << cv::Mat::zeros(1, 5, CV_64F) << "R" << R << "t"
+       << t;
+  };
+  write(0);
+  const CalibImport imported = ImportCalibration({dir.path() / "cam07.yml"}, {});
+  EXPECT_EQ(imported.format, CalibFormat::kOpenCvYaml);
+  ASSERT_EQ(imported.rig.size(), 1);
+  EXPECT_EQ(imported.rig.cameras[0].name, "cam07");
+  EXPECT_NO_THROW(imported.rig.cameras[0].Check());
+  EXPECT_LT(RotationAngleDeg(imported.rig.cameras[0].R, truth.R), 1e-4);
+  write(0.01);
+  ExpectUserError([&] { ImportCalibration({dir.path() / "cam07.yml"}, {}); },
+                  "cam07.yml: camera 'cam07': R is not a rotation");
+}
+
 }  // namespace
 }  // namespace studio4d::core
