@@ -37,5 +37,6 @@ int RunEval(int argc, char** argv);
 int RunView(int argc, char** argv);
 int RunRender(int argc, char** argv);
 int RunCompose(int argc, char** argv);
+int RunMakeCapture(int argc, char** argv);
 
 }  // namespace studio4d::cli

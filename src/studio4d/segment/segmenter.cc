@@ -2,6 +2,7 @@
 #include "studio4d/segment/segmenter.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include <fmt/format.h>
@@ -10,6 +11,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/segment/background_model.h"
+#include "studio4d/segment/photometric.h"
 
 namespace studio4d::segment {
 
@@ -21,15 +23,27 @@ const char* MethodName(Method method) {
       return "rgb";
     case Method::kMog2:
       return "mog2";
+    case Method::kChroma:
+      return "chroma";
+    case Method::kDark:
+      return "dark";
   }
   return "?";
 }
 
 Method ParseMethod(const std::string& name) {
-  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2}) {
+  for (Method m : {Method::kSpherical, Method::kRgb, Method::kMog2, Method::kChroma,
+                   Method::kDark}) {
     if (name == MethodName(m)) return m;
   }
-  ThrowInputError("unknown segmentation method '{}'; use spherical, rgb or mog2", name);
+  ThrowInputError(
+      "unknown segmentation method '{}'; use spherical, rgb or mog2 (with background "
+      "plates), chroma (green/blue screen) or dark (black background)",
+      name);
+}
+
+bool MethodNeedsBackground(Method method) {
+  return method != Method::kChroma && method != Method::kDark;
 }
 
 void RgbOptions::Check() const {
@@ -49,6 +63,8 @@ void SegmentOptions::Check() const {
   spherical.Check();
   rgb.Check();
   mog2.Check();
+  chroma.Check();
+  dark.Check();
   clean.Check();
 }
 
@@ -82,7 +98,18 @@ class SphericalSegmenter : public Segmenter {
 
   cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
     CheckFrameMatchesBackground(frame, background_, "frame");
-    SphericalDifference(frame, background_planes_, options_, &diff_, &histogram_);
+    const cv::Mat* input = &frame;
+    if (options_.photometric_compensation) {
+      const ChannelGains gains = EstimateChannelGains(frame, background_.median());
+      // Below half a percent the gain is noise; leave the frame bit for bit.
+      if (PlausibleCameraGains(gains) &&
+          std::any_of(gains.bgr.begin(), gains.bgr.end(),
+                      [](double g) { return std::abs(g - 1.0) > 0.005; })) {
+        CompensateFrame(frame, background_.median(), gains, &compensated_);
+        input = &compensated_;
+      }
+    }
+    SphericalDifference(*input, background_planes_, options_, &diff_, &histogram_);
     const RobustThreshold t = RobustThresholdFromHistogram(histogram_, options_);
     cv::Mat mask;
     ThresholdDifference(diff_, t.threshold, &mask);
@@ -101,6 +128,7 @@ class SphericalSegmenter : public Segmenter {
   SphericalOptions options_;
   BackgroundModel background_;
   SphericalBackground background_planes_;
+  cv::Mat compensated_;
   cv::Mat diff_;
   std::vector<uint32_t> histogram_;
 };
@@ -179,6 +207,39 @@ class Mog2Segmenter : public Segmenter {
   cv::Ptr<cv::BackgroundSubtractorMOG2> model_;
 };
 
+// The known-colour methods: no model, each frame on its own.
+class KeyColourSegmenter : public Segmenter {
+ public:
+  explicit KeyColourSegmenter(const SegmentOptions& options)
+      : Segmenter(options.clean),
+        method_(options.method),
+        chroma_(options.chroma),
+        dark_(options.dark) {}
+
+  cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
+    if (method_ == Method::kChroma) {
+      info->threshold = chroma_.ratio;
+      return ChromaKeyMask(frame, chroma_);
+    }
+    int threshold = 0;
+    cv::Mat mask = DarkBackgroundMask(frame, dark_, &threshold);
+    info->threshold = threshold;
+    if (dark_.threshold == 0 &&
+        (threshold == dark_.min_auto || threshold == dark_.max_auto)) {
+      info->warning = fmt::format(
+          "the automatic threshold hit its bound ({}); the background may not be dark, "
+          "or the object not bright: check the mask or give the threshold",
+          threshold);
+    }
+    return mask;
+  }
+
+ private:
+  Method method_;
+  ChromaOptions chroma_;
+  DarkOptions dark_;
+};
+
 }  // namespace
 
 std::unique_ptr<Segmenter> MakeSegmenter(const std::vector<cv::Mat>& background_frames,
@@ -191,6 +252,9 @@ std::unique_ptr<Segmenter> MakeSegmenter(const std::vector<cv::Mat>& background_
       return std::make_unique<RgbSegmenter>(background_frames, options);
     case Method::kMog2:
       return std::make_unique<Mog2Segmenter>(background_frames, options);
+    case Method::kChroma:
+    case Method::kDark:
+      return std::make_unique<KeyColourSegmenter>(options);
   }
   S4D_CHECK(false, "unknown method {}", static_cast<int>(options.method));
   return nullptr;

@@ -1,0 +1,106 @@
+// Per-channel gain estimate and compensation (see photometric.h).
+#include "studio4d/segment/photometric.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "studio4d/core/error.h"
+
+namespace studio4d::segment {
+
+ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
+                                  int max_samples) {
+  // 8000 samples put the median's standard error near 0.1% for a background
+  // whose ratios spread by 5%; more cost time for nothing.
+  S4D_CHECK(frame.type() == CV_8UC3 && background.type() == CV_8UC3 &&
+                frame.size() == background.size(),
+            "EstimateChannelGains needs two BGR 8-bit images of one size");
+  const int64_t pixels = static_cast<int64_t>(frame.rows) * frame.cols;
+  const int step = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(pixels) /
+                                                          std::max(1, max_samples))));
+  std::array<std::vector<float>, 3> ratios;
+  for (int y = step / 2; y < frame.rows; y += step) {
+    const cv::Vec3b* f = frame.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* b = background.ptr<cv::Vec3b>(y);
+    for (int x = step / 2; x < frame.cols; x += step) {
+      bool usable = true;
+      for (int c = 0; c < 3; ++c) {
+        usable &= b[x][c] >= 16 && b[x][c] <= 240 && f[x][c] >= 16 && f[x][c] <= 240;
+      }
+      if (!usable) continue;
+      for (int c = 0; c < 3; ++c) ratios[c].push_back(float(f[x][c]) / float(b[x][c]));
+    }
+  }
+  ChannelGains gains;
+  gains.samples = static_cast<int>(ratios[0].size());
+  if (gains.samples < 100) return ChannelGains{};
+  for (int c = 0; c < 3; ++c) {
+    auto& r = ratios[c];
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    gains.bgr[c] = r[r.size() / 2];
+  }
+  return gains;
+}
+
+bool PlausibleCameraGains(const ChannelGains& gains) {
+  const double mean = (gains.bgr[0] + gains.bgr[1] + gains.bgr[2]) / 3.0;
+  if (!(mean >= 0.5 && mean <= 2.0)) return false;
+  for (double g : gains.bgr) {
+    if (!(g >= 0.8 * mean && g <= 1.25 * mean)) return false;
+  }
+  return true;
+}
+
+namespace {
+
+// Compiled for baseline x86-64 and for AVX2, the loader picking one, as the
+// spherical kernels are (spherical.cc); float multiply-add without
+// contraction rounds alike in both.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define S4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define S4D_VECTOR_CLONES
+#endif
+
+S4D_VECTOR_CLONES
+void CompensateRow(const uint8_t* __restrict f, const uint8_t* __restrict b,
+                   const float* __restrict inverse, const uint8_t* __restrict clip_from,
+                   int n, uint8_t* __restrict o) {
+  for (int i = 0; i < n; ++i) {
+    const float v = std::min(static_cast<float>(f[i]) * inverse[i] + 0.5f, 255.0f);
+    const uint8_t scaled = static_cast<uint8_t>(static_cast<int>(v));
+    const bool clipped = (f[i] >= 254) & (b[i] >= clip_from[i]);
+    o[i] = clipped ? b[i] : scaled;
+  }
+}
+
+}  // namespace
+
+void CompensateFrame(const cv::Mat& frame, const cv::Mat& background,
+                     const ChannelGains& gains, cv::Mat* out) {
+  S4D_CHECK(frame.type() == CV_8UC3 && background.type() == CV_8UC3 &&
+                frame.size() == background.size(),
+            "CompensateFrame needs two BGR 8-bit images of one size");
+  out->create(frame.size(), CV_8UC3);
+  // Per element of an interleaved row: 1/gain and the background level from
+  // which the compensated background would clip. Flat per-element arrays and
+  // float arithmetic keep the loop free of lookups and branches, so it
+  // vectorises (a per-channel table lookup took three times as long).
+  const int n = frame.cols * 3;
+  std::vector<float> inverse(n);
+  std::vector<uint8_t> clip_from(n);
+  for (int i = 0; i < n; ++i) {
+    const double g = gains.bgr[i % 3];
+    inverse[i] = static_cast<float>(1.0 / g);
+    clip_from[i] = static_cast<uint8_t>(std::min(255.0, std::ceil(250.0 / g)));
+  }
+  for (int y = 0; y < frame.rows; ++y) {
+    CompensateRow(frame.ptr<uint8_t>(y), background.ptr<uint8_t>(y), inverse.data(),
+                  clip_from.data(), n, out->ptr<uint8_t>(y));
+  }
+}
+
+}  // namespace studio4d::segment
