@@ -1,10 +1,12 @@
 // Drives the viewer in headless Chromium (Debian's /usr/bin/chromium through
 // playwright-core; no browser download): loads a result, plays, scrubs,
-// steps, switches to camera k, screenshots it and compares the silhouette with
-// the CPU rasterizer's mask of the same frame from the same camera; measures
-// dropped frames while playing. Prints one "figure:" line per measurement.
-// Usage: node browser_test.mjs URL CAMERA FRAME MASK_PNG MASK_WITH_DISTORTION_PNG OUT_DIR
-//        CALIB_JSON RESULT_DIR   (to grow sequence.json while the viewer plays)
+// steps, switches to camera k, screenshots it and compares it with the CPU
+// rasterizer's render of the same textured frame from the same camera (the
+// silhouette, and the colours on the actor); measures dropped frames while
+// playing. Prints one "figure:" line per measurement.
+// Usage: node browser_test.mjs URL CAMERA FRAME MASK_PNG MASK_WITH_DISTORTION_PNG
+//        COLOUR_PNG OUT_DIR FULL_SEQUENCE_JSON RESULT_DIR
+//        (the last two to grow sequence.json while the viewer plays)
 import { chromium } from 'playwright-core';
 import { spawnSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
@@ -12,10 +14,25 @@ import { tmpdir } from 'node:os';
 import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
-const [url, cameraName, frameText, maskPath, maskDistPath, outDir, calibPath, resultDir] =
-  process.argv.slice(2);
+const [url, cameraName, frameText, maskPath, maskDistPath, colourPath, outDir, fullSequencePath,
+  resultDir] = process.argv.slice(2);
 const frame = Number(frameText);
 const MIN_IOU = 0.95;
+// Mean absolute colour difference (8-bit levels, mean of R, G, B) between the
+// camera-k screenshot and `studio4d render --no-distortion` of the same
+// textured frame, over the pixels both call the actor, eroded by ERODE px
+// (the border, where a pixel is partly background, skipped). Measured on the 2-core
+// development machine (Chromium 156, SwiftShader): 1.92 levels (R 2.58,
+// G 1.63, B 1.54) over 587 of 1187 px; what remains is texture filtering
+// (three.js's trilinear mipmaps, as the GLB's sampler asks, against the
+// rasterizer's bilinear lookup in the full-size atlas). The viewer draws
+// textured meshes unlit (MeshBasicMaterial, viewer/src/frames.js), as the
+// rasterizer does.
+const MAX_COLOUR_DIFF = 3;
+const ERODE = 2;
+// The viewer's background (?bg=), magenta.
+const BG = [255, 0, 255];
+const BG_HEX = BG.map((x) => x.toString(16).padStart(2, '0')).join('');
 const failures = [];
 const t0 = performance.now();
 const elapsed = () => ((performance.now() - t0) / 1000).toFixed(1);
@@ -41,9 +58,10 @@ try {
   const requests = [];
   page.on('request', (r) => requests.push(r.url()));
 
-  // Black background and no antialiasing: the silhouette is then simply the
-  // non-black pixels, comparable with the rasterizer's coverage mask.
-  await page.goto(`${url}?bg=000000&aa=0`);
+  // A magenta background (no actor's colour; the textured actor has
+  // near-black parts) and no antialiasing: the silhouette is then simply the
+  // pixels that are not magenta, comparable with the rasterizer's coverage mask.
+  await page.goto(`${url}?bg=${BG_HEX}&aa=0`);
   await page.evaluate(() => window.studio4d.ready);
   const s0 = await page.evaluate(() => window.studio4d.state());
   check(s0.frames === 2, `sequence loaded: ${s0.frames} frames at ${s0.fps} fps`);
@@ -58,7 +76,7 @@ try {
   // viewer picks the new frames up by itself.
   await page.click('#play');
   const grow = spawnSync(process.execPath, [join(dirname(fileURLToPath(import.meta.url)),
-    'make_sequence.mjs'), calibPath, '25', resultDir], { encoding: 'utf8' });
+    'make_sequence.mjs'), fullSequencePath, resultDir], { encoding: 'utf8' });
   check(grow.status === 0, `sequence.json rewritten with all frames ${grow.stderr || ''}`);
   const grown = await page.waitForFunction(() => window.studio4d.state().frames >= 4,
     null, { timeout: 10000 }).then(() => true, () => false);
@@ -76,7 +94,7 @@ try {
   }
   for (const [label, query] of [['default ring', ''], ['ring of 2 ahead, 0 behind', '&ahead=2&behind=0']]) {
     if (query) {
-      await page.goto(`${url}?bg=000000&aa=0${query}`);
+      await page.goto(`${url}?bg=${BG_HEX}&aa=0${query}`);
       await page.evaluate(() => window.studio4d.ready);
       await page.evaluate(() => window.studio4d.whenShown(0));
     }
@@ -127,39 +145,104 @@ try {
   const shot = await page.screenshot({ type: 'png' });
   writeFileSync(join(outDir, `viewer_${cameraName}.png`), shot);
 
-  // Silhouette IoU, computed in the page (it decodes PNGs for free).
-  async function iou(maskFile) {
-    return page.evaluate(async ([a, b]) => {
-      const decode = async (base64) => {
-        const bitmap = await createImageBitmap(new Blob([Uint8Array.from(atob(base64), (c) => c.charCodeAt(0))]));
+  // Silhouette IoU and colour difference, computed in the page (it decodes
+  // PNGs for free). The viewer's actor: pixels off the background by more than
+  // 10 levels (no antialiasing, so each pixel is background or mesh).
+  async function compare(maskFile, colourFile) {
+    const base64 = (f) => (f ? readFileSync(f).toString('base64') : null);
+    return page.evaluate(async ([a, b, c, bg, erode]) => {
+      const decode = async (data) => {
+        const bitmap = await createImageBitmap(new Blob([Uint8Array.from(atob(data), (ch) => ch.charCodeAt(0))]));
         const canvas = new OffscreenCanvas(bitmap.width, bitmap.height);
         const g = canvas.getContext('2d');
         g.drawImage(bitmap, 0, 0);
         return g.getImageData(0, 0, bitmap.width, bitmap.height);
       };
       const [viewer, mask] = [await decode(a), await decode(b)];
-      if (viewer.width !== mask.width || viewer.height !== mask.height) {
-        return { error: `sizes differ: ${viewer.width}x${viewer.height} vs ${mask.width}x${mask.height}` };
+      const colour = c ? await decode(c) : null;
+      for (const other of colour ? [mask, colour] : [mask]) {
+        if (viewer.width !== other.width || viewer.height !== other.height) {
+          return { error: `sizes differ: ${viewer.width}x${viewer.height} vs ${other.width}x${other.height}` };
+        }
       }
-      let both = 0, either = 0, inViewer = 0, inMask = 0;
-      for (let i = 0; i < viewer.data.length; i += 4) {
-        const v = Math.max(viewer.data[i], viewer.data[i + 1], viewer.data[i + 2]) > 10;
-        const m = mask.data[i] > 127;
-        both += v && m;
-        either += v || m;
-        inViewer += v;
-        inMask += m;
+      const { width: w, height: h } = viewer;
+      const n = w * h;
+      const v = viewer.data, m = mask.data;
+      const both = new Uint8Array(n);
+      let nBoth = 0, either = 0, inViewer = 0, inMask = 0;
+      for (let p = 0, i = 0; p < n; p++, i += 4) {
+        const isV = Math.max(Math.abs(v[i] - bg[0]), Math.abs(v[i + 1] - bg[1]),
+          Math.abs(v[i + 2] - bg[2])) > 10;
+        const isM = m[i] > 127;
+        both[p] = isV && isM;
+        nBoth += isV && isM;
+        either += isV || isM;
+        inViewer += isV;
+        inMask += isM;
       }
-      return { iou: either ? both / either : 0, inViewer, inMask };
-    }, [shot.toString('base64'), readFileSync(maskFile).toString('base64')]);
+      const result = { iou: either ? nBoth / either : 0, inViewer, inMask };
+      if (!colour) return result;
+      // Erode the common silhouette by `erode` px (a square), so that the
+      // border, where one picture's pixel is half background, is skipped.
+      let core = both;
+      for (const [dx, dy] of [[1, 0], [0, 1]]) {
+        const next = new Uint8Array(n);
+        for (let y = 0; y < h; y++) {
+          for (let x = 0; x < w; x++) {
+            let keep = 1;
+            for (let k = -erode; k <= erode && keep; k++) {
+              const xx = x + k * dx, yy = y + k * dy;
+              keep = xx >= 0 && yy >= 0 && xx < w && yy < h && core[yy * w + xx];
+            }
+            next[y * w + x] = keep;
+          }
+        }
+        core = next;
+      }
+      const cpu = colour.data;
+      const sum = [0, 0, 0];
+      const histogram = new Uint32Array(256);
+      let count = 0;
+      for (let p = 0, i = 0; p < n; p++, i += 4) {
+        if (!core[p]) continue;
+        let pixel = 0;
+        for (let ch = 0; ch < 3; ch++) {
+          const d = Math.abs(v[i + ch] - cpu[i + ch]);
+          sum[ch] += d;
+          pixel += d;
+        }
+        histogram[Math.round(pixel / 3)]++;
+        count++;
+      }
+      const percentile = (q) => {
+        let seen = 0;
+        for (let k = 0; k < 256; k++) {
+          seen += histogram[k];
+          if (seen >= q * count) return k;
+        }
+        return 255;
+      };
+      const perChannel = sum.map((x) => (count ? x / count : Infinity));
+      return {
+        ...result, compared: count, perChannel,
+        mean: (perChannel[0] + perChannel[1] + perChannel[2]) / 3, p95: percentile(0.95),
+      };
+    }, [shot.toString('base64'), base64(maskFile), base64(colourFile), BG, ERODE]);
   }
-  const pinhole = await iou(maskPath);
+  const pinhole = await compare(maskPath, colourPath);
   check(!pinhole.error && pinhole.iou >= MIN_IOU,
     `camera-view silhouette vs CPU render (pinhole): IoU ${pinhole.iou?.toFixed(4)} >= ${MIN_IOU}` +
     ` (${pinhole.inViewer} vs ${pinhole.inMask} px)${pinhole.error ? ` ${pinhole.error}` : ''}`);
   console.log(`figure: silhouette IoU, viewer camera ${cameraName} frame ${frame} vs rasterizer without distortion: ${pinhole.iou?.toFixed(4)}`);
+  check(!pinhole.error && pinhole.compared > 0.3 * pinhole.inMask && pinhole.mean <= MAX_COLOUR_DIFF,
+    `camera-view colours vs CPU render (pinhole): mean |difference| ${pinhole.mean?.toFixed(2)} ` +
+    `<= ${MAX_COLOUR_DIFF} levels over ${pinhole.compared} of ${pinhole.inMask} px`);
+  console.log(`figure: mean absolute colour difference on the actor (eroded ${ERODE} px, ` +
+    `${pinhole.compared} px), viewer vs rasterizer without distortion: ${pinhole.mean?.toFixed(2)} ` +
+    `levels (R, G, B ${pinhole.perChannel?.map((x) => x.toFixed(2)).join(', ')}; ` +
+    `95th percentile of a pixel's mean ${pinhole.p95})`);
   if (maskDistPath) {
-    const real = await iou(maskDistPath);
+    const real = await compare(maskDistPath);
     console.log(`figure: silhouette IoU vs rasterizer with the lens distortion (which the viewer ignores): ${real.iou?.toFixed(4)}`);
   }
   // A mixed-reality scene: three instances of the result at time offsets of
@@ -210,8 +293,12 @@ try {
     Math.abs(loaded.duration - 4 / 25) < 1e-6,
   `three.js loads the animated export: ${JSON.stringify(loaded)}`);
 
-  const offline = requests.filter((r) => !r.startsWith(new URL(url).origin));
-  check(offline.length === 0, `no requests beyond the studio4d server (${offline.length})`);
+  // GLTFLoader hands a GLB's embedded JPEG atlas to the image decoder as a
+  // blob: URL of the page's own origin: in memory, not a request elsewhere.
+  const origin = new URL(url).origin;
+  const offline = requests.filter((r) => !r.startsWith(`${origin}/`) && !r.startsWith(`blob:${origin}/`));
+  check(offline.length === 0, `no requests beyond the studio4d server (${offline.length}` +
+    `${offline.length ? `: ${offline.slice(0, 3).join(', ')}` : ''})`);
   check(errors.length === 0, `no page errors${errors.length ? `: ${errors.join('; ')}` : ''}`);
 } finally {
   await context.close();

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Browser test of `studio4d view`: makes a tiny synthetic result (synth +
-# reconstruct + sequence.json), serves it, renders the CPU reference masks,
-# and runs browser_test.mjs in headless Chromium. Run by ctest as
+# Browser test of `studio4d view`: makes a tiny synthetic result with
+# `studio4d run` (synth + run against the true calibration: textured GLBs,
+# sequence.json, report.html), serves it, renders the CPU references (mask and
+# colours) and runs browser_test.mjs in headless Chromium. Run by ctest as
 # viewer/browser_test with STUDIO4D set to the binary. sequence.json starts
-# with 2 of the 4 frames; the browser test adds the rest while the viewer
+# with 2 of the run's 4 frames; the browser test adds the rest while the viewer
 # plays, as a run still writing would.
 set -euo pipefail
 bin=${STUDIO4D:?set STUDIO4D to the studio4d binary}
@@ -27,11 +28,12 @@ secs() {  # seconds since start, one decimal
   echo "$((tenths / 10)).$((tenths % 10))"
 }
 
-"$bin" synth --preset tiny --frames 4 --out "$tmp/capture"
-"$bin" reconstruct --capture "$tmp/capture" --calib "$tmp/capture/truth/calib.json" \
-  --masks "$tmp/capture/truth/masks" --out "$tmp/result"
-"$node" "$here/make_sequence.mjs" "$tmp/capture/truth/calib.json" 25 "$tmp/result" 2
-echo '<html><body>report of the test fixture</body></html>' >"$tmp/result/report.html"
+"$bin" synth --preset tiny --frames 4 --calibration-frames 4 --background-frames 3 \
+  --out "$tmp/capture"
+"$bin" run --capture "$tmp/capture" --calib "$tmp/capture/truth/calib.json" \
+  --out "$tmp/result" --voxel 0.02
+mv "$tmp/result/sequence.json" "$tmp/sequence_full.json"
+"$node" "$here/make_sequence.mjs" "$tmp/sequence_full.json" "$tmp/result" 2
 echo "fixture ready after $(secs) s"
 
 # Camera k: the third of the rig, frame 2.
@@ -44,7 +46,7 @@ mesh="$tmp/result/meshes/$(printf '%06d' $frame).glb"
 "$bin" render --mesh "$mesh" --calib "$tmp/capture/truth/calib.json" --camera "$camera" \
   --out "$tmp/cpu_mask_distorted.png" --mask
 "$bin" render --mesh "$mesh" --calib "$tmp/capture/truth/calib.json" --camera "$camera" \
-  --out "$tmp/cpu_shaded.png"
+  --out "$tmp/cpu_color.png" --no-distortion
 
 "$bin" view "$tmp/result" --port 0 >"$tmp/view.log" 2>&1 &
 server=$!
@@ -69,7 +71,8 @@ echo "server at $url after $(secs) s"
 mkdir -p "$tmp/shots"
 status=0
 "$node" "$here/browser_test.mjs" "$url" "$camera" "$frame" "$tmp/cpu_mask.png" \
-  "$tmp/cpu_mask_distorted.png" "$tmp/shots" "$tmp/capture/truth/calib.json" "$tmp/result" ||
+  "$tmp/cpu_mask_distorted.png" "$tmp/cpu_color.png" "$tmp/shots" "$tmp/sequence_full.json" \
+  "$tmp/result" ||
   status=$?
 # Keep the pictures for a person to look at when asked to.
 if [ -n "${STUDIO4D_KEEP_SHOTS:-}" ]; then
