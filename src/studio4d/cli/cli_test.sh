@@ -119,5 +119,25 @@ if [ -f "$temple/templeSR_par.txt" ]; then
   check "and no source line in it" bash -c "! grep -q '\.cc:' '$tmp/err'"
 fi
 
+# run, texture, eval: one-line errors, and the one-command run on the tiny
+# capture written above (its truth calibration given).
+check "run without a capture" one_line_error "capture folder not found" \
+  "$bin" run --capture "$tmp/none" --out "$tmp/runout"
+check "run with a bad texture mode" one_line_error "--texture must be atlas, vertex or off" \
+  "$bin" run --capture "$tmp/cap" --out "$tmp/runout" --texture glossy
+check "run --out naming a file" one_line_error "not a folder" \
+  "$bin" run --capture "$tmp/cap" --calib "$tmp/cap/truth/calib.json" --out "$tmp/mine/notes.txt"
+check "texture without meshes" one_line_error "mesh folder not found" \
+  "$bin" texture --capture "$tmp/cap" --calib "$tmp/cap/truth/calib.json" \
+  --meshes "$tmp/none" --out "$tmp/texout"
+check "eval of a folder without meshes" one_line_error "no meshes" \
+  "$bin" eval --capture "$tmp/cap" --result "$tmp/none"
+check "run the tiny capture" bash -c "'$bin' run --capture '$tmp/cap' \
+  --calib '$tmp/cap/truth/calib.json' --out '$tmp/runout' --voxel 0.02 >/dev/null 2>&1"
+check "run wrote the sequence" bash -c "test -s '$tmp/runout/meshes/000000.glb' && \
+  grep -q studio4d-sequence '$tmp/runout/sequence.json' && test -s '$tmp/runout/report.html'"
+check "eval scores it" bash -c "'$bin' eval --capture '$tmp/cap' --result '$tmp/runout' \
+  --json 2>/dev/null | grep -q psnr_db"
+
 echo "cli_test: $passes passed, $failures failed"
 [ "$failures" -eq 0 ]
