@@ -114,6 +114,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   // 1. The rig, in the capture's camera order.
   auto phase = Clock::now();
   core::Rig calib;
+  bool studio_frame = true;  // false: calibrated in a camera's frame
   if (!options.calib_path.empty()) {
     calib = core::ReadCalibJson(options.calib_path);
     report.calibration = fmt::format("given: {}", options.calib_path.string());
@@ -130,9 +131,38 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     calib::CalibrateOptions calib_options;
     calib_options.num_threads = threads;
     calib_options.world.board_height_m = options.board_height_m;
-    const calib::CalibrationResult result = arena.execute([&] {
-      return calib::Calibrate(calib::ImagesFromCapture(capture), calib_options);
+    // Detection is the long part; done once, reused if the world frame has
+    // to fall back.
+    const calib::RigDetections detections = arena.execute([&] {
+      return calib::DetectRig(calib::ImagesFromCapture(capture), calib_options.detector,
+                              threads);
     });
+    calib::CalibrationResult result;
+    try {
+      result =
+          arena.execute([&] { return calib::CalibrateRig(detections, calib_options); });
+    } catch (const InputError& floor_error) {
+      // Few cameras may see the floor board that sets the world frame; a
+      // take is not lost for it: the first camera's frame becomes the world,
+      // and the report says so.
+      calib::CalibrateOptions fallback = calib_options;
+      fallback.world.kind = calib::WorldFrameOptions::Kind::kCamera;
+      fallback.world.camera = capture.cameras.front();
+      try {
+        result = arena.execute([&] { return calib::CalibrateRig(detections, fallback); });
+      } catch (const InputError&) {
+        throw floor_error;
+      }
+      spdlog::warn(
+          "run: the floor board did not give a world frame ({}); the world is camera "
+          "{}'s "
+          "frame instead (Z is not up: give --calib for a studio frame)",
+          floor_error.what(), fallback.world.camera);
+      studio_frame = false;
+      result.summary.world_frame =
+          fmt::format("camera {}'s frame (no usable floor-board view: {})",
+                      fallback.world.camera, floor_error.what());
+    }
     calib = result.rig;
     report.calibration_rms_px = result.summary.rms_px;
     report.calibration =
@@ -147,7 +177,8 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
 
   // 2. Background models and the per-frame processor.
   FrameProcessorOptions processor_options = options.processor;
-  if (!processor_options.hull.bbox && capture.volume) {
+  // capture.json's volume is in the studio frame: useless in a camera's.
+  if (!processor_options.hull.bbox && capture.volume && studio_frame) {
     hull::Box box;
     for (int a = 0; a < 3; ++a) {
       box.min[a] = capture.volume->min[a];

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "studio4d/capture/capture.h"
 #include "studio4d/core/file_io.h"
 #include "studio4d/core/test_util.h"
 #include "studio4d/mesh/gltf.h"
@@ -138,6 +139,36 @@ TEST(RunTest, BadInputIsOneClearError) {
   RunOptions wrong = TinyRun(dir.path() / "out2");
   wrong.processor.texturing.min_cos = 3;
   core::ExpectInputError([&] { RunPipeline(wrong); }, "min_cos");
+}
+
+}  // namespace
+}  // namespace studio4d::pipeline
+
+namespace studio4d::pipeline {
+namespace {
+
+TEST(RunTest, WithoutAFloorViewTheWorldFallsBackToACameraFrame) {
+  core::TempDir dir;
+  synth::SynthOptions options;
+  options.preset = synth::Preset::kTiny;
+  options.frames = 1;
+  options.background_frames = 2;
+  const synth::SyntheticStudio studio(options);
+  studio.WriteCapture(dir.path() / "capture");
+  // The last board pose lies on the floor and sets the world frame: gone.
+  const capture::CaptureInfo info = capture::OpenCapture(dir.path() / "capture");
+  const int floor = info.calibration_indices.back();
+  for (int c = 0; c < info.num_cameras(); ++c) fs::remove(info.CalibrationPath(c, floor));
+  RunOptions run;
+  run.capture_dir = dir.path() / "capture";
+  run.out_dir = dir.path() / "out";
+  run.processor.hull.voxel_size = 0.02;
+  run.processor.texture = TextureChoice::kOff;
+  const RunReport report = RunPipeline(run);
+  EXPECT_NE(report.calibration.find("camera cam00's frame"), std::string::npos)
+      << report.calibration;
+  EXPECT_EQ(report.frames_done, 1);
+  EXPECT_FALSE(report.frames[0].empty);
 }
 
 }  // namespace
