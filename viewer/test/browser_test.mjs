@@ -279,6 +279,26 @@ try {
   const later = (await page.evaluate(() => window.studio4d.sceneState())).map((i) => i.frame);
   check(new Set(later).size === 3, `scene: still three different frames after playing (${later.join(', ')})`);
 
+  // The run's report.html, as a person opens it from the viewer's link: it
+  // draws (the rig and the timing plots are inline SVG with a size), lists
+  // every frame, and needs nothing from the network.
+  await page.setViewportSize({ width: 1000, height: 1400 });
+  await page.goto(`${url}result/report.html`);
+  const report = await page.evaluate(() => ({
+    svgs: [...document.querySelectorAll('svg')].map((e) => {
+      const r = e.getBoundingClientRect();
+      return r.width * r.height;
+    }),
+    rows: document.querySelectorAll('table tr').length,
+    title: document.querySelector('h1')?.textContent,
+  }));
+  check(report.title === 'studio4d run report' && report.svgs.length >= 2 &&
+    report.svgs.every((a) => a > 10000) && report.rows > 4,
+  `report.html renders: ${report.svgs.length} drawings, ${report.rows} table rows`);
+  writeFileSync(join(outDir, 'report.png'), await page.screenshot({ type: 'png', fullPage: true }));
+  await page.goto(url);  // back to the viewer for the checks below
+  await page.evaluate(() => window.studio4d.ready);
+
   // The same scene exported by `studio4d compose --animated`: three.js's own
   // glTF loader must read it, with one animation track per time step.
   const glb = join(resultDir, 'scene_animated.glb');

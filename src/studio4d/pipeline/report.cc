@@ -183,6 +183,8 @@ std::string RunReportHtml(const core::Rig& rig, const RunOptions& options,
   std::string html =
       "<!doctype html><html><head><meta charset='utf-8'><title>studio4d run "
       "report</title>"
+      // No favicon request: the page needs nothing beyond itself.
+      "<link rel='icon' href='data:,'>"
       "<style>body{font-family:sans-serif;margin:2em;max-width:1000px}"
       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;"
       "text-align:right}th{background:#eee}pre{background:#f6f6f6;padding:8px}</style>"
