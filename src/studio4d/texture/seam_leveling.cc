@@ -89,22 +89,23 @@ std::vector<Eigen::Vector3f> LevelSeams(
   summary->unknowns = unknowns;
   if (unknowns == 0) return corner_offsets;
 
-  // Reserved up front: growing a vector of a million triplets copied them
-  // over and over (half of the levelling's time in a profile).
-  int64_t seam_pairs_total = 0;
-  for (int v = 0; v < nv; ++v) {
-    const int64_t k = static_cast<int64_t>(slots[v].size());
-    seam_pairs_total += k * (k - 1) / 2;
-  }
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(4 * (seam_pairs_total + 3 * static_cast<int64_t>(nt)) + unknowns);
+  // The normal equations are a weighted graph Laplacian plus a diagonal:
+  // collected as edges, then laid out in compressed columns directly (a
+  // triplet list twice the size, grown and sorted, was most of the
+  // levelling's time in a profile).
+  struct Edge {
+    int i, j;
+    double w;
+  };
+  std::vector<Edge> edges;
+  edges.reserve(3 * static_cast<size_t>(nt) + static_cast<size_t>(unknowns));
+  std::vector<double> diagonal(unknowns, options.regularization * options.regularization);
   Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(unknowns, 3);
   // Adds w * (g_i - g_j - r)^2 to the normal equations.
   auto add_difference = [&](int i, int j, double w, const Eigen::Vector3d& r) {
-    triplets.emplace_back(i, i, w);
-    triplets.emplace_back(j, j, w);
-    triplets.emplace_back(i, j, -w);
-    triplets.emplace_back(j, i, -w);
+    edges.push_back({i, j, w});
+    diagonal[i] += w;
+    diagonal[j] += w;
     rhs.row(i) += w * r.transpose();
     rhs.row(j) -= w * r.transpose();
   };
@@ -132,20 +133,58 @@ std::vector<Eigen::Vector3f> LevelSeams(
                      w_smooth, Eigen::Vector3d::Zero());
     }
   }
-  const double w_reg = options.regularization * options.regularization;
-  for (int i = 0; i < unknowns; ++i) triplets.emplace_back(i, i, w_reg);
+  // Rows: the diagonal, then each edge's -w in both rows; duplicates (an
+  // edge shared by two triangles of a chart) merged after sorting a row.
+  std::vector<int> starts(unknowns + 1, 0);
+  for (const Edge& e : edges) {
+    ++starts[e.i + 1];
+    ++starts[e.j + 1];
+  }
+  for (int i = 0; i < unknowns; ++i) starts[i + 1] += starts[i] + 1;  // + the diagonal
+  std::vector<std::pair<int, double>> entries(starts[unknowns]);
+  {
+    std::vector<int> fill(starts.begin(), starts.end() - 1);
+    for (int i = 0; i < unknowns; ++i) entries[fill[i]++] = {i, diagonal[i]};
+    for (const Edge& e : edges) {
+      entries[fill[e.i]++] = {e.j, -e.w};
+      entries[fill[e.j]++] = {e.i, -e.w};
+    }
+  }
+  std::vector<int> outer(unknowns + 1, 0), inner;
+  std::vector<double> values;
+  inner.reserve(entries.size());
+  values.reserve(entries.size());
+  for (int i = 0; i < unknowns; ++i) {
+    auto first = entries.begin() + starts[i], last = entries.begin() + starts[i + 1];
+    std::sort(first, last,
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (auto it = first; it != last; ++it) {
+      if (!inner.empty() && static_cast<int>(inner.size()) > outer[i] &&
+          inner.back() == it->first) {
+        values.back() += it->second;
+      } else {
+        inner.push_back(it->first);
+        values.push_back(it->second);
+      }
+    }
+    outer[i + 1] = static_cast<int>(inner.size());
+  }
+  // Symmetric: the rows are also the columns Eigen stores.
   Eigen::SparseMatrix<double> normal(unknowns, unknowns);
-  normal.setFromTriplets(triplets.begin(), triplets.end());
+  normal.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
+  std::copy(outer.begin(), outer.end(), normal.outerIndexPtr());
+  std::copy(inner.begin(), inner.end(), normal.innerIndexPtr());
+  std::copy(values.begin(), values.end(), normal.valuePtr());
 
-  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
-  cg.setMaxIterations(options.max_iterations);
-  cg.setTolerance(options.tolerance);
-  cg.compute(normal);
   Eigen::MatrixX3d g(unknowns, 3);
   int iterations[3] = {0, 0, 0};
   // The channels are independent systems with one matrix: solved side by
-  // side (solve() only reads the solver).
+  // side, one solver each (a solver records its iteration count).
   tbb::parallel_for(0, 3, [&](int ch) {
+    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
+    cg.setMaxIterations(options.max_iterations);
+    cg.setTolerance(options.tolerance);
+    cg.compute(normal);
     const Eigen::VectorXd x = cg.solve(rhs.col(ch));
     g.col(ch) = x;
     iterations[ch] = static_cast<int>(cg.iterations());
