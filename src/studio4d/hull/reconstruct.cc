@@ -311,24 +311,11 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     fr.hull = result.summary;
     mesh::Mesh& mesh = result.mesh;
     const auto cleanup_start = Clock::now();
-    if (options.min_component_area_fraction > 0 && mesh.num_triangles() > 0) {
-      mesh::ComponentFilterOptions filter;
-      filter.min_area_fraction = options.min_component_area_fraction;
-      const mesh::ComponentFilterStats stats = mesh::RemoveSmallComponents(&mesh, filter);
-      fr.components_removed = stats.components_removed;
-      fr.triangles_removed = stats.triangles_removed;
-    }
-    if (options.smooth_iterations > 0 && mesh.num_triangles() > 0) {
-      mesh::TaubinOptions taubin;
-      taubin.iterations = options.smooth_iterations;
-      mesh::TaubinSmooth(&mesh, taubin);
-    }
-    if (options.target_triangles > 0 && mesh.num_triangles() > options.target_triangles) {
-      mesh::DecimateOptions decimate;
-      decimate.target_triangles = options.target_triangles;
-      mesh::Decimate(&mesh, decimate);
-      if (mesh.has_normals()) mesh.ComputeNormals();
-    }
+    const mesh::CleanMeshStats cleaned =
+        mesh::CleanMesh(&mesh, {options.min_component_area_fraction,
+                                options.smooth_iterations, options.target_triangles});
+    fr.components_removed = cleaned.components.components_removed;
+    fr.triangles_removed = cleaned.components.triangles_removed;
     fr.triangles_after_decimation = mesh.num_triangles();
     fr.topology = mesh::AnalyzeTopology(mesh);
     fr.cleanup_ms = MsSince(cleanup_start);

@@ -337,4 +337,26 @@ WeldStats WeldVertices(Mesh* mesh) {
   return stats;
 }
 
+CleanMeshStats CleanMesh(Mesh* mesh, const CleanMeshOptions& options) {
+  CleanMeshStats stats;
+  if (options.min_component_area_fraction > 0 && mesh->num_triangles() > 0) {
+    ComponentFilterOptions filter;
+    filter.min_area_fraction = options.min_component_area_fraction;
+    stats.components = RemoveSmallComponents(mesh, filter);
+  }
+  if (options.smooth_iterations > 0 && mesh->num_triangles() > 0) {
+    TaubinOptions taubin;
+    taubin.iterations = options.smooth_iterations;
+    TaubinSmooth(mesh, taubin);
+  }
+  if (options.target_triangles > 0 && mesh->num_triangles() > options.target_triangles) {
+    DecimateOptions decimate;
+    decimate.target_triangles = options.target_triangles;
+    Decimate(mesh, decimate);
+    if (mesh->has_normals()) mesh->ComputeNormals();
+  }
+  stats.triangles_after = mesh->num_triangles();
+  return stats;
+}
+
 }  // namespace studio4d::mesh

@@ -111,6 +111,24 @@ struct DecimateStats {
 // would not survive collapses).
 DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options = {});
 
+// --- The chain after marching cubes --------------------------------------
+
+// What reconstruct and the pipeline run on every hull: small components
+// out, then optional Taubin smoothing, then optional decimation (normals
+// recomputed if the mesh had them). Each step is skipped at its zero.
+struct CleanMeshOptions {
+  double min_component_area_fraction = 0.01;  // ComponentFilterOptions
+  int smooth_iterations = 0;                  // TaubinOptions::iterations
+  int target_triangles = 0;                   // DecimateOptions::target_triangles
+};
+
+struct CleanMeshStats {
+  ComponentFilterStats components;
+  int triangles_after = 0;
+};
+
+CleanMeshStats CleanMesh(Mesh* mesh, const CleanMeshOptions& options);
+
 // --- Welding ----------------------------------------------------------------
 
 struct WeldStats {

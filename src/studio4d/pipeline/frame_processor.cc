@@ -210,23 +210,10 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
   phase = Clock::now();
   mesh::Mesh& mesh = hull_result.mesh;
   const CleanupOptions& cleanup = impl_->options.cleanup;
-  if (cleanup.min_component_area_fraction > 0 && mesh.num_triangles() > 0) {
-    mesh::ComponentFilterOptions filter;
-    filter.min_area_fraction = cleanup.min_component_area_fraction;
-    result.components_removed =
-        mesh::RemoveSmallComponents(&mesh, filter).components_removed;
-  }
-  if (cleanup.smooth_iterations > 0 && mesh.num_triangles() > 0) {
-    mesh::TaubinOptions taubin;
-    taubin.iterations = cleanup.smooth_iterations;
-    mesh::TaubinSmooth(&mesh, taubin);
-  }
-  if (cleanup.target_triangles > 0 && mesh.num_triangles() > cleanup.target_triangles) {
-    mesh::DecimateOptions decimate;
-    decimate.target_triangles = cleanup.target_triangles;
-    mesh::Decimate(&mesh, decimate);
-    if (mesh.has_normals()) mesh.ComputeNormals();
-  }
+  result.components_removed =
+      mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction,
+                              cleanup.smooth_iterations, cleanup.target_triangles})
+          .components.components_removed;
   result.topology = mesh::AnalyzeTopology(mesh);
   result.empty = mesh.num_triangles() == 0;
   if (result.empty) result.warnings.push_back("empty visual hull: no mesh");
