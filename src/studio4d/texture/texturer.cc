@@ -565,8 +565,10 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
         have[v] = 1;
       }
     });
-    int unseen_vertices = 0;
-    for (uint8_t h : have) unseen_vertices += !h;
+    // Unseen: triangles none of whose vertices a camera saw directly.
+    for (const auto& tri : mesh.triangles) {
+      summary.unseen_triangles += !(have[tri[0]] || have[tri[1]] || have[tri[2]]);
+    }
     if (!DiffuseColors(adjacency, &bgr, &have)) {
       summary.warnings.push_back(
           "no camera sees any part of the mesh: flat fallback colour");
@@ -577,23 +579,6 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
                           ? Eigen::Vector3f(bgr[v].z(), bgr[v].y(), bgr[v].x()) / 255.0f
                           : options_.fallback_color;
     }
-    for (const auto& tri : mesh.triangles) {
-      if (!have[tri[0]] || !have[tri[1]] || !have[tri[2]]) ++summary.unseen_triangles;
-    }
-    // Count triangles none of whose vertices any camera saw directly.
-    summary.unseen_triangles = 0;
-    std::vector<uint8_t> direct(nv, 0);
-    for (int v = 0; v < nv; ++v) {
-      for (int c = 0; c < nc && !direct[v]; ++c) {
-        const CameraView& view = views[c];
-        direct[v] = view.available && !view.pixels.empty() && view.vertex_ok[v] &&
-                    view.facing[v] >= options_.min_cos;
-      }
-    }
-    for (const auto& tri : mesh.triangles) {
-      summary.unseen_triangles += !(direct[tri[0]] || direct[tri[1]] || direct[tri[2]]);
-    }
-    (void)unseen_vertices;
     summary.atlas_ms = MsSince(phase);
     summary.total_ms = MsSince(start);
     return result;
