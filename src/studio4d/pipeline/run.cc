@@ -260,14 +260,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
       }
     }
     if (temporal && r.ok && !r.empty) {
-      previous.labels = r.labels;
-      previous.centroids.clear();
-      for (const auto& tri : r.mesh.triangles) {
-        previous.centroids.push_back((r.mesh.positions[tri[0]] +
-                                      r.mesh.positions[tri[1]] +
-                                      r.mesh.positions[tri[2]]) /
-                                     3.0f);
-      }
+      previous = texture::MakeTemporalState(r.mesh, r.labels);
     }
     f.write_ms =
         std::chrono::duration<double, std::milli>(Clock::now() - write_start).count();

@@ -245,8 +245,9 @@ std::string TextureSummary::ToString() const {
   return s;
 }
 
-TemporalState TextureResult::NextState() const {
+TemporalState MakeTemporalState(const mesh::Mesh& mesh, const std::vector<int>& labels) {
   TemporalState state;
+  if (labels.size() != mesh.triangles.size()) return state;
   state.labels = labels;
   state.centroids.reserve(mesh.triangles.size());
   for (const auto& tri : mesh.triangles) {
@@ -254,9 +255,10 @@ TemporalState TextureResult::NextState() const {
         (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) /
         3.0f);
   }
-  if (state.labels.size() != state.centroids.size()) state = TemporalState();
   return state;
 }
+
+TemporalState TextureResult::NextState() const { return MakeTemporalState(mesh, labels); }
 
 struct Texturer::Impl {
   std::vector<std::unique_ptr<render::Rasterizer>> rasterizers;

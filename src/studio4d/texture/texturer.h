@@ -126,6 +126,10 @@ struct TemporalState {
   bool empty() const { return centroids.empty(); }
 };
 
+// The state a frame leaves for the next: its triangles' centroids and
+// labels (camera per triangle, -1 unseen); empty when they do not match.
+TemporalState MakeTemporalState(const mesh::Mesh& mesh, const std::vector<int>& labels);
+
 struct TextureSummary {
   Mode mode = Mode::kAtlas;
   int triangles = 0;
