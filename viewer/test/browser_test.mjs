@@ -52,6 +52,10 @@ const context = await chromium.launchPersistentContext(profile, {
 });
 try {
   const page = context.pages()[0] || (await context.newPage());
+  // Software WebGL on a loaded 2-core machine can take a while to start:
+  // these checks are about what is drawn, not how fast.
+  page.setDefaultTimeout(90000);
+  page.setDefaultNavigationTimeout(90000);
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });

@@ -49,15 +49,6 @@ Eigen::Matrix<double, 3, 4> Camera::ProjectionMatrix() const {
   return K * rt;
 }
 
-Eigen::Vector2d Camera::Distort(const Eigen::Vector2d& p) const {
-  const double k1 = dist[0], k2 = dist[1], p1 = dist[2], p2 = dist[3], k3 = dist[4];
-  const double x = p.x(), y = p.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
-          y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
-}
-
 namespace {
 
 // Jacobian of Camera::Distort at p.
@@ -114,10 +105,6 @@ std::optional<Eigen::Vector2d> Camera::Undistort(const Eigen::Vector2d& distorte
   const double radial_slope = x.squaredNorm() > 0 ? x.dot(j * x) / x.squaredNorm() : 1.0;
   if (j.determinant() > 0 && radial_slope > 0 && x.dot(distorted) >= 0) return x;
   return std::nullopt;
-}
-
-Eigen::Vector2d Camera::NormalizedToPixel(const Eigen::Vector2d& d) const {
-  return {fx() * d.x() + skew() * d.y() + cx(), fy() * d.y() + cy()};
 }
 
 Eigen::Vector2d Camera::PixelToNormalized(const Eigen::Vector2d& pixel) const {

@@ -71,15 +71,26 @@ struct Camera {
   // The 3x4 projection matrix K [R | t] (ignores distortion).
   Eigen::Matrix<double, 3, 4> ProjectionMatrix() const;
 
-  // Normalised, undistorted image coordinates -> distorted ones.
-  Eigen::Vector2d Distort(const Eigen::Vector2d& undistorted) const;
+  // Normalised, undistorted image coordinates -> distorted ones. Inline: the
+  // rasterizer and the texturer call it for every vertex of every camera.
+  Eigen::Vector2d Distort(const Eigen::Vector2d& undistorted) const {
+    const double k1 = dist[0], k2 = dist[1], p1 = dist[2], p2 = dist[3], k3 = dist[4];
+    const double x = undistorted.x(), y = undistorted.y();
+    const double r2 = x * x + y * y;
+    const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+            y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
+  }
   // Inverse of Distort() by Gauss–Newton from x_d. Returns std::nullopt when it
   // does not converge (far outside the calibrated field of view).
   std::optional<Eigen::Vector2d> Undistort(const Eigen::Vector2d& distorted,
                                            const UndistortOptions& options = {}) const;
 
   // Distorted normalised coordinates <-> pixels (the affine part of K).
-  Eigen::Vector2d NormalizedToPixel(const Eigen::Vector2d& distorted) const;
+  Eigen::Vector2d NormalizedToPixel(const Eigen::Vector2d& distorted) const {
+    return {fx() * distorted.x() + skew() * distorted.y() + cx(),
+            fy() * distorted.y() + cy()};
+  }
   Eigen::Vector2d PixelToNormalized(const Eigen::Vector2d& pixel) const;
 
   // Projects a world point to pixels with distortion. Returns false (and

@@ -38,6 +38,54 @@ Rasterizer::Rasterizer(const core::Camera& camera) : camera_(camera) {
                  : cv::Vec2f(nan, nan);
     }
   });
+  if (camera_.HasDistortion()) bow_per_px2_ = EdgeBowPerSquaredPixel();
+}
+
+double Rasterizer::EdgeBowPerSquaredPixel() const {
+  // A segment of undistorted length l bows at most M2 l^2 / 8 from its chord
+  // in pixels, where M2 bounds the second derivative of the pixel position
+  // along any direction; and l <= L / s_min for a chord of L pixels, s_min the
+  // smallest singular value of the pixel Jacobian. Both are taken over the
+  // pixels the map covers, on a grid, with a safety factor for what falls
+  // between its nodes (the lens model is a smooth polynomial).
+  auto pixel = [&](double u, double v) {
+    return camera_.NormalizedToPixel(camera_.Distort(Eigen::Vector2d(u, v)));
+  };
+  constexpr int kStep = 8;
+  constexpr double h = 1e-3;
+  double m2 = 0, s_min = std::numeric_limits<double>::infinity();
+  for (int y = 0; y < camera_.height; y += kStep) {
+    const cv::Vec2f* row = undistorted_.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < camera_.width; x += kStep) {
+      const double u = row[x][0], v = row[x][1];
+      if (!std::isfinite(u)) continue;
+      const Eigen::Vector2d p = pixel(u, v);
+      const Eigen::Vector2d pu = pixel(u + h, v), mu = pixel(u - h, v);
+      const Eigen::Vector2d pv = pixel(u, v + h), mv = pixel(u, v - h);
+      const Eigen::Vector2d uu = (pu - 2 * p + mu) / (h * h);
+      const Eigen::Vector2d vv = (pv - 2 * p + mv) / (h * h);
+      const Eigen::Vector2d uv = (pixel(u + h, v + h) - pixel(u + h, v - h) -
+                                  pixel(u - h, v + h) + pixel(u - h, v - h)) /
+                                 (4 * h * h);
+      double squared = 0;
+      for (int c = 0; c < 2; ++c) {
+        // Spectral norm of the symmetric 2x2 Hessian of pixel coordinate c.
+        const double norm =
+            std::abs(0.5 * (uu[c] + vv[c])) + std::hypot(0.5 * (uu[c] - vv[c]), uv[c]);
+        squared += norm * norm;
+      }
+      m2 = std::max(m2, std::sqrt(squared));
+      Eigen::Matrix2d jacobian;
+      jacobian.col(0) = (pu - mu) / (2 * h);
+      jacobian.col(1) = (pv - mv) / (2 * h);
+      const Eigen::Matrix2d jtj = jacobian.transpose() * jacobian;
+      const double mean = 0.5 * jtj.trace();
+      const double spread = std::hypot(0.5 * (jtj(0, 0) - jtj(1, 1)), jtj(0, 1));
+      s_min = std::min(s_min, std::sqrt(std::max(0.0, mean - spread)));
+    }
+  }
+  if (!(s_min > 0) || !std::isfinite(s_min)) return 1.0;  // degenerate: be generous
+  return 1.5 * m2 / (8 * s_min * s_min);
 }
 
 namespace {
@@ -82,19 +130,26 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   const Eigen::Matrix3f R = camera_.R.cast<float>();
   const Eigen::Vector3f t = camera_.t.cast<float>();
   std::vector<ProjectedVertex> vertices(mesh.positions.size());
+  result.vertex_pixels.resize(mesh.positions.size());
+  result.vertex_depth.resize(mesh.positions.size());
   auto project_range = [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
       const Eigen::Vector3f p = R * mesh.positions[i] + t;
       ProjectedVertex& v = vertices[i];
       v.valid = p.z() >= options.near_m;
       v.z = p.z();
-      if (!v.valid) continue;
+      result.vertex_depth[i] = v.z;
+      if (!v.valid) {
+        result.vertex_pixels[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+        continue;
+      }
       v.u = p.x() / p.z();
       v.v = p.y() / p.z();
       const Eigen::Vector2d pixel =
           camera_.NormalizedToPixel(camera_.Distort(Eigen::Vector2d(v.u, v.v)));
       v.px = static_cast<float>(pixel.x());
       v.py = static_cast<float>(pixel.y());
+      result.vertex_pixels[i] = Eigen::Vector2f(v.px, v.py);
     }
   };
   if (options.parallel) {
@@ -125,7 +180,8 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
           x_max = std::max({v0.px, v1.px, v2.px});
     float y_min = std::min({v0.py, v1.py, v2.py}),
           y_max = std::max({v0.py, v1.py, v2.py});
-    if (distorted && (x_max - x_min > 16 || y_max - y_min > 16)) {
+    const bool large = x_max - x_min > 16 || y_max - y_min > 16;
+    if (distorted && large) {
       // Large triangles: distorted edges bow away from their chords, so take
       // the box of points sampled along the edges (distortion is smooth, so
       // the 1-pixel margin below covers what falls between samples).
@@ -146,10 +202,24 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
       }
     }
     SetupTriangle s;
-    s.x0 = std::max(0, int(std::floor(x_min)) - 1);
-    s.y0 = std::max(0, int(std::floor(y_min)) - 1);
-    s.x1 = std::min(width - 1, int(std::ceil(x_max)) + 1);
-    s.y1 = std::min(height - 1, int(std::ceil(y_max)) + 1);
+    if (large) {
+      s.x0 = std::max(0, int(std::floor(x_min)) - 1);
+      s.y0 = std::max(0, int(std::floor(y_min)) - 1);
+      s.x1 = std::min(width - 1, int(std::ceil(x_max)) + 1);
+      s.y1 = std::min(height - 1, int(std::ceil(y_max)) + 1);
+    } else {
+      // Only the pixel centres (integers) inside the vertices' box, widened by
+      // how far a distorted edge can bow from its chord, and by the float
+      // rounding of the pixel positions. Most triangles of a dense mesh are
+      // a pixel or two across, so a loose box would cost several times the
+      // pixels they cover.
+      const float w = x_max - x_min, h = y_max - y_min;
+      const float margin = static_cast<float>(bow_per_px2_) * (w * w + h * h) + 1e-3f;
+      s.x0 = std::max(0, int(std::ceil(x_min - margin)));
+      s.y0 = std::max(0, int(std::ceil(y_min - margin)));
+      s.x1 = std::min(width - 1, int(std::floor(x_max + margin)));
+      s.y1 = std::min(height - 1, int(std::floor(y_max + margin)));
+    }
     if (s.x0 > s.x1 || s.y0 > s.y1) continue;
     const float inv_area2 = 1.0f / area2;
     const ProjectedVertex* p[3] = {&v0, &v1, &v2};

@@ -62,6 +62,12 @@ struct RenderResult {
   cv::Mat depth;        // CV_32F, z in the camera frame (metres); +inf where empty
   cv::Mat triangle_id;  // CV_32S, index into mesh.triangles; -1 where empty
   cv::Mat color;        // CV_8UC3 BGR (empty unless options.shade); black where empty
+  // Per mesh vertex, as the rasterizer projected it: the distorted pixel
+  // position (NaN nearer than RenderOptions::near_m) and z in the camera.
+  // Callers that need the projections too (texturing) read them here
+  // rather than projecting every vertex a second time.
+  std::vector<Eigen::Vector2f> vertex_pixels;
+  std::vector<float> vertex_depth;
   // Pixels covered by the mesh, as a CV_8U 0/255 mask.
   cv::Mat Mask() const;
 };
@@ -88,8 +94,13 @@ class Rasterizer {
   Eigen::Vector3f Barycentrics(const mesh::Mesh& mesh, int id, int x, int y) const;
 
  private:
+  // How far (pixels) a distorted triangle edge can bow from its chord, per
+  // squared pixel of chord length: widens small triangles' pixel boxes.
+  double EdgeBowPerSquaredPixel() const;
+
   core::Camera camera_;
   cv::Mat undistorted_;
+  double bow_per_px2_ = 0;
 };
 
 }  // namespace studio4d::render

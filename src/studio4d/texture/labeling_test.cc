@@ -74,6 +74,22 @@ TEST(AlphaExpansionTest, TwoLabelsGiveTheExactMinimum) {
   }
 }
 
+TEST(AlphaExpansionTest, CostsBeyondIntegerFlowsStillGiveTheExactMinimum) {
+  // Costs scaled so that the flows could pass 2^31: the cuts then run in
+  // doubles, and must find the same minima.
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 50; ++trial) {
+    LabelingProblem p = RandomProblem(9, 2, 0.4, 0.1, &rng);
+    for (int32_t& d : p.data) {
+      if (d != kInfeasible) d *= 1 << 23;
+    }
+    for (int32_t& w : p.weights) w *= 1 << 23;
+    std::vector<int> labels = CheapestLabels(p);
+    AlphaExpansion(p, &labels);
+    EXPECT_EQ(LabelingEnergy(p, labels), ExhaustiveMinimum(p)) << "trial " << trial;
+  }
+}
+
 TEST(AlphaExpansionTest, ManyLabelsReachAnExpansionMinimumNearTheOptimum) {
   std::mt19937 rng(11);
   int optimal = 0;

@@ -4,9 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <Eigen/IterativeLinearSolvers>
-#include <Eigen/SparseCore>
 
 #include "studio4d/core/error.h"
 
@@ -45,6 +44,76 @@ Eigen::Vector3f SampleBgr3x3(const cv::Mat& image, float x, float y) {
           SampleBgr(image, x - 0.5f, y + 0.5f) + SampleBgr(image, x + 0.5f, y + 0.5f));
 }
 
+namespace {
+
+using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// y = A x for the symmetric matrix A in compressed rows, three columns at
+// once (one pass over the matrix serves all three colour channels).
+void Multiply(const std::vector<int>& outer, const std::vector<int>& inner,
+              const std::vector<double>& values, const RowMatrixX3d& x, RowMatrixX3d* y) {
+  const int n = static_cast<int>(outer.size()) - 1;
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const auto& range) {
+    for (int i = range.begin(); i < range.end(); ++i) {
+      Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+      for (int k = outer[i]; k < outer[i + 1]; ++k) sum += values[k] * x.row(inner[k]);
+      y->row(i) = sum;
+    }
+  });
+}
+
+// Jacobi-preconditioned conjugate gradients from x = 0 on A x = b, each of
+// b's three columns its own system (own step lengths and stopping test,
+// ||r|| <= tolerance ||b||), sharing each iteration's matrix product.
+// Returns the iterations of the slowest column.
+int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
+                  const std::vector<double>& values, const std::vector<double>& diagonal,
+                  const RowMatrixX3d& b, int max_iterations, double tolerance,
+                  RowMatrixX3d* x_out) {
+  const int n = static_cast<int>(b.rows());
+  RowMatrixX3d& x = *x_out;
+  x.setZero(n, 3);
+  RowMatrixX3d r = b, z(n, 3), p(n, 3), q(n, 3);
+  Eigen::VectorXd inverse_diagonal(n);
+  for (int i = 0; i < n; ++i) inverse_diagonal[i] = 1.0 / diagonal[i];
+  z = inverse_diagonal.asDiagonal() * r;
+  p = z;
+  Eigen::RowVector3d rz = (r.cwiseProduct(z)).colwise().sum();
+  const Eigen::RowVector3d threshold =
+      (tolerance * tolerance) * b.colwise().squaredNorm().cwiseMax(1e-300);
+  bool active[3];
+  for (int c = 0; c < 3; ++c) active[c] = r.col(c).squaredNorm() > threshold[c];
+  int iterations = 0;
+  while (iterations < max_iterations && (active[0] || active[1] || active[2])) {
+    Multiply(outer, inner, values, p, &q);
+    const Eigen::RowVector3d pq = (p.cwiseProduct(q)).colwise().sum();
+    Eigen::RowVector3d alpha = Eigen::RowVector3d::Zero();
+    for (int c = 0; c < 3; ++c) {
+      if (active[c] && pq[c] > 0) alpha[c] = rz[c] / pq[c];
+    }
+    x += p * alpha.asDiagonal();
+    r -= q * alpha.asDiagonal();
+    z = inverse_diagonal.asDiagonal() * r;
+    const Eigen::RowVector3d rz_next = (r.cwiseProduct(z)).colwise().sum();
+    const Eigen::RowVector3d residual = r.colwise().squaredNorm();
+    Eigen::RowVector3d beta = Eigen::RowVector3d::Zero();
+    for (int c = 0; c < 3; ++c) {
+      if (!active[c]) continue;
+      if (!(alpha[c] > 0) || residual[c] <= threshold[c]) {
+        active[c] = false;
+        continue;
+      }
+      beta[c] = rz_next[c] / rz[c];
+    }
+    p = z + p * beta.asDiagonal();
+    rz = rz_next;
+    ++iterations;
+  }
+  return iterations;
+}
+
+}  // namespace
+
 std::vector<Eigen::Vector3f> LevelSeams(
     const mesh::Mesh& mesh, const std::vector<int>& labels,
     const std::vector<std::vector<Eigen::Vector2f>>& vertex_pixels,
@@ -58,148 +127,156 @@ std::vector<Eigen::Vector3f> LevelSeams(
   std::vector<Eigen::Vector3f> corner_offsets(3 * static_cast<size_t>(nt),
                                               Eigen::Vector3f::Zero());
 
-  // Unknowns: one per (vertex, camera) pair used by a triangle's corner.
-  // Vertices have few cameras around them; a short list per vertex is enough.
-  struct Slot {
-    int camera;
-    int unknown;
-  };
-  std::vector<std::vector<Slot>> slots(nv);
+  // Unknowns: one per (vertex, camera) pair used by a triangle's corner,
+  // chained per vertex in flat arrays (a vertex has few cameras around it;
+  // a list per vertex would be one allocation per vertex).
+  std::vector<int> first_unknown(nv, -1), next_unknown, unknown_camera, unknown_vertex;
+  next_unknown.reserve(nv + nv / 4);
+  unknown_camera.reserve(nv + nv / 4);
+  unknown_vertex.reserve(nv + nv / 4);
   std::vector<int> corner_unknown(3 * static_cast<size_t>(nt), -1);
-  int unknowns = 0;
-  std::vector<Eigen::Vector3f> f;  // vertex colour per unknown
   for (int t = 0; t < nt; ++t) {
     const int c = labels[t];
     if (c < 0) continue;
     for (int k = 0; k < 3; ++k) {
       const int v = mesh.triangles[t][k];
-      int id = -1;
-      for (const Slot& s : slots[v]) {
-        if (s.camera == c) id = s.unknown;
-      }
+      int id = first_unknown[v];
+      while (id >= 0 && unknown_camera[id] != c) id = next_unknown[id];
       if (id < 0) {
-        id = unknowns++;
-        slots[v].push_back({c, id});
-        const Eigen::Vector2f& px = vertex_pixels[c][v];
-        f.push_back(SampleBgr3x3(images[c], px.x(), px.y()));
+        id = static_cast<int>(unknown_camera.size());
+        unknown_camera.push_back(c);
+        unknown_vertex.push_back(v);
+        next_unknown.push_back(first_unknown[v]);
+        first_unknown[v] = id;
       }
       corner_unknown[3 * t + k] = id;
     }
   }
+  const int unknowns = static_cast<int>(unknown_camera.size());
   summary->unknowns = unknowns;
   if (unknowns == 0) return corner_offsets;
+  std::vector<Eigen::Vector3f> f(unknowns);  // vertex colour per unknown
+  tbb::parallel_for(tbb::blocked_range<int>(0, unknowns, 2048), [&](const auto& range) {
+    for (int id = range.begin(); id < range.end(); ++id) {
+      const Eigen::Vector2f& px = vertex_pixels[unknown_camera[id]][unknown_vertex[id]];
+      f[id] = SampleBgr3x3(images[unknown_camera[id]], px.x(), px.y());
+    }
+  });
 
-  // The normal equations are a weighted graph Laplacian plus a diagonal:
-  // collected as edges, then laid out in compressed columns directly (a
-  // triplet list twice the size, grown and sorted, was most of the
-  // levelling's time in a profile).
-  struct Edge {
-    int i, j;
-    double w;
+  // The normal equations are a weighted graph Laplacian plus a diagonal,
+  // laid out row by row from the mesh: row (v, c) couples to the other
+  // corners of v's triangles labelled c (smoothness; an edge inside a chart
+  // borders two such triangles, so it counts twice) and to v's unknowns of
+  // other cameras (the seam, weight 1). Rows are independent, so they are
+  // built in parallel, counted first and then filled in place (an edge list
+  // sorted into rows was most of the levelling's time in a profile).
+  std::vector<int> incident_offsets(nv + 1, 0);
+  for (const auto& tri : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) ++incident_offsets[tri[k] + 1];
+  }
+  for (int v = 0; v < nv; ++v) incident_offsets[v + 1] += incident_offsets[v];
+  std::vector<int> incident(incident_offsets[nv]);
+  {
+    std::vector<int> fill(incident_offsets.begin(), incident_offsets.end() - 1);
+    for (int t = 0; t < nt; ++t) {
+      for (int k = 0; k < 3; ++k) incident[fill[mesh.triangles[t][k]]++] = t;
+    }
+  }
+  const double w_smooth = options.smoothness * options.smoothness;
+  const double w_regular = options.regularization * options.regularization;
+  // Row i's off-diagonal entries (column, weight), merged and sorted.
+  auto row_entries = [&](int i, std::vector<std::pair<int, double>>* out) {
+    out->clear();
+    const int v = unknown_vertex[i], c = unknown_camera[i];
+    if (w_smooth > 0) {
+      for (int k = incident_offsets[v]; k < incident_offsets[v + 1]; ++k) {
+        const int t = incident[k];
+        if (labels[t] != c) continue;
+        for (int corner = 0; corner < 3; ++corner) {
+          const int j = corner_unknown[3 * t + corner];
+          if (j != i) out->emplace_back(j, w_smooth);
+        }
+      }
+    }
+    for (int j = first_unknown[v]; j >= 0; j = next_unknown[j]) {
+      if (j != i) out->emplace_back(j, 1.0);
+    }
+    std::sort(out->begin(), out->end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    size_t merged = 0;
+    for (size_t e = 0; e < out->size(); ++e) {
+      if (merged > 0 && (*out)[merged - 1].first == (*out)[e].first) {
+        (*out)[merged - 1].second += (*out)[e].second;
+      } else {
+        (*out)[merged++] = (*out)[e];
+      }
+    }
+    out->resize(merged);
   };
-  std::vector<Edge> edges;
-  edges.reserve(3 * static_cast<size_t>(nt) + static_cast<size_t>(unknowns));
-  std::vector<double> diagonal(unknowns, options.regularization * options.regularization);
-  Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(unknowns, 3);
-  // Adds w * (g_i - g_j - r)^2 to the normal equations.
-  auto add_difference = [&](int i, int j, double w, const Eigen::Vector3d& r) {
-    edges.push_back({i, j, w});
-    diagonal[i] += w;
-    diagonal[j] += w;
-    rhs.row(i) += w * r.transpose();
-    rhs.row(j) -= w * r.transpose();
-  };
+  std::vector<int> outer(unknowns + 1, 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, unknowns, 2048), [&](const auto& range) {
+    std::vector<std::pair<int, double>> entries;
+    for (int i = range.begin(); i < range.end(); ++i) {
+      row_entries(i, &entries);
+      outer[i + 1] = static_cast<int>(entries.size()) + 1;  // + the diagonal
+    }
+  });
+  for (int i = 0; i < unknowns; ++i) outer[i + 1] += outer[i];
+  std::vector<int> inner(outer[unknowns]);
+  std::vector<double> values(outer[unknowns]), diagonal(unknowns);
+  RowMatrixX3d rhs(unknowns, 3);
+  tbb::parallel_for(tbb::blocked_range<int>(0, unknowns, 2048), [&](const auto& range) {
+    std::vector<std::pair<int, double>> entries;
+    for (int i = range.begin(); i < range.end(); ++i) {
+      row_entries(i, &entries);
+      double sum = w_regular;
+      int out = outer[i];
+      bool placed = false;  // the diagonal, in column order
+      for (const auto& [j, w] : entries) {
+        if (!placed && j > i) {
+          inner[out++] = i;
+          placed = true;
+        }
+        inner[out] = j;
+        values[out++] = -w;
+        sum += w;
+      }
+      if (!placed) inner[out++] = i;
+      for (int k = outer[i]; k < outer[i + 1]; ++k) {
+        if (inner[k] == i) values[k] = sum;
+      }
+      diagonal[i] = sum;
+      // Seam equations g_i - g_j = f_j - f_i, summed over i's partners.
+      Eigen::RowVector3d b = Eigen::RowVector3d::Zero();
+      for (int j = first_unknown[unknown_vertex[i]]; j >= 0; j = next_unknown[j]) {
+        if (j != i) b += (f[j] - f[i]).cast<double>().transpose();
+      }
+      rhs.row(i) = b;
+    }
+  });
   double before = 0;
   int seam_pairs = 0;
   for (int v = 0; v < nv; ++v) {
-    const auto& s = slots[v];
-    if (s.size() < 2) continue;
+    if (first_unknown[v] < 0 || next_unknown[first_unknown[v]] < 0) continue;
     ++summary->seam_vertices;
-    for (size_t a = 0; a < s.size(); ++a) {
-      for (size_t b = a + 1; b < s.size(); ++b) {
-        // Wanted: g_a - g_b = f_b - f_a.
-        const Eigen::Vector3d r = (f[s[b].unknown] - f[s[a].unknown]).cast<double>();
-        add_difference(s[a].unknown, s[b].unknown, 1.0, r);
-        before += r.squaredNorm();
+    for (int a = first_unknown[v]; a >= 0; a = next_unknown[a]) {
+      for (int b = next_unknown[a]; b >= 0; b = next_unknown[b]) {
+        before += (f[b] - f[a]).cast<double>().squaredNorm();
         ++seam_pairs;
       }
     }
   }
-  const double w_smooth = options.smoothness * options.smoothness;
-  for (int t = 0; t < nt; ++t) {
-    if (labels[t] < 0) continue;
-    for (int k = 0; k < 3; ++k) {
-      add_difference(corner_unknown[3 * t + k], corner_unknown[3 * t + (k + 1) % 3],
-                     w_smooth, Eigen::Vector3d::Zero());
-    }
-  }
-  // Rows: the diagonal, then each edge's -w in both rows; duplicates (an
-  // edge shared by two triangles of a chart) merged after sorting a row.
-  std::vector<int> starts(unknowns + 1, 0);
-  for (const Edge& e : edges) {
-    ++starts[e.i + 1];
-    ++starts[e.j + 1];
-  }
-  for (int i = 0; i < unknowns; ++i) starts[i + 1] += starts[i] + 1;  // + the diagonal
-  std::vector<std::pair<int, double>> entries(starts[unknowns]);
-  {
-    std::vector<int> fill(starts.begin(), starts.end() - 1);
-    for (int i = 0; i < unknowns; ++i) entries[fill[i]++] = {i, diagonal[i]};
-    for (const Edge& e : edges) {
-      entries[fill[e.i]++] = {e.j, -e.w};
-      entries[fill[e.j]++] = {e.i, -e.w};
-    }
-  }
-  std::vector<int> outer(unknowns + 1, 0), inner;
-  std::vector<double> values;
-  inner.reserve(entries.size());
-  values.reserve(entries.size());
-  for (int i = 0; i < unknowns; ++i) {
-    auto first = entries.begin() + starts[i], last = entries.begin() + starts[i + 1];
-    std::sort(first, last,
-              [](const auto& x, const auto& y) { return x.first < y.first; });
-    for (auto it = first; it != last; ++it) {
-      if (!inner.empty() && static_cast<int>(inner.size()) > outer[i] &&
-          inner.back() == it->first) {
-        values.back() += it->second;
-      } else {
-        inner.push_back(it->first);
-        values.push_back(it->second);
-      }
-    }
-    outer[i + 1] = static_cast<int>(inner.size());
-  }
-  // Symmetric: the rows are also the columns Eigen stores.
-  Eigen::SparseMatrix<double> normal(unknowns, unknowns);
-  normal.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
-  std::copy(outer.begin(), outer.end(), normal.outerIndexPtr());
-  std::copy(inner.begin(), inner.end(), normal.innerIndexPtr());
-  std::copy(values.begin(), values.end(), normal.valuePtr());
 
-  Eigen::MatrixX3d g(unknowns, 3);
-  int iterations[3] = {0, 0, 0};
-  // The channels are independent systems with one matrix: solved side by
-  // side, one solver each (a solver records its iteration count).
-  tbb::parallel_for(0, 3, [&](int ch) {
-    Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
-    cg.setMaxIterations(options.max_iterations);
-    cg.setTolerance(options.tolerance);
-    cg.compute(normal);
-    const Eigen::VectorXd x = cg.solve(rhs.col(ch));
-    g.col(ch) = x;
-    iterations[ch] = static_cast<int>(cg.iterations());
-  });
-  summary->iterations = std::max({iterations[0], iterations[1], iterations[2]});
+  RowMatrixX3d g;
+  summary->iterations = SolveChannels(outer, inner, values, diagonal, rhs,
+                                      options.max_iterations, options.tolerance, &g);
 
   double after = 0;
   for (int v = 0; v < nv; ++v) {
-    const auto& s = slots[v];
-    for (size_t a = 0; a < s.size(); ++a) {
-      for (size_t b = a + 1; b < s.size(); ++b) {
-        const Eigen::Vector3d ca =
-            f[s[a].unknown].cast<double>() + g.row(s[a].unknown).transpose();
-        const Eigen::Vector3d cb =
-            f[s[b].unknown].cast<double>() + g.row(s[b].unknown).transpose();
+    for (int a = first_unknown[v]; a >= 0; a = next_unknown[a]) {
+      for (int b = next_unknown[a]; b >= 0; b = next_unknown[b]) {
+        const Eigen::RowVector3d ca = f[a].cast<double>().transpose() + g.row(a);
+        const Eigen::RowVector3d cb = f[b].cast<double>().transpose() + g.row(b);
         after += (ca - cb).squaredNorm();
       }
     }

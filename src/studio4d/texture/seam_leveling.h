@@ -10,7 +10,8 @@
 //   - and, so that the solution is unique, regularization * g = 0,
 // where f_(v,l) is vertex v's colour in camera l (a tent-weighted mean of
 // the 3x3 pixels at its projection). The normal equations are solved by
-// conjugate gradients (Eigen), one right-hand side per colour channel.
+// Jacobi-preconditioned conjugate gradients, the three colour channels side
+// by side over one matrix.
 #pragma once
 
 #include <vector>

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
@@ -44,7 +45,9 @@ struct Adjacency {
   std::vector<int> vertex_offsets, vertex_neighbours;
 };
 
-Adjacency BuildAdjacency(const mesh::Mesh& mesh) {
+// Without `triangle_pairs` only the vertex neighbours (all the vertex mode
+// needs).
+Adjacency BuildAdjacency(const mesh::Mesh& mesh, bool triangle_pairs) {
   const int nv = mesh.num_vertices(), nt = mesh.num_triangles();
   std::vector<int> offsets(nv + 1, 0);
   for (const auto& tri : mesh.triangles) {
@@ -59,8 +62,8 @@ Adjacency BuildAdjacency(const mesh::Mesh& mesh) {
     }
   }
   Adjacency adj;
-  adj.triangle_pairs.reserve(static_cast<size_t>(nt) * 3 / 2);
-  for (int t = 0; t < nt; ++t) {
+  if (triangle_pairs) adj.triangle_pairs.reserve(static_cast<size_t>(nt) * 3 / 2);
+  for (int t = 0; t < nt && triangle_pairs; ++t) {
     const Eigen::Vector3i& tri = mesh.triangles[t];
     for (int k = 0; k < 3; ++k) {
       const int a = tri[k], b = tri[(k + 1) % 3];
@@ -336,19 +339,23 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   view.pixels.resize(nv);
   view.depth.resize(nv);
   view.vertex_ok.assign(nv, 0);
-  const Eigen::Matrix3f R = camera.R.cast<float>();
-  const Eigen::Vector3f t = camera.t.cast<float>();
+  // The rasterizer's own vertex projections, from its (downscaled) camera
+  // back to full-resolution pixels: the inverse of ScaledCamera's
+  // u' = (u + 0.5) / s - 0.5.
   cv::Point2i lo(camera.width, camera.height), hi(-1, -1);
   std::vector<uint8_t> in_front(nv, 0);
+  const float scale = static_cast<float>(downscale);
+  const float x_end = camera.width - 0.5f, y_end = camera.height - 0.5f;
   for (int v = 0; v < nv; ++v) {
-    const Eigen::Vector3f p = R * mesh.positions[v] + t;
-    view.depth[v] = p.z();
-    Eigen::Vector2d px;
-    if (p.z() < 0.05f || !camera.ProjectFromCam(p.cast<double>(), &px) ||
-        !camera.InImage(px))
+    view.depth[v] = rendered.vertex_depth[v];
+    const Eigen::Vector2f& scaled = rendered.vertex_pixels[v];
+    if (!std::isfinite(scaled.x())) continue;  // nearer than near_m
+    const Eigen::Vector2f px((scaled.x() + 0.5f) * scale - 0.5f,
+                             (scaled.y() + 0.5f) * scale - 0.5f);
+    if (!(px.x() >= -0.5f && px.y() >= -0.5f && px.x() < x_end && px.y() < y_end))
       continue;
     in_front[v] = 1;
-    view.pixels[v] = px.cast<float>();
+    view.pixels[v] = px;
     lo.x = std::min(lo.x, static_cast<int>(px.x()));
     lo.y = std::min(lo.y, static_cast<int>(px.y()));
     hi.x = std::max(hi.x, static_cast<int>(px.x()) + 1);
@@ -531,16 +538,23 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   const bool per_vertex = options_.mode == Mode::kVertex;
   auto phase = Clock::now();
   std::vector<CameraView> views(nc);
-  tbb::parallel_for(0, nc, [&](int c) {
-    if (images[c].empty()) return;
-    const cv::Mat no_mask;
-    const cv::Mat& mask = (!masks.empty() && !masks[c].empty()) ? masks[c] : no_mask;
-    views[c] =
-        impl_->View(rig_.cameras[c], *impl_->rasterizers[c], impl_->downscale[c], mesh,
-                    face_normals, vertex_normals, images[c], mask, options_, per_vertex);
-  });
+  Adjacency adjacency;
+  // The mesh's adjacency alongside the cameras: it needs no view, and one
+  // more task evens out the cores' load.
+  tbb::parallel_invoke(
+      [&] {
+        tbb::parallel_for(0, nc, [&](int c) {
+          if (images[c].empty()) return;
+          const cv::Mat no_mask;
+          const cv::Mat& mask =
+              (!masks.empty() && !masks[c].empty()) ? masks[c] : no_mask;
+          views[c] = impl_->View(rig_.cameras[c], *impl_->rasterizers[c],
+                                 impl_->downscale[c], mesh, face_normals, vertex_normals,
+                                 images[c], mask, options_, per_vertex);
+        });
+      },
+      [&] { adjacency = BuildAdjacency(mesh, !per_vertex); });
   summary.visibility_ms = MsSince(phase);
-  const Adjacency adjacency = BuildAdjacency(mesh);
 
   if (per_vertex) {
     // 2'. Vertex colours: the visible cameras blended, weighted by cos^2 of
