@@ -37,7 +37,7 @@ void AddCleanupFlags(CLI::App& app, pipeline::CleanupOptions* options) {
                  "drop components below this fraction of the mesh's area (0: keep all)")
       ->capture_default_str();
   app.add_option("--smooth", options->smooth_iterations,
-                 "Taubin smoothing iterations (volume-preserving; 0: off)")
+                 "Taubin smoothing pairs, kept inside the silhouette cones (0: off)")
       ->capture_default_str();
   app.add_option("--decimate", options->target_triangles,
                  "decimate to at most this many triangles (0: off)")

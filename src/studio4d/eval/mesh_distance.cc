@@ -15,29 +15,32 @@ namespace studio4d::eval {
 
 using Eigen::Vector3d;
 
-double PointTriangleDistance(const Vector3d& p, const Vector3d& a, const Vector3d& b,
-                             const Vector3d& c) {
+Vector3d ClosestPointOnTriangle(const Vector3d& p, const Vector3d& a, const Vector3d& b,
+                                const Vector3d& c) {
   const Vector3d ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return ap.norm();  // vertex region a
+  if (d1 <= 0 && d2 <= 0) return a;  // vertex region a
   const Vector3d bp = p - b;
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return bp.norm();  // vertex region b
+  if (d3 >= 0 && d4 <= d3) return b;  // vertex region b
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0)
-    return (p - (a + d1 / (d1 - d3) * ab)).norm();  // edge ab
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;  // edge ab
   const Vector3d cp = p - c;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return cp.norm();  // vertex region c
+  if (d6 >= 0 && d5 <= d6) return c;  // vertex region c
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0)
-    return (p - (a + d2 / (d2 - d6) * ac)).norm();  // edge ac
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;  // edge ac
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {  // edge bc
-    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
   }
   const double inv = 1.0 / (va + vb + vc);  // inside the face
-  return (p - (a + ab * (vb * inv) + ac * (vc * inv))).norm();
+  return a + ab * (vb * inv) + ac * (vc * inv);
+}
+
+double PointTriangleDistance(const Vector3d& p, const Vector3d& a, const Vector3d& b,
+                             const Vector3d& c) {
+  return (p - ClosestPointOnTriangle(p, a, b, c)).norm();
 }
 
 MeshDistance::MeshDistance(const mesh::Mesh& mesh, double reach)
@@ -69,8 +72,14 @@ int64_t MeshDistance::Hash(const Eigen::Vector3i& k) {
 }
 
 double MeshDistance::operator()(const Vector3d& p) const {
+  int triangle;
+  return Nearest(p, &triangle);
+}
+
+double MeshDistance::Nearest(const Vector3d& p, int* triangle) const {
   // Any triangle within `reach` of p overlaps one of the 27 cells around it.
   double best = cell_;
+  *triangle = -1;
   const Eigen::Vector3i key = Key(p);
   for (int z = key.z() - 1; z <= key.z() + 1; ++z) {
     for (int y = key.y() - 1; y <= key.y() + 1; ++y) {
@@ -79,10 +88,14 @@ double MeshDistance::operator()(const Vector3d& p) const {
         if (it == buckets_.end()) continue;
         for (int t : it->second) {
           const Eigen::Vector3i& tri = mesh_.triangles[t];
-          best = std::min(best,
-                          PointTriangleDistance(p, mesh_.positions[tri[0]].cast<double>(),
-                                                mesh_.positions[tri[1]].cast<double>(),
-                                                mesh_.positions[tri[2]].cast<double>()));
+          const double d =
+              PointTriangleDistance(p, mesh_.positions[tri[0]].cast<double>(),
+                                    mesh_.positions[tri[1]].cast<double>(),
+                                    mesh_.positions[tri[2]].cast<double>());
+          if (d < best) {
+            best = d;
+            *triangle = t;
+          }
         }
       }
     }
@@ -90,7 +103,9 @@ double MeshDistance::operator()(const Vector3d& p) const {
   return best;
 }
 
-std::vector<Vector3d> SampleSurface(const mesh::Mesh& mesh, int count, uint64_t seed) {
+std::vector<Vector3d> SampleSurface(const mesh::Mesh& mesh, int count, uint64_t seed,
+                                    std::vector<int>* triangles) {
+  if (triangles != nullptr) triangles->clear();
   S4D_CHECK(mesh.num_triangles() > 0, "SampleSurface: empty mesh");
   std::vector<double> cumulative(mesh.triangles.size());
   double total = 0;
@@ -114,6 +129,7 @@ std::vector<Vector3d> SampleSurface(const mesh::Mesh& mesh, int count, uint64_t 
     double r1 = u(rng), r2 = u(rng);
     if (r1 + r2 > 1) r1 = 1 - r1, r2 = 1 - r2;  // fold into the triangle
     const auto& tri = mesh.triangles[t];
+    if (triangles != nullptr) triangles->push_back(static_cast<int>(t));
     const Vector3d a = mesh.positions[tri[0]].cast<double>();
     points.push_back(a + r1 * (mesh.positions[tri[1]].cast<double>() - a) +
                      r2 * (mesh.positions[tri[2]].cast<double>() - a));
@@ -162,6 +178,81 @@ std::string ChamferReport::ToString() const {
       "{:.2f}, max {:.2f})",
       1e3 * a_to_b_mean, 1e3 * a_to_b_p95, 1e3 * a_to_b_max, 1e3 * b_to_a_mean,
       1e3 * b_to_a_p95, 1e3 * b_to_a_max);
+}
+
+void NormalErrorOptions::Check() const {
+  S4D_CHECK(samples > 0, "NormalErrorOptions::samples must be > 0");
+  S4D_CHECK(reach_m > 0, "NormalErrorOptions::reach_m must be > 0");
+}
+
+namespace {
+
+Vector3d FaceNormal(const mesh::Mesh& mesh, int t) {
+  const auto& tri = mesh.triangles[t];
+  const Vector3d a = mesh.positions[tri[0]].cast<double>();
+  return (mesh.positions[tri[1]].cast<double>() - a)
+      .cross(mesh.positions[tri[2]].cast<double>() - a)
+      .normalized();
+}
+
+}  // namespace
+
+NormalErrorReport NormalError(const mesh::Mesh& surface, const mesh::Mesh& truth,
+                              const NormalErrorOptions& options) {
+  options.Check();
+  S4D_CHECK(surface.num_triangles() > 0 && truth.num_triangles() > 0,
+            "NormalError: empty mesh");
+  std::vector<int> on;
+  const std::vector<Vector3d> samples =
+      SampleSurface(surface, options.samples, options.seed, &on);
+  const MeshDistance distance(truth, options.reach_m);
+  std::vector<double> angle(samples.size(), -1.0);
+  tbb::parallel_for(size_t(0), samples.size(), [&](size_t i) {
+    int nearest = -1;
+    distance.Nearest(samples[i], &nearest);
+    if (nearest < 0) return;
+    // The truth's own normal at the nearest point: its vertex normals
+    // interpolated there (the surface it samples is smooth), else its face's.
+    Vector3d truth_normal = FaceNormal(truth, nearest);
+    if (truth.has_normals()) {
+      const auto& tri = truth.triangles[nearest];
+      const Vector3d a = truth.positions[tri[0]].cast<double>();
+      const Vector3d b = truth.positions[tri[1]].cast<double>();
+      const Vector3d c = truth.positions[tri[2]].cast<double>();
+      const Vector3d q = ClosestPointOnTriangle(samples[i], a, b, c);
+      const Vector3d n = (b - a).cross(c - a);
+      const double area = n.squaredNorm();
+      if (area > 0) {
+        const double wa = n.dot((b - q).cross(c - q)) / area;
+        const double wb = n.dot((c - q).cross(a - q)) / area;
+        const Vector3d interpolated =
+            wa * truth.normals[tri[0]].cast<double>() +
+            wb * truth.normals[tri[1]].cast<double>() +
+            (1 - wa - wb) * truth.normals[tri[2]].cast<double>();
+        if (interpolated.norm() > 1e-9) truth_normal = interpolated.normalized();
+      }
+    }
+    const double cosine = FaceNormal(surface, on[i]).dot(truth_normal);
+    if (!std::isfinite(cosine)) return;  // a degenerate triangle
+    angle[i] = std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / M_PI;
+  });
+  angle.erase(std::remove(angle.begin(), angle.end(), -1.0), angle.end());
+  NormalErrorReport report;
+  report.samples = static_cast<int>(angle.size());
+  if (angle.empty()) return report;
+  double sum = 0;
+  for (double a : angle) sum += a;
+  report.mean_deg = sum / angle.size();
+  std::sort(angle.begin(), angle.end());
+  report.median_deg = angle[angle.size() / 2];
+  report.p90_deg = angle[size_t(0.9 * (angle.size() - 1))];
+  return report;
+}
+
+std::string NormalErrorReport::ToString() const {
+  return fmt::format(
+      "normals off by median {:.1f} deg (mean {:.1f}, p90 {:.1f}; {} samples)",
+      median_deg, mean_deg, p90_deg, samples);
 }
 
 }  // namespace studio4d::eval

@@ -75,3 +75,32 @@ TEST(MeshDistance, SamplesAreOnTheSurfaceAndSpreadByArea) {
 
 }  // namespace
 }  // namespace studio4d::eval
+
+namespace studio4d::eval {
+namespace {
+
+TEST(NormalErrorTest, FacetsOfACoarseSphereShowAndAFineOneHardly) {
+  // The truth: a fine sphere with its exact radial normals.
+  const Eigen::Vector3d centre(0.1, 0.2, 1.0);
+  mesh::Mesh truth = Sphere(0.3, centre, 96, 192);
+  for (const auto& p : truth.positions) {
+    truth.normals.push_back((p.cast<double>() - centre).normalized().cast<float>());
+  }
+  const NormalErrorReport fine = NormalError(Sphere(0.3, centre), truth);
+  const NormalErrorReport coarse = NormalError(Sphere(0.3, centre, 8, 16), truth);
+  // A 48x96 sphere's facets span 3.75 degrees: a face normal is at most
+  // about 2.7 degrees (half the diagonal) from the radius under it.
+  EXPECT_LT(fine.median_deg, 2.0);
+  EXPECT_LT(fine.p90_deg, 3.0);
+  // 8x16: facets of 22.5 degrees, up to about 16 off.
+  EXPECT_GT(coarse.median_deg, 4.0);
+  EXPECT_LT(coarse.p90_deg, 17.0);
+  EXPECT_GT(coarse.samples, 19000);  // all within reach
+  // Inside out: everything about 180 degrees off.
+  mesh::Mesh flipped = Sphere(0.3, centre);
+  for (auto& t : flipped.triangles) std::swap(t[1], t[2]);
+  EXPECT_GT(NormalError(flipped, truth).median_deg, 177.0);
+}
+
+}  // namespace
+}  // namespace studio4d::eval

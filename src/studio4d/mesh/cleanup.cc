@@ -222,9 +222,12 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
     }
     p.swap(next);
   };
+  std::vector<Eigen::Vector3d> before;
   for (int i = 0; i < options.iterations; ++i) {
+    if (options.constrain) before = p;
     step(options.lambda);
     step(options.mu);
+    if (options.constrain) options.constrain(before, &p);
   }
   for (int v = 0; v < n; ++v) mesh->positions[v] = p[v].cast<float>();
   if (options.update_normals && mesh->has_normals()) mesh->ComputeNormals();

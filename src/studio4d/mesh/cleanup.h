@@ -9,6 +9,11 @@
 // leave a mesh that passes Mesh::Check.
 #pragma once
 
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
+
 #include "studio4d/mesh/mesh.h"
 
 namespace studio4d::mesh {
@@ -68,6 +73,12 @@ struct TaubinOptions {
   double mu = -0.53;
   // Recompute the normals afterwards if the mesh has them (default true).
   bool update_normals = true;
+  // Called after every lambda|mu pair with the positions before the pair
+  // and after it (per vertex); may move vertices of `after`, e.g. back
+  // towards `before` where the pair left a constraint. Default: none.
+  std::function<void(const std::vector<Eigen::Vector3d>& before,
+                     std::vector<Eigen::Vector3d>* after)>
+      constrain;
 
   // Throws studio4d::Error naming the bad field.
   void Check() const;

@@ -11,6 +11,7 @@
 #include "studio4d/core/file_io.h"
 #include "studio4d/eval/image_metrics.h"
 #include "studio4d/eval/mesh_distance.h"
+#include "studio4d/eval/silhouette_iou.h"
 #include "studio4d/mesh/cleanup.h"
 #include "studio4d/mesh/gltf.h"
 #include "studio4d/mesh/ply.h"
@@ -85,6 +86,9 @@ EvaluateReport EvaluateResult(const EvaluateOptions& options) {
   // Surfaces.
   eval::ChamferOptions chamfer;
   chamfer.samples = options.chamfer_samples;
+  eval::NormalErrorOptions normal_options;
+  normal_options.samples = options.chamfer_samples;
+  const eval::SilhouetteScorer silhouettes(truth_rig);
   for (int index : meshes) {
     mesh::Mesh ours = mesh::ReadGltf(ws.MeshPath(index));
     mesh::WeldVertices(&ours);  // the GLB splits vertices along UV seams
@@ -94,8 +98,22 @@ EvaluateReport EvaluateResult(const EvaluateOptions& options) {
     report.hull_to_truth_mm += 1e3 * d.a_to_b_mean;
     report.truth_to_hull_mm += 1e3 * d.b_to_a_mean;
     report.watertight += mesh::AnalyzeTopology(ours).IsClosedManifold();
+    const eval::NormalErrorReport normals =
+        eval::NormalError(ours, truth, normal_options);
+    report.normal_median_deg += normals.median_deg;
+    report.normal_mean_deg += normals.mean_deg;
+    report.normal_p90_deg += normals.p90_deg;
+    std::vector<cv::Mat> truth_masks;
+    for (int c = 0; c < truth_rig.size(); ++c) {
+      truth_masks.push_back(core::ReadGrayImage(capture.TruthMaskPath(c, index)));
+    }
+    report.silhouette_iou += eval::MeanIoU(silhouettes.Score(ours, truth_masks));
     ++report.frames;
   }
+  report.normal_median_deg /= report.frames;
+  report.normal_mean_deg /= report.frames;
+  report.normal_p90_deg /= report.frames;
+  report.silhouette_iou /= report.frames;
   report.chamfer_mm /= report.frames;
   report.hull_to_truth_mm /= report.frames;
   report.truth_to_hull_mm /= report.frames;
@@ -156,6 +174,11 @@ std::string EvaluateReport::ToString() const {
       "(mesh->truth "
       "{:.1f}, truth->mesh {:.1f})\n",
       frames, watertight, chamfer_mm, hull_to_truth_mm, truth_to_hull_mm);
+  s += fmt::format(
+      "              normals vs true surface: median {:.1f} deg (mean {:.1f}, p90 "
+      "{:.1f}); "
+      "silhouettes vs true masks: IoU {:.4f}\n",
+      normal_median_deg, normal_mean_deg, normal_p90_deg, silhouette_iou);
   if (has_texture) {
     s += fmt::format(
         "texture       leave-one-out PSNR {:.2f} dB, SSIM {:.4f} ({} held-out views)\n",
@@ -169,7 +192,11 @@ std::string EvaluateReport::ToJson() const {
                       {"watertight", watertight},
                       {"chamfer_mm", chamfer_mm},
                       {"mesh_to_truth_mm", hull_to_truth_mm},
-                      {"truth_to_mesh_mm", truth_to_hull_mm}};
+                      {"truth_to_mesh_mm", truth_to_hull_mm},
+                      {"normal_median_deg", normal_median_deg},
+                      {"normal_mean_deg", normal_mean_deg},
+                      {"normal_p90_deg", normal_p90_deg},
+                      {"silhouette_iou", silhouette_iou}};
   if (has_calibration) {
     j["calibration"] = {{"worst_focal_rel", calibration.worst.focal_rel},
                         {"worst_principal_px", calibration.worst.principal_px},

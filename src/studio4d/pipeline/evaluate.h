@@ -31,6 +31,11 @@ struct EvaluateReport {
   double mask_mean_f1 = 0, mask_min_f1 = 0;
   int frames = 0, watertight = 0;
   double chamfer_mm = 0, hull_to_truth_mm = 0, truth_to_hull_mm = 0;  // means over frames
+  // Face normals against the true surface's (eval::NormalError), degrees,
+  // and the meshes' silhouettes in the true cameras against the true masks
+  // (eval::SilhouetteScorer): means over frames.
+  double normal_median_deg = 0, normal_mean_deg = 0, normal_p90_deg = 0;
+  double silhouette_iou = 0;
   bool has_texture = false;
   double texture_psnr_db = 0, texture_ssim = 0;  // leave-one-out means
   int texture_samples = 0;

@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "studio4d/core/error.h"
+#include "studio4d/hull/smooth.h"
 #include "studio4d/mesh/cleanup.h"
 
 namespace studio4d::pipeline {
@@ -211,9 +212,18 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
   mesh::Mesh& mesh = hull_result.mesh;
   const CleanupOptions& cleanup = impl_->options.cleanup;
   result.components_removed =
-      mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction,
-                              cleanup.smooth_iterations, cleanup.target_triangles})
+      mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction, 0, 0})
           .components.components_removed;
+  if (cleanup.smooth_iterations > 0) {
+    // Smoothed inside the hull (smooth.h), then decimated.
+    hull::HullSmoothingOptions smoothing;
+    smoothing.iterations = cleanup.smooth_iterations;
+    result.smoothing =
+        hull::SmoothInsideHull(*state->hull, result.hull.voxel_size, smoothing, &mesh);
+  }
+  if (cleanup.target_triangles > 0) {
+    mesh::CleanMesh(&mesh, {0.0, 0, cleanup.target_triangles});
+  }
   result.topology = mesh::AnalyzeTopology(mesh);
   result.empty = mesh.num_triangles() == 0;
   if (result.empty) result.warnings.push_back("empty visual hull: no mesh");

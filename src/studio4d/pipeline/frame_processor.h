@@ -19,6 +19,7 @@
 
 #include "studio4d/capture/frame_source.h"
 #include "studio4d/core/rig.h"
+#include "studio4d/hull/smooth.h"
 #include "studio4d/hull/visual_hull.h"
 #include "studio4d/mesh/mesh.h"
 #include "studio4d/mesh/topology.h"
@@ -35,8 +36,9 @@ struct CleanupOptions {
   // Components below this fraction of the mesh's area go (default 0.01: a
   // hull's floaters; 0 keeps everything).
   double min_component_area_fraction = 0.01;
-  // Taubin smoothing iterations (default 0).
-  int smooth_iterations = 0;
+  // Taubin lambda|mu pairs, kept inside the hull (hull/smooth.h; default 30:
+  // a hull's creases and cut voxels smoothed away, the silhouettes kept).
+  int smooth_iterations = 30;
   // Decimate to at most this many triangles (default 0: off).
   int target_triangles = 0;
   void Check() const;  // InputError naming the field
@@ -68,6 +70,7 @@ struct FrameResult {
   std::vector<cv::Mat> masks;  // with keep_masks
   mesh::Mesh mesh;             // textured unless texture is kOff
   hull::HullSummary hull;
+  hull::HullSmoothingStats smoothing;
   int components_removed = 0;
   mesh::TopologyReport topology;
   texture::TextureSummary texture;

@@ -132,6 +132,18 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   std::vector<ProjectedVertex> vertices(mesh.positions.size());
   result.vertex_pixels.resize(mesh.positions.size());
   result.vertex_depth.resize(mesh.positions.size());
+  // The lens model in float: pixel positions only bound the triangles' pixel
+  // boxes (which allow 1e-3 px for rounding) and seed texture lookups.
+  const float k1 = static_cast<float>(camera_.dist[0]),
+              k2 = static_cast<float>(camera_.dist[1]);
+  const float p1 = static_cast<float>(camera_.dist[2]),
+              p2 = static_cast<float>(camera_.dist[3]);
+  const float k3 = static_cast<float>(camera_.dist[4]);
+  const float fx = static_cast<float>(camera_.fx()),
+              fy = static_cast<float>(camera_.fy());
+  const float cx = static_cast<float>(camera_.cx()),
+              cy = static_cast<float>(camera_.cy());
+  const float skew = static_cast<float>(camera_.skew());
   auto project_range = [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
       const Eigen::Vector3f p = R * mesh.positions[i] + t;
@@ -143,12 +155,16 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
         result.vertex_pixels[i].setConstant(std::numeric_limits<float>::quiet_NaN());
         continue;
       }
-      v.u = p.x() / p.z();
-      v.v = p.y() / p.z();
-      const Eigen::Vector2d pixel =
-          camera_.NormalizedToPixel(camera_.Distort(Eigen::Vector2d(v.u, v.v)));
-      v.px = static_cast<float>(pixel.x());
-      v.py = static_cast<float>(pixel.y());
+      const float inv_z = 1.0f / p.z();
+      const float x = p.x() * inv_z, y = p.y() * inv_z;
+      v.u = x;
+      v.v = y;
+      const float r2 = x * x + y * y;
+      const float radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
+      const float xd = x * radial + 2.0f * p1 * x * y + p2 * (r2 + 2.0f * x * x);
+      const float yd = y * radial + p1 * (r2 + 2.0f * y * y) + 2.0f * p2 * x * y;
+      v.px = fx * xd + skew * yd + cx;
+      v.py = fy * yd + cy;
       result.vertex_pixels[i] = Eigen::Vector2f(v.px, v.py);
     }
   };
