@@ -9,7 +9,7 @@ JOBS ?= $(shell nproc)
 # clone elsewhere (CI) reuses the objects compiled here.
 export CCACHE_BASEDIR ?= $(CURDIR)
 
-.PHONY: all deps configure build test demo bench format format-check clean
+.PHONY: all deps configure build test demo bench format format-check clean asan tsan fuzz
 
 all: build
 
@@ -38,5 +38,27 @@ format-check:
 	@git ls-files -z -- '*.h' '*.cc' | xargs -0 clang-format --dry-run -Werror
 	@echo "format-check: ok"
 
+# Sanitizer and fuzz builds (docs/robustness.md), each in its own folder;
+# .ci/run runs all three after `make test`. Low priority: they are long.
+asan: deps
+	@cmake --preset asan >/dev/null
+	@nice -n 15 cmake --build --preset asan -j $(JOBS)
+	@ctest --preset asan -j $(JOBS) $(ASAN_CTEST_ARGS)
+
+# The tests that run threads (TBB) over frames, cameras and charts.
+TSAN_TARGETS := pipeline_run_test texture_texturer_test texture_temporal_test \
+  hull_reconstruct_test hull_visual_hull_test
+TSAN_TESTS := ^(pipeline/run_test|texture/texturer_test|texture/temporal_test|hull/reconstruct_test|hull/visual_hull_test)$$
+tsan: deps
+	@cmake --preset tsan >/dev/null
+	@nice -n 15 cmake --build --preset tsan -j $(JOBS) --target $(TSAN_TARGETS)
+	@ctest --preset tsan -R '$(TSAN_TESTS)'
+
+FUZZ_SECONDS ?= 30
+fuzz: deps
+	@cmake --preset fuzz >/dev/null
+	@nice -n 15 cmake --build --preset fuzz -j $(JOBS)
+	@bash scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS)
+
 clean:
-	@rm -rf $(BUILD_DIR)
+	@rm -rf $(BUILD_DIR) build-asan build-tsan build-fuzz

@@ -20,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/file_io.h"
 #include "studio4d/core/logging.h"
 
 namespace studio4d::calib {
@@ -195,11 +196,11 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
     const int c = job / nv, v = job % nv;
     const auto& path = images.cameras[c].images[v];
     if (path.empty()) return;
-    const cv::Mat gray = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-    if (gray.empty()) {
-      ThrowInputError(
-          "camera {}: cannot read image {} (missing, not an image, or truncated)",
-          images.cameras[c].name, path.string());
+    cv::Mat gray;
+    try {
+      gray = core::ReadImageAsGray(path);
+    } catch (const InputError& e) {
+      ThrowInputError("camera {}: {}", images.cameras[c].name, e.what());
     }
     sizes[job] = gray.size();
     Detection d = DetectChessboard(gray, images.board, detector);

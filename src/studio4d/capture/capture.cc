@@ -164,7 +164,7 @@ CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options)
   json doc;
   try {
     doc = json::parse(core::ReadTextFile(json_path));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     ThrowInputError("{}: not valid JSON ({})", json_path.string(), e.what());
   }
   CaptureInfo info;

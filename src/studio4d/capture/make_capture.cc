@@ -156,9 +156,11 @@ MakeCaptureReport MakeCapture(const MakeCaptureOptions& options) {
         fs::create_symlink(fs::absolute(e.image).lexically_normal(), frame);
       }
       if (with_masks) {
-        cv::Mat mask = cv::imread(e.mask.string(), cv::IMREAD_GRAYSCALE);
-        if (mask.empty()) {
-          ThrowInputError("camera '{}': cannot read mask {}", name, e.mask.string());
+        cv::Mat mask;
+        try {
+          mask = core::ReadImageAsGray(e.mask);
+        } catch (const InputError& err) {
+          ThrowInputError("camera '{}': mask: {}", name, err.what());
         }
         if (mask.cols != rig.cameras[i].width || mask.rows != rig.cameras[i].height) {
           ThrowInputError("camera '{}': mask {} is {}x{} but its image is {}x{}", name,

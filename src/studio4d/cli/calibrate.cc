@@ -56,6 +56,8 @@ int RunCalibrate(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (default: all cores)");
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
 
+  if (threads < 0)
+    ThrowInputError("--threads must be >= 0 (0: all cores), got {}", threads);
   calib::CalibrationImages images;
   if (!capture_dir.empty()) {
     if (!camera_globs.empty() || !board_text.empty()) {
@@ -91,6 +93,13 @@ int RunCalibrate(int argc, char** argv) {
       if (eq == std::string::npos || eq == 0 || eq + 1 == entry.size()) {
         ThrowInputError("--camera must be NAME=GLOB, got '{}'", entry);
       }
+      for (const auto& [name, glob] : globs) {
+        if (name == entry.substr(0, eq)) {
+          ThrowInputError(
+              "--camera {} is given twice ('{}' and '{}'); one --camera per camera", name,
+              glob, entry.substr(eq + 1));
+        }
+      }
       globs.emplace_back(entry.substr(0, eq), entry.substr(eq + 1));
     }
     board.square = square;
@@ -105,6 +114,7 @@ int RunCalibrate(int argc, char** argv) {
     options.world.kind = calib::WorldFrameOptions::Kind::kCamera;
     options.world.camera = world_camera;
   }
+  CheckUserOptions(options);
   const calib::CalibrationResult result = calib::Calibrate(images, options);
   core::WriteCalibJson(result.rig, out);
   std::printf("%s", result.summary.Table().c_str());

@@ -80,6 +80,52 @@ check "synth wrote capture.json" test -f "$tmp/cap/capture.json"
 check "synth over an existing capture" bash -c "'$bin' synth --out '$tmp/cap' --preset tiny \
   --frames 1 --calibration-frames 2 --background-frames 1 2>/dev/null"
 
+# Bad numbers in options are one-line user errors, never an internal error or
+# a source line: every numeric option of every command, with values a user
+# might type by mistake. Paths are missing so that nothing runs past the
+# option checks.
+no_source_line() {  # no_source_line COMMAND...: any exit, stderr free of internal errors
+  timeout 30 "$@" >"$tmp/out" 2>"$tmp/err"
+  if grep -qE '\.(cc|h):[0-9]|internal error|please report' "$tmp/err" ||
+    [ "$(grep -c . "$tmp/err")" -gt 1 ]; then
+    sed 's/^/    /' "$tmp/err" | head -3 >&2
+    return 1
+  fi
+}
+declare -A audit_paths=([--out]="$tmp/audit" [--capture]="$tmp/none" [--calib]="$tmp/none.json"
+  [--masks]="$tmp/none" [--meshes]="$tmp/none" [--result]="$tmp/none" [--mesh]="$tmp/none.ply"
+  [--camera]=x [--images]="$tmp/none" [--scene]="$tmp/none.json")
+for cmd in $("$bin" --help | awk '/^commands:/{on=1; next} on && NF {print $1}'); do
+  help=$("$bin" $cmd --help)
+  args=()
+  for flag in "${!audit_paths[@]}"; do
+    grep -qE "^ +$flag " <<<"$help" && args+=("$flag=${audit_paths[$flag]}")
+  done
+  [ "$cmd" = view ] && args+=("$tmp/none")
+  for opt in $(grep -oE '^ +--[a-z0-9-]+ (INT|FLOAT|UINT)' <<<"$help" | awk '{print $1}'); do
+    for value in -4 nan 1e999; do
+      check "$cmd $opt=$value" no_source_line "$bin" $cmd "${args[@]}" "$opt=$value"
+    done
+  done
+done
+check "the audit wrote nothing" test ! -e "$tmp/audit"
+check "synth --noise nan" one_line_error "--noise must be in" \
+  "$bin" synth --out "$tmp/cap2" --noise nan
+check "synth --seed -1" one_line_error "--seed must be >= 0" "$bin" synth --out "$tmp/cap2" --seed -1
+check "demo --seed -1" one_line_error "--seed must be >= 0" "$bin" demo --out "$tmp/demo" --seed -1
+check "calibrate --threads -4" one_line_error "--threads must be >= 0" \
+  "$bin" calibrate --capture "$tmp/none" --out "$tmp/c.json" --threads -4
+check "calibrate with one camera twice" one_line_error "--camera a is given twice" \
+  "$bin" calibrate --board 9x6 --square 0.02 --camera "a=$tmp/x*.png" \
+  --camera "a=$tmp/y*.png" --out "$tmp/c.json"
+for size in 720x576junk 99999999x99999999 0x576; do
+  check "import-calib --size $size" one_line_error "--size must be WxH" \
+    "$bin" import-calib --pmatrices "$tmp/bad.txt" --size "$size" --out "$tmp/calib.json"
+done
+check "demo refuses a folder that is not its own" one_line_error "not a demo's folder" \
+  "$bin" demo --out "$tmp/mine" --preset tiny --frames 1
+check "demo left the folder alone" grep -q keep "$tmp/mine/notes.txt"
+
 # view and render: user errors are one line.
 check "view missing folder" one_line_error "result folder" "$bin" view "$tmp/none"
 check "render bad image type" one_line_error "--out" \
@@ -118,6 +164,34 @@ if [ -f "$temple/templeSR_par.txt" ]; then
     "$bin" import-calib --in "$tmp/bad_par.txt" --size 640x480 --out "$tmp/bad.json"
   check "and no source line in it" bash -c "! grep -q '\.cc:' '$tmp/err'"
 fi
+
+# reconstruct on the tiny capture: bad --out, view counts, masks a libpng
+# decoder chokes on (its own stderr line must not appear), a run out of memory.
+rec() { "$bin" reconstruct --capture "$tmp/cap" --calib "$tmp/cap/truth/calib.json" "$@"; }
+check "reconstruct --out naming a file" one_line_error "not a folder" \
+  rec --masks "$tmp/cap/truth/masks" --out "$tmp/mine/notes.txt"
+check "reconstruct --min-views above the cameras" one_line_error "--min-views 9 is more than" \
+  rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --min-views 9
+check "reconstruct --max-missing at the cameras" one_line_error "--max-missing 5" \
+  rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --max-missing 5
+check "and no result folder" test ! -e "$tmp/rec"
+cp -r "$tmp/cap/truth/masks" "$tmp/badmasks"
+python3 - "$tmp/badmasks/cam02/000000.png" <<'PY'
+import sys
+p = sys.argv[1]
+b = bytearray(open(p, "rb").read())
+i = b.index(b"IDAT") + 40
+b[i] ^= 0x5A  # a CRC error inside the image data
+open(p, "wb").write(bytes(b))
+PY
+check "reconstruct with a corrupt PNG mask: our one line only" one_line_error \
+  "cam02/000000.png: corrupt PNG" rec --masks "$tmp/badmasks" --out "$tmp/rec"
+check "a failed reconstruct leaves no folder" test ! -e "$tmp/rec"
+check "reconstruct out of memory is refused with the figure" bash -c "ulimit -v 1500000; \
+  '$bin' reconstruct --capture '$tmp/cap' --calib '$tmp/cap/truth/calib.json' \
+  --masks '$tmp/cap/truth/masks' --out '$tmp/rec' --voxel 0.0012 --threads 1 2>&1 | \
+  grep -q 'needs about .* but only .* is available'"
+check "and leaves no folder" test ! -e "$tmp/rec"
 
 # run, texture, eval: one-line errors, and the one-command run on the tiny
 # capture written above (its truth calibration given).

@@ -26,7 +26,8 @@ int RunDemo(int argc, char** argv) {
   app.add_option("--frames", options.frames, "frames of the take")->capture_default_str();
   app.add_option("--motion", motion, "walk, dance, touch or mixed")
       ->capture_default_str();
-  app.add_option("--seed", options.seed, "random seed of the synthetic studio")
+  int64_t seed = static_cast<int64_t>(options.seed);
+  app.add_option("--seed", seed, "random seed of the synthetic studio")
       ->capture_default_str();
   app.add_option("--voxel", options.voxel_m, "hull voxel size (m)")
       ->capture_default_str();
@@ -34,10 +35,13 @@ int RunDemo(int argc, char** argv) {
   app.add_option("--threads", options.threads, "worker threads (0: all cores)")
       ->capture_default_str();
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
+  if (seed < 0) ThrowInputError("--seed must be >= 0, got {}", seed);
+  options.seed = static_cast<uint64_t>(seed);
   options.out_dir = out;
   options.preset = synth::ParsePreset(preset);
   options.motion = synth::ParseMotion(motion);
   options.texture = pipeline::ParseTextureChoice(texture);
+  CheckUserOptions(options);
   const pipeline::DemoReport report = pipeline::RunDemo(options);
   std::printf(
       "\n%s\nwrote %s: meshes/*.glb (open in any glTF viewer), sequence.json, "

@@ -11,7 +11,7 @@ namespace studio4d::cli {
 
 int RunImportCalib(int argc, char** argv) {
   CLI::App app(
-      "Convert cameras calibrated elsewhere to calib.json (DESIGN.md): Middlebury "
+      "Convert cameras calibrated elsewhere to calib.json (docs/formats.md): Middlebury "
       "*_par.txt, COLMAP text models, OpenCV YAML (one camera, or stereoCalibrate's "
       "M1 D1 M2 D2 R T), P-matrix lists. The format is recognised from the files "
       "unless --format names it. Rotations orthogonal only to their printed digits "
@@ -54,10 +54,18 @@ int RunImportCalib(int argc, char** argv) {
   core::CalibImportOptions options;
   options.format = core::ParseCalibFormat(format);
   options.mirror_left_handed = !no_mirror;
-  if (!size.empty() &&
-      (std::sscanf(size.c_str(), "%dx%d", &options.width, &options.height) != 2 ||
-       options.width <= 0 || options.height <= 0)) {
-    ThrowInputError("--size must be WxH (e.g. 720x576), got '{}'", size);
+  if (!size.empty()) {
+    // The whole text must be the size ("720x576junk" is a typo, not a size),
+    // and each side a real image's (a camera of 10^5 pixels across is one).
+    constexpr int kMaxSide = 100000;
+    char rest = 0;
+    if (std::sscanf(size.c_str(), "%dx%d%c", &options.width, &options.height, &rest) !=
+            2 ||
+        options.width <= 0 || options.height <= 0 || options.width > kMaxSide ||
+        options.height > kMaxSide) {
+      ThrowInputError("--size must be WxH with sides in 1..{} (e.g. 720x576), got '{}'",
+                      kMaxSide, size);
+    }
   }
   if (names.size() == 2) {
     options.stereo_names[0] = names[0];

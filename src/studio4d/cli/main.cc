@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
   using namespace studio4d;
   spdlog::set_default_logger(spdlog::stderr_color_mt("studio4d"));
   spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");
+  core::SilenceLibraryLogs();
   // STUDIO4D_LOG_LEVEL=debug|info|warn|error|off: how much goes to stderr.
   if (const char* level = std::getenv("STUDIO4D_LOG_LEVEL"); level && *level) {
     try {
@@ -107,8 +108,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "studio4d %s: error: %s\n", command.name, e.what());
       return 1;
     } catch (const std::exception& e) {
+      // One line even when a library's message has several (OpenCV's do).
+      std::string what = e.what();
+      for (char& c : what) c = c == '\n' ? ' ' : c;
       std::fprintf(stderr, "studio4d %s: internal error: %s (please report this)\n",
-                   command.name, e.what());
+                   command.name, what.c_str());
       return 3;
     }
   }

@@ -52,6 +52,9 @@ int RunReconstruct(int argc, char** argv) {
   app.add_flag("--dataset-frame", options.dataset_frame,
                "write the meshes in the data set's own frame when import-calib "
                "mirrored its left-handed P matrices (calib.json world_mirrored_x)");
+  app.add_flag("--strict", options.strict,
+               "fail (exit 1) when a frame is empty or warns (0/1 masks, a box that cuts "
+               "the mesh, a decimation stopped short); the results are still written");
   bool no_glb = false;
   app.add_flag("--no-glb", no_glb, "write only the PLY meshes");
   app.add_option("--threads", options.threads,
@@ -65,8 +68,8 @@ int RunReconstruct(int argc, char** argv) {
   }
   if (options.hull.max_missing < 0) ThrowInputError("--max-missing must be >= 0");
   if (options.hull.min_views < 1) ThrowInputError("--min-views must be >= 1");
-  if (options.min_component_area_fraction < 0 ||
-      options.min_component_area_fraction >= 1) {
+  if (!(options.min_component_area_fraction >= 0 &&
+        options.min_component_area_fraction < 1)) {
     ThrowInputError("--min-component must be in [0, 1), got {}",
                     options.min_component_area_fraction);
   }
@@ -79,6 +82,7 @@ int RunReconstruct(int argc, char** argv) {
   options.out_dir = out;
   options.write_glb = !no_glb;
   if (!bbox.empty()) options.hull.bbox = hull::ParseBox(bbox);
+  CheckUserOptions(options);
   const hull::ReconstructReport report = hull::Reconstruct(options);
   spdlog::info(
       "reconstructed {} frames in {:.1f} s: {} empty, {} not watertight; {}/meshes",

@@ -43,6 +43,10 @@ int RunRun(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--jpeg-quality", options.jpeg_quality, "JPEG quality of the atlases")
       ->capture_default_str();
+  bool strict = false;
+  app.add_flag("--strict", strict,
+               "fail (exit 1) when a frame is skipped or empty or warns, not only when "
+               "no frame is done");
   AddHullFlags(app, &options.processor.hull, &bbox);
   AddCleanupFlags(app, &options.processor.cleanup);
   AddTextureFlags(app, &options.processor.texturing);
@@ -53,6 +57,7 @@ int RunRun(int argc, char** argv) {
   options.calib_path = calib;
   options.processor.texture = pipeline::ParseTextureChoice(texture);
   options.processor.segment.method = segment::ParseMethod(method);
+  CheckUserOptions(options);
 
   const bool tty = isatty(fileno(stderr));
   const auto start = std::chrono::steady_clock::now();
@@ -75,6 +80,22 @@ int RunRun(int argc, char** argv) {
       });
   std::printf("%s\nwrote %s (sequence.json, meshes/*.glb, report.html)\n",
               report.ToString().c_str(), out.c_str());
+  if (strict) {
+    int warnings = 0;
+    std::string first;
+    for (const pipeline::RunFrame& f : report.frames) {
+      warnings += static_cast<int>(f.warnings.size());
+      if (first.empty() && !f.ok) first = f.error;
+      if (first.empty() && !f.warnings.empty())
+        first = fmt::format("frame {}: {}", f.index, f.warnings.front());
+    }
+    if (report.frames_skipped > 0 || report.frames_empty > 0 || warnings > 0) {
+      ThrowInputError(
+          "--strict: {} skipped, {} empty, {} warning(s) (first: {}); the results are in "
+          "{} but the run failed",
+          report.frames_skipped, report.frames_empty, warnings, first, out);
+    }
+  }
   return report.frames_done > 0 ? 0 : 1;
 }
 

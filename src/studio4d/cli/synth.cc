@@ -28,8 +28,8 @@ int RunSynth(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--frames", options.frames, "frames of the take at 25 fps")
       ->capture_default_str();
-  app.add_option("--seed", options.seed,
-                 "random seed (rig variation, board poses, noise)")
+  int64_t seed = static_cast<int64_t>(options.seed);
+  app.add_option("--seed", seed, "random seed (rig variation, board poses, noise)")
       ->capture_default_str();
   app.add_option("--motion", motion, "walk, dance, touch or mixed")
       ->capture_default_str();
@@ -59,9 +59,13 @@ int RunSynth(int argc, char** argv) {
     ThrowInputError("--calibration-frames must be >= 0, got {}",
                     options.calibration_frames);
   }
-  if (options.noise_sigma < 0 || options.noise_sigma >= 50) {
+  if (seed < 0) ThrowInputError("--seed must be >= 0, got {}", seed);
+  options.seed = static_cast<uint64_t>(seed);
+  // Written so that NaN fails too.
+  if (!(options.noise_sigma >= 0 && options.noise_sigma < 50)) {
     ThrowInputError("--noise must be in [0, 50), got {}", options.noise_sigma);
   }
+  CheckUserOptions(options);
   synth::CheckCaptureOutput(out);
   const auto start = std::chrono::steady_clock::now();
   const synth::SyntheticStudio studio(options);

@@ -1,7 +1,7 @@
 studio4d_add_library(NAME core
-  SRCS camera.cc error.cc file_io.cc logging.cc rig.cc rig_formats.cc
+  SRCS camera.cc error.cc file_io.cc logging.cc memory.cc rig.cc rig_formats.cc
   PUBLIC_DEPS Eigen3::Eigen fmt::fmt spdlog::spdlog
-  PRIVATE_DEPS opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json
+  PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_imgproc PNG::PNG nlohmann_json::nlohmann_json
 )
 target_include_directories(studio4d_core PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(studio4d_core PUBLIC STUDIO4D_VERSION="${PROJECT_VERSION}")
@@ -9,4 +9,4 @@ target_compile_definitions(studio4d_core PUBLIC STUDIO4D_VERSION="${PROJECT_VERS
 studio4d_add_test(core camera_test DEPS studio4d::core opencv_calib3d)
 studio4d_add_test(core rig_test DEPS studio4d::core opencv_core)
 studio4d_add_test(core rig_formats_test DEPS studio4d::core opencv_core)
-studio4d_add_test(core file_io_test DEPS studio4d::core opencv_core opencv_imgcodecs)
+studio4d_add_test(core file_io_test DEPS studio4d::core opencv_core opencv_imgcodecs ZLIB::ZLIB)

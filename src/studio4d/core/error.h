@@ -52,6 +52,20 @@ template <typename... Args>
   throw InputError(fmt::format(format, std::forward<Args>(args)...));
 }
 
+// Runs options.Check() on options a user chose (flags, files): a failed
+// precondition there is the user's to fix, so it becomes an InputError with
+// the sentence alone, never a source line.
+template <typename Options>
+void CheckUserOptions(const Options& options) {
+  try {
+    options.Check();
+  } catch (const InputError&) {
+    throw;
+  } catch (const CheckError& e) {
+    throw InputError("bad option: " + e.message());
+  }
+}
+
 }  // namespace studio4d
 
 // S4D_CHECK(condition, "format {}", args...): throws studio4d::Error naming

@@ -1,13 +1,20 @@
 // File helpers: reads that name the file and the problem, atomic writes.
 #include "studio4d/core/file_io.h"
 
+#include <png.h>
+
+#include <csetjmp>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <system_error>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
 
@@ -80,7 +87,7 @@ namespace {
 
 // OpenCV decodes a truncated JPEG with only a warning (grey rows at the
 // bottom), so check that the encoded stream is complete before decoding.
-void CheckImageComplete(const fs::path& path, const std::string& bytes) {
+void CheckImageComplete(const std::string& source, const std::string& bytes) {
   auto starts = [&](std::initializer_list<unsigned char> magic) {
     if (bytes.size() < magic.size()) return false;
     size_t i = 0;
@@ -95,39 +102,128 @@ void CheckImageComplete(const fs::path& path, const std::string& bytes) {
     if (end < 4 || static_cast<unsigned char>(bytes[end - 2]) != 0xFF ||
         static_cast<unsigned char>(bytes[end - 1]) != 0xD9) {
       ThrowInputError("{}: truncated JPEG (no end-of-image marker); re-export the image",
-                      path.string());
+                      source);
     }
   } else if (starts({0x89, 'P', 'N', 'G'})) {  // PNG: must contain the IEND chunk
     if (bytes.size() < 12 || bytes.compare(bytes.size() - 8, 4, "IEND") != 0) {
-      ThrowInputError("{}: truncated PNG (no IEND chunk); re-export the image",
-                      path.string());
+      ThrowInputError("{}: truncated PNG (no IEND chunk); re-export the image", source);
     }
   }
 }
 
-cv::Mat DecodeImage(const fs::path& path, int flags) {
-  const std::string bytes = ReadTextFile(path);
-  if (bytes.empty()) ThrowInputError("{}: empty file, expected an image", path.string());
-  CheckImageComplete(path, bytes);
-  cv::Mat image;
-  try {
-    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U,
-                         const_cast<char*>(bytes.data()));
-    image = cv::imdecode(buffer, flags);
-  } catch (const cv::Exception& e) {
-    ThrowInputError("{}: cannot decode image: {}", path.string(), e.what());
+// libpng reports through callbacks: errors longjmp back into ReadPng with
+// the message kept here; warnings (an odd colour profile) are not failures
+// and are dropped, so neither reaches stderr.
+struct PngSource {
+  const std::string* bytes = nullptr;
+  size_t offset = 0;
+  char message[200] = {};
+};
+
+void PngRead(png_structp png, png_bytep out, size_t length) {
+  auto* src = static_cast<PngSource*>(png_get_io_ptr(png));
+  if (length > src->bytes->size() - src->offset) png_error(png, "unexpected end of file");
+  std::memcpy(out, src->bytes->data() + src->offset, length);
+  src->offset += length;
+}
+
+void PngError(png_structp png, png_const_charp message) {
+  auto* src = static_cast<PngSource*>(png_get_error_ptr(png));
+  std::snprintf(src->message, sizeof(src->message), "%s", message);
+  png_longjmp(png, 1);
+}
+
+void PngWarning(png_structp, png_const_charp) {}
+
+// The setjmp lives here, apart from any C++ object with a destructor: a
+// longjmp out of libpng lands on it, and `image` (the caller's) is only
+// written through a pointer. Returns false with src->message set on failure.
+bool ReadPng(png_structp png, png_infop info, cv::Mat* image) {
+  if (setjmp(png_jmpbuf(png))) return false;
+  png_read_info(png, info);
+  png_uint_32 width = 0, height = 0;
+  int bit_depth = 0, colour = 0, interlace = 0;
+  png_get_IHDR(png, info, &width, &height, &bit_depth, &colour, &interlace, nullptr,
+               nullptr);
+  // What cv::IMREAD_UNCHANGED gives: palettes and low bit depths expanded,
+  // transparency as alpha, grey with alpha as BGRA, colour as BGR(A), 16 bits kept.
+  if (colour == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+  if (colour == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(png);
+  if (png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
+  if (colour == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
+  if (bit_depth == 16) png_set_swap(png);  // PNG is big-endian, cv::Mat native
+  png_set_bgr(png);
+  png_set_interlace_handling(png);
+  png_read_update_info(png, info);
+  const int channels = png_get_channels(png, info);
+  const int depth = png_get_bit_depth(png, info);
+  if ((channels != 1 && channels != 3 && channels != 4) || (depth != 8 && depth != 16)) {
+    png_error(png, "unsupported channel layout");
   }
-  if (image.empty()) {
-    ThrowInputError("{}: not a readable image (corrupt or unsupported format)",
-                    path.string());
+  if (static_cast<double>(width) * height * channels * (depth / 8) >
+      kMaxDecodedImageBytes) {
+    png_error(png, "image too large");
+  }
+  image->create(static_cast<int>(height), static_cast<int>(width),
+                CV_MAKETYPE(depth == 16 ? CV_16U : CV_8U, channels));
+  std::vector<png_bytep> rows(height);
+  for (png_uint_32 r = 0; r < height; ++r) rows[r] = image->ptr(static_cast<int>(r));
+  png_read_image(png, rows.data());
+  png_read_end(png, nullptr);
+  return true;
+}
+
+cv::Mat DecodePng(const std::string& bytes, const std::string& source) {
+  PngSource src;
+  src.bytes = &bytes;
+  png_structp png =
+      png_create_read_struct(PNG_LIBPNG_VER_STRING, &src, PngError, PngWarning);
+  if (png == nullptr) ThrowInputError("{}: cannot decode PNG (out of memory)", source);
+  png_infop info = png_create_info_struct(png);
+  if (info == nullptr) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    ThrowInputError("{}: cannot decode PNG (out of memory)", source);
+  }
+  // Headers claiming more than the budget never get their rows allocated.
+  png_set_user_limits(png, 1u << 17, 1u << 17);
+  png_set_read_fn(png, &src, PngRead);
+  cv::Mat image;
+  const bool ok = ReadPng(png, info, &image);
+  png_destroy_read_struct(&png, &info, nullptr);
+  if (!ok) {
+    ThrowInputError("{}: corrupt PNG ({}); re-export the image", source, src.message);
   }
   return image;
 }
 
 }  // namespace
 
+cv::Mat DecodeImage(const std::string& bytes, const std::string& source) {
+  if (bytes.empty()) ThrowInputError("{}: empty file, expected an image", source);
+  CheckImageComplete(source, bytes);
+  if (bytes.size() >= 8 &&
+      png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) == 0) {
+    return DecodePng(bytes, source);
+  }
+  if (bytes.size() > static_cast<size_t>(std::numeric_limits<int>::max())) {
+    ThrowInputError("{}: file too large for an image", source);
+  }
+  cv::Mat image;
+  try {
+    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U,
+                         const_cast<char*>(bytes.data()));
+    image = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    ThrowInputError("{}: cannot decode image: {}", source, e.err);
+  }
+  if (image.empty()) {
+    ThrowInputError("{}: not a readable image (corrupt or unsupported format)", source);
+  }
+  return image;
+}
+
 cv::Mat ReadColorImage(const fs::path& path) {
-  cv::Mat image = DecodeImage(path, cv::IMREAD_UNCHANGED);
+  cv::Mat image = DecodeImage(ReadTextFile(path), path.string());
   if (image.depth() != CV_8U) {
     ThrowInputError("{}: expected an 8-bit image, got depth {}", path.string(),
                     image.depth());
@@ -150,13 +246,32 @@ cv::Mat ReadColorImage(const fs::path& path) {
 }
 
 cv::Mat ReadGrayImage(const fs::path& path) {
-  cv::Mat image = DecodeImage(path, cv::IMREAD_UNCHANGED);
+  cv::Mat image = DecodeImage(ReadTextFile(path), path.string());
   if (image.depth() != CV_8U || image.channels() != 1) {
     ThrowInputError(
         "{}: expected an 8-bit single-channel image, got {} channels of depth {}",
         path.string(), image.channels(), image.depth());
   }
   return image;
+}
+
+cv::Mat ReadImageAsGray(const fs::path& path) {
+  cv::Mat image = DecodeImage(ReadTextFile(path), path.string());
+  if (image.depth() != CV_8U) {
+    ThrowInputError("{}: expected an 8-bit image, got depth {}", path.string(),
+                    image.depth());
+  }
+  if (image.channels() == 1) return image;
+  cv::Mat gray;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  } else if (image.channels() == 4) {
+    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  } else {
+    ThrowInputError("{}: expected a grey or colour image, got {} channels", path.string(),
+                    image.channels());
+  }
+  return gray;
 }
 
 void WriteImage(const fs::path& path, const cv::Mat& image) {

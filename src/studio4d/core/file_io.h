@@ -30,6 +30,17 @@ cv::Mat ReadColorImage(const std::filesystem::path& path);
 // Reads an 8-bit single-channel image (masks): InputError as above, and if the
 // file holds more than one channel.
 cv::Mat ReadGrayImage(const std::filesystem::path& path);
+// Reads any 8-bit image and converts it to grey (chessboard detection, masks
+// saved in colour): InputError as above.
+cv::Mat ReadImageAsGray(const std::filesystem::path& path);
+// Decodes an encoded image (PNG, JPEG, PPM, ...) held in memory, keeping its
+// channels and depth (as cv::IMREAD_UNCHANGED). InputError naming `source`
+// if it is empty, truncated, corrupt, too large or not an image. Nothing is
+// printed: PNGs are decoded by libpng here with our own error handler (the
+// decoder inside OpenCV prints "libpng error: ..." on stderr first).
+cv::Mat DecodeImage(const std::string& bytes, const std::string& source);
+// Largest decoded image accepted, in bytes (a corrupt header can claim any size).
+inline constexpr double kMaxDecodedImageBytes = 1024.0 * 1024 * 1024;
 // Writes an image atomically (format from the extension: png, jpg, ppm, ...).
 void WriteImage(const std::filesystem::path& path, const cv::Mat& image);
 

@@ -1,6 +1,8 @@
 // Tests of the file helpers: atomic writes and image reads that refuse bad files.
 #include "studio4d/core/file_io.h"
 
+#include <zlib.h>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -59,6 +61,60 @@ TEST(FileIo, ImagesRoundTripAndBadImagesAreRefused) {
   ExpectInputError([&] { ReadGrayImage(empty); }, "empty");
   // A colour image is not a mask.
   ExpectInputError([&] { ReadGrayImage(dir.path() / "img.png"); }, "single-channel");
+}
+
+// libpng's own handler prints "libpng error: ..." on stderr before OpenCV
+// returns an empty image; the decoder here must say it once, in the error.
+TEST(FileIo, CorruptPngIsOneErrorAndNothingOnStderr) {
+  const TempDir dir;
+  cv::Mat image(64, 64, CV_8UC3);
+  cv::randu(image, 0, 255);
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", image, png));
+  // Flip a byte inside the IDAT data: a CRC error (a bad filter value, a
+  // broken deflate stream: the same path).
+  const std::string bytes(png.begin(), png.end());
+  const size_t idat = bytes.find("IDAT");
+  ASSERT_NE(idat, std::string::npos);
+  std::string corrupt = bytes;
+  corrupt[idat + 40] = static_cast<char>(corrupt[idat + 40] ^ 0x5a);
+  const fs::path path = dir.path() / "corrupt.png";
+  WriteFileAtomic(path, corrupt);
+  ::testing::internal::CaptureStderr();
+  ExpectInputError([&] { ReadColorImage(path); }, "corrupt.png: corrupt PNG");
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
+TEST(FileIo, PngsOfEveryLayoutDecodeAsOpenCvDoes) {
+  const TempDir dir;
+  cv::Mat grey(20, 30, CV_8UC1), bgr(20, 30, CV_8UC3), bgra(20, 30, CV_8UC4),
+      deep(20, 30, CV_16UC1);
+  cv::randu(grey, 0, 255);
+  cv::randu(bgr, 0, 255);
+  cv::randu(bgra, 0, 255);
+  cv::randu(deep, 0, 65535);
+  for (const cv::Mat& m : {grey, bgr, bgra, deep}) {
+    std::vector<uchar> png;
+    ASSERT_TRUE(cv::imencode(".png", m, png));
+    const std::string bytes(png.begin(), png.end());
+    const cv::Mat ours = DecodeImage(bytes, "test.png");
+    const cv::Mat theirs = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(ours.type(), theirs.type());
+    ASSERT_EQ(ours.size(), theirs.size());
+    EXPECT_EQ(cv::norm(ours, theirs, cv::NORM_INF), 0);
+  }
+  // A header that claims 100000 x 100000 pixels is refused before allocating.
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", grey, png));
+  std::string huge(png.begin(), png.end());
+  const auto put32 = [&](size_t at, uint32_t v) {
+    for (int b = 0; b < 4; ++b) huge[at + b] = static_cast<char>(v >> (24 - 8 * b));
+  };
+  put32(16, 100000);  // IHDR width, height, then the chunk's CRC after 13 bytes
+  put32(20, 100000);
+  put32(29, static_cast<uint32_t>(
+                crc32(0, reinterpret_cast<const Bytef*>(huge.data() + 12), 17)));
+  ExpectInputError([&] { DecodeImage(huge, "huge.png"); }, "huge.png: corrupt PNG");
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 
 #include <cstdio>
 
+#include <opencv2/core/utils/logger.hpp>
+
 #include "studio4d/core/error.h"
 
 namespace studio4d::core {
@@ -16,6 +18,10 @@ void SetLogLevel(const std::string& level) {
                     level);
   }
   spdlog::set_level(parsed);
+}
+
+void SilenceLibraryLogs() {
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
 }
 
 Progress::Progress(std::string label, int total, std::string unit)

@@ -14,6 +14,11 @@ namespace studio4d::core {
 // off. InputError on an unknown name.
 void SetLogLevel(const std::string& level);
 
+// Silences the libraries' own stderr lines (OpenCV's logger): every failure
+// they report reaches the user as our one-line error instead. Process-wide,
+// so only the binary's main() calls it.
+void SilenceLibraryLogs();
+
 // Counts finished work items and, when stderr is a terminal, redraws one line
 // "label: done/total  rate/s  ETA". Thread-safe: workers call Tick() from any
 // thread. When stderr is not a terminal it logs at ~10% steps instead.

@@ -2,6 +2,7 @@
 #include "studio4d/core/rig.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <set>
 #include <sstream>
 
@@ -31,9 +32,15 @@ int Rig::Find(const std::string& name) const {
 const Camera& Rig::Get(const std::string& name) const {
   const int index = Find(name);
   if (index < 0) {
+    // A real rig has dozens of cameras: name a few, not a 600-character line.
+    constexpr int kShown = 6;
     std::string known;
-    for (const auto& c : cameras) known += (known.empty() ? "" : ", ") + c.name;
-    ThrowInputError("camera '{}' is not in the rig (cameras: {})", name, known);
+    for (int i = 0; i < size() && i < kShown; ++i) {
+      known += (known.empty() ? "" : ", ") + cameras[i].name;
+    }
+    if (size() > kShown) known += fmt::format(", ... ({} in all)", size());
+    ThrowInputError("camera '{}' is not in the rig (cameras: {}); check the camera names",
+                    name, known);
   }
   return cameras[index];
 }
@@ -174,8 +181,8 @@ class CalibReader {
   explicit CalibReader(std::string source) : source_(std::move(source)) {}
 
   [[noreturn]] void Fail(const std::string& where, const std::string& what) const {
-    ThrowInputError("{}: {}: {}; see DESIGN.md for the calib.json layout", source_, where,
-                    what);
+    ThrowInputError("{}: {}: {}; see docs/formats.md for the calib.json layout", source_,
+                    where, what);
   }
 
   const json& Field(const json& object, const char* key, const std::string& where) const {
@@ -250,9 +257,10 @@ Rig CalibFromJsonString(const std::string& text, const std::string& source) {
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    ThrowInputError("{}: not valid JSON ({}); see DESIGN.md for the calib.json layout",
-                    source, e.what());
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
+    ThrowInputError(
+        "{}: not valid JSON ({}); see docs/formats.md for the calib.json layout", source,
+        e.what());
   }
   Rig rig;
   const json& cameras = reader.Field(root, "cameras", "top level");
@@ -480,17 +488,39 @@ PMatrixImport ReadPMatrixList(const fs::path& path, const PMatrixImportOptions& 
     }
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 4; ++c) {
-        if (!(in >> P(r, c))) {
+        // Read a token, not a double: an istream stops at "nan" or "inf" and
+        // the message would blame the count instead of the entry.
+        std::string token;
+        if (!(in >> token)) {
           ThrowInputError("{}: camera {} ('{}'): expected 12 numbers of a 3x4 matrix",
                           source, i + 1, name);
         }
+        const char* begin = token.c_str();
+        char* end = nullptr;
+        P(r, c) = std::strtod(begin, &end);
+        if (end == begin || *end != '\0') {
+          ThrowInputError(
+              "{}: camera {} ('{}'): entry p{}{} is '{}', not a number; expected 12 "
+              "numbers of a 3x4 matrix",
+              source, i + 1, name, r + 1, c + 1, token);
+        }
+        if (!std::isfinite(P(r, c))) {
+          ThrowInputError(
+              "{}: camera {} ('{}'): entry p{}{} is '{}'; every entry must be a finite "
+              "number",
+              source, i + 1, name, r + 1, c + 1, token);
+        }
       }
-    }
-    if (!P.allFinite()) {
-      ThrowInputError("{}: camera '{}' has non-finite entries", source, name);
     }
     any_left_handed |= P.leftCols<3>().determinant() < 0;
     entries.emplace_back(fs::path(name).stem().string(), P);
+  }
+  // More entries than the count says: a stale count would silently drop cameras.
+  if (std::string rest; in >> rest) {
+    ThrowInputError(
+        "{}: line 1 says {} cameras but more follow (next: '{}'); fix the count on line "
+        "1",
+        source, count, rest);
   }
   PMatrixImport result;
   result.mirrored_x = any_left_handed && options.mirror_left_handed;

@@ -379,8 +379,12 @@ Rig ReadMiddleburyPar(const fs::path& path, int width, int height) {
             "size (--size WxH)",
             source, image.string());
       }
-      const cv::Mat im = cv::imread(image.string(), cv::IMREAD_UNCHANGED);
-      if (im.empty()) ThrowInputError("{}: cannot read image {}", source, image.string());
+      cv::Mat im;
+      try {
+        im = ReadColorImage(image);
+      } catch (const InputError& e) {
+        ThrowInputError("{}: cannot read the image beside it: {}", source, e.what());
+      }
       c.width = im.cols;
       c.height = im.rows;
     }

@@ -137,5 +137,64 @@ TEST(Rig, PMatrixListRefusesMalformedFiles) {
   ExpectInputError([&] { ReadPMatrixList(path, options); }, "singular");
 }
 
+TEST(Rig, NonFiniteNumbersInCalibJsonNameTheFile) {
+  const TempDir dir;
+  const fs::path path = dir.path() / "calib.json";
+  std::string text = CalibToJsonString(TwoCameraRig());
+  // JSON has no Inf or NaN: an overflowing number, or the bare words some
+  // writers print, are the ways they show up.
+  const std::string overflow = "1e999";
+  std::string bad = text;
+  bad.replace(bad.find("0.12"), 4, overflow);
+  WriteFileAtomic(path, bad);
+  ExpectInputError([&] { ReadCalibJson(path); }, "calib.json: not valid JSON");
+  ExpectInputError([&] { ReadCalibJson(path); }, "1e999");
+  for (const char* word : {"NaN", "Infinity", "-inf"}) {
+    bad = text;
+    bad.replace(bad.find("0.12"), 4, word);
+    WriteFileAtomic(path, bad);
+    ExpectInputError([&] { ReadCalibJson(path); }, "calib.json");
+  }
+}
+
+TEST(Rig, AnUnknownCameraIsNamedOnOneShortLine) {
+  Rig rig;
+  for (int i = 0; i < 36; ++i) {
+    Camera c;
+    c.name = fmt::format("viff.{:03d}", i);
+    rig.cameras.push_back(c);
+  }
+  try {
+    rig.Get("cam99");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_LT(what.size(), 200u) << what;
+    EXPECT_NE(what.find("'cam99'"), std::string::npos) << what;
+    EXPECT_NE(what.find("viff.000"), std::string::npos) << what;
+    EXPECT_NE(what.find("36 in all"), std::string::npos) << what;
+    EXPECT_EQ(what.find("viff.035"), std::string::npos) << what;
+  }
+}
+
+TEST(Rig, PMatrixCountsAndEntriesMustAgreeWithTheFile) {
+  const TempDir dir;
+  PMatrixImportOptions options;
+  options.width = 720;
+  options.height = 576;
+  const fs::path path = dir.path() / "ps.txt";
+  const std::string a = "a 1 0 0 0 0 1 0 0 0 0 1 5\n", b = "b 1 0 0 0 0 1 0 0 0 0 1 6\n";
+  WriteFileAtomic(path, "2\n" + a + b + "c 1 0 0 0 0 1 0 0 0 0 1 7\n");
+  ExpectInputError([&] { ReadPMatrixList(path, options); }, "says 2 cameras but more");
+  WriteFileAtomic(path, "2\n" + a + "b 1 0 nan 0 0 1 0 0 0 0 1 6\n");
+  ExpectInputError([&] { ReadPMatrixList(path, options); }, "p13 is 'nan'");
+  WriteFileAtomic(path, "2\n" + a + "b 1 0 0 0 0 1 0 0 0 0 inf 6\n");
+  ExpectInputError([&] { ReadPMatrixList(path, options); }, "p33 is 'inf'");
+  WriteFileAtomic(path, "2\n" + a + "a 1 0 0 0 0 1 0 0 0 0 1 6\n");
+  ExpectInputError([&] { ReadPMatrixList(path, options); }, "'a' appears twice");
+  WriteFileAtomic(path, "2\n" + a + b);
+  EXPECT_EQ(ReadPMatrixList(path, options).rig.size(), 2);
+}
+
 }  // namespace
 }  // namespace studio4d::core

@@ -5,13 +5,17 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
+#include <new>
 #include <sstream>
+
+#include <unistd.h>
 
 #include <spdlog/spdlog.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include "studio4d/capture/capture.h"
 #include "studio4d/core/error.h"
@@ -105,6 +109,28 @@ Box RefinedAutoBox(const core::Rig& rig, const std::vector<cv::Mat>& masks,
   return box;
 }
 
+// A mask as the hull wants it (0/255). Masks saved as 0/1 (numpy, some
+// matting tools) would carve everything: they are rescaled, and the returned
+// sentence says so (empty when the mask was fine).
+cv::Mat ReadMask(const fs::path& path, std::string* warning) {
+  cv::Mat mask = core::ReadGrayImage(path);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(mask, &lo, &hi);
+  if (hi == 1) {
+    mask *= 255;
+    *warning = fmt::format(
+        "{} holds only 0 and 1, not 0/255; read as 0/255 (save masks with 255 for "
+        "foreground)",
+        path.string());
+  } else if (hi > 1 && hi <= 127) {
+    *warning = fmt::format(
+        "{}: no pixel above 127, so the mask is all background (its largest value is "
+        "{}); masks are 0/255",
+        path.string(), hi);
+  }
+  return mask;
+}
+
 nlohmann::json SummaryJson(const HullSummary& s) {
   nlohmann::json levels = nlohmann::json::array();
   for (const auto& l : s.levels) {
@@ -127,6 +153,7 @@ nlohmann::json SummaryJson(const HullSummary& s) {
           {"vertices", s.vertices},
           {"triangles", s.triangles},
           {"touches_bbox", s.touches_bbox},
+          {"cut_above_the_floor", s.CutAboveTheFloor()},
           {"prepare_ms", s.prepare_ms},
           {"carve_ms", s.carve_ms},
           {"surface_ms", s.surface_ms},
@@ -173,6 +200,14 @@ Box ParseBox(const std::string& text) {
 ReconstructReport Reconstruct(const ReconstructOptions& options) {
   options.Check();
   const auto start = Clock::now();
+  // Before any work: an --out that cannot be a folder fails now, not after
+  // the hulls are computed.
+  for (const fs::path& dir : {options.out_dir, options.out_dir / "meshes"}) {
+    if (fs::exists(dir) && !fs::is_directory(dir)) {
+      ThrowInputError("{}: exists and is not a folder; choose another --out",
+                      dir.string());
+    }
+  }
   capture::OpenCaptureOptions open_options;
   open_options.check_all_sizes = false;  // only the masks are read here
   const capture::CaptureInfo capture =
@@ -213,6 +248,8 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     spdlog::info("hull: a voxel must be seen by {} of the {} cameras (--min-views)",
                  hull_options.min_views, rig.size());
   }
+  // Say it before reading masks; VisualHull refuses these too.
+  CheckViewCounts(hull_options, rig.size());
   if (!hull_options.bbox) hull_options.bbox = CaptureVolume(options.capture_dir);
   // The box that sizes the voxel: the given one, or the refined automatic box
   // of the first frame (each frame still finds its own).
@@ -223,8 +260,10 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   } else {
     std::vector<cv::Mat> masks;
     for (const auto& name : capture.cameras) {
-      masks.push_back(core::ReadGrayImage(options.masks_dir / name /
-                                          fmt::format("{:06d}.png", frames.front())));
+      std::string ignored;  // warned about when the frame itself runs
+      masks.push_back(
+          ReadMask(options.masks_dir / name / fmt::format("{:06d}.png", frames.front()),
+                   &ignored));
     }
     try {
       sizing_box = RefinedAutoBox(rig, masks, &hull_options);
@@ -279,8 +318,33 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
                      ? "meshes in the data set's frame: x mirrored back (X = -x')"
                      : "the calibration's frame is the data set's: meshes as they are");
   }
-  const fs::path mesh_dir = options.out_dir / "meshes";
-  fs::create_directories(mesh_dir);
+  // This run's meshes go to a staging folder that replaces meshes/ only when
+  // the run succeeds: a failed run leaves no meshes/ of its own and the last
+  // run's intact; a successful one leaves no mesh of an earlier run (a frame
+  // empty now, or not selected now).
+  const fs::path final_mesh_dir = options.out_dir / "meshes";
+  const fs::path mesh_dir =
+      options.out_dir / fmt::format(".meshes.partial-{}", static_cast<long>(getpid()));
+  const bool out_existed = fs::exists(options.out_dir);
+  {
+    std::error_code ec;
+    fs::remove_all(mesh_dir, ec);
+    fs::create_directories(mesh_dir, ec);
+    if (ec) {
+      ThrowInputError("{}: cannot create the result folder: {}", options.out_dir.string(),
+                      ec.message());
+    }
+  }
+  // On failure: the staging folder goes, and --out too if this run made it.
+  struct RemoveStaging {
+    fs::path dir, made_out;
+    ~RemoveStaging() {
+      std::error_code ec;
+      if (dir.empty()) return;
+      fs::remove_all(dir, ec);
+      if (!made_out.empty() && fs::is_empty(made_out, ec)) fs::remove(made_out, ec);
+    }
+  } remove_staging{mesh_dir, out_existed ? fs::path() : options.out_dir};
 
   ReconstructReport report;
   report.frames.resize(frames.size());
@@ -298,15 +362,25 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     FrameReport& fr = report.frames[f];
     fr.index = index;
     std::vector<cv::Mat> masks;
+    std::vector<std::string> empty_masks;
     for (const auto& name : capture.cameras) {
-      masks.push_back(core::ReadGrayImage(options.masks_dir / name /
-                                          fmt::format("{:06d}.png", index)));
+      std::string warning;
+      masks.push_back(ReadMask(
+          options.masks_dir / name / fmt::format("{:06d}.png", index), &warning));
+      if (!warning.empty()) fr.warnings.push_back(warning);
+      if (cv::countNonZero(masks.back() > 127) == 0) empty_masks.push_back(name);
     }
     HullResult result;
     try {
       result = hull->Compute(masks);
     } catch (const InputError& e) {
       ThrowInputError("frame {}: {}", index, e.what());
+    } catch (const std::bad_alloc&) {
+      ThrowInputError(
+          "frame {}: out of memory for the hull at {:.3g} m voxels; use a larger "
+          "--voxel, "
+          "a smaller --bbox or fewer --threads",
+          index, hull_options.voxel_size);
     }
     fr.hull = result.summary;
     mesh::Mesh& mesh = result.mesh;
@@ -314,6 +388,13 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     const mesh::CleanMeshStats cleaned =
         mesh::CleanMesh(&mesh, {options.min_component_area_fraction,
                                 options.smooth_iterations, options.target_triangles});
+    if (cleaned.decimate.stopped_for_topology) {
+      fr.warnings.push_back(fmt::format(
+          "--decimate {}: stopped at {} triangles, the fewest that keep the mesh closed "
+          "and in {} piece(s)",
+          options.target_triangles, cleaned.decimate.triangles_after,
+          mesh::AnalyzeTopology(mesh).components));
+    }
     fr.components_removed = cleaned.components.components_removed;
     fr.triangles_removed = cleaned.components.triangles_removed;
     fr.triangles_after_decimation = mesh.num_triangles();
@@ -333,9 +414,19 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
       mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
       if (options.write_glb) mesh::WriteGlb(mesh_dir / (stem + ".glb"), mesh);
     } else {
-      spdlog::warn("frame {}: empty visual hull (no camera agreement); no mesh written",
-                   index);
+      std::string cause = "no camera agreement";
+      if (!empty_masks.empty()) {
+        cause = fmt::format("{} of the {} masks are empty, e.g. camera '{}'",
+                            empty_masks.size(), masks.size(), empty_masks.front());
+      }
+      spdlog::warn("frame {}: empty visual hull ({}); no mesh written", index, cause);
     }
+    if (fr.hull.CutAboveTheFloor() && !fr.empty) {
+      fr.warnings.push_back(
+          "the hull reaches the box's faces, so the mesh is cut there; widen --bbox (or "
+          "capture.json's \"volume\")");
+    }
+    for (const std::string& w : fr.warnings) spdlog::warn("frame {}: {}", index, w);
     fr.write_ms = MsSince(write_start);
     spdlog::debug(
         "frame {}: {}; removed {} components ({} triangles); {} triangles written, {}",
@@ -349,6 +440,7 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   nlohmann::json frames_json = nlohmann::json::array();
   for (const FrameReport& fr : report.frames) {
     report.empty_frames += fr.empty;
+    report.warnings += static_cast<int>(fr.warnings.size());
     report.non_watertight_frames += !fr.empty && !fr.topology.IsClosedManifold();
     frames_json.push_back({{"index", fr.index},
                            {"empty", fr.empty},
@@ -360,7 +452,8 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
                            {"components", fr.topology.components},
                            {"genus", fr.topology.genus},
                            {"cleanup_ms", fr.cleanup_ms},
-                           {"write_ms", fr.write_ms}});
+                           {"write_ms", fr.write_ms},
+                           {"warnings", fr.warnings}});
   }
   report.seconds = MsSince(start) / 1000.0;
   {
@@ -396,7 +489,33 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
                             {"empty_frames", report.empty_frames},
                             {"non_watertight_frames", report.non_watertight_frames},
                             {"seconds", report.seconds}};
+  // Install this run's meshes in place of the last run's.
+  {
+    std::error_code ec;
+    fs::remove_all(final_mesh_dir, ec);
+    if (!ec) fs::rename(mesh_dir, final_mesh_dir, ec);
+    if (ec) {
+      ThrowInputError("{}: cannot replace the meshes folder: {}", final_mesh_dir.string(),
+                      ec.message());
+    }
+    remove_staging.dir.clear();
+  }
   core::WriteFileAtomic(options.out_dir / "reconstruct.json", j.dump(2) + "\n");
+  if (options.strict && (report.warnings > 0 || report.empty_frames > 0)) {
+    std::string first;
+    for (const FrameReport& fr : report.frames) {
+      if (!fr.warnings.empty()) {
+        first = fmt::format("frame {}: {}", fr.index, fr.warnings.front());
+      } else if (fr.empty) {
+        first = fmt::format("frame {} is empty", fr.index);
+      }
+      if (!first.empty()) break;
+    }
+    ThrowInputError(
+        "--strict: {} warning(s) and {} empty frame(s) (first: {}); the results are in "
+        "{} but the run failed",
+        report.warnings, report.empty_frames, first, options.out_dir.string());
+  }
   return report;
 }
 

@@ -63,6 +63,10 @@ struct ReconstructOptions {
   // data set's own frame: x negated, triangles re-wound so they still face
   // out. Default false (the meshes are in the calibration's frame).
   bool dataset_frame = false;
+  // Warnings (masks that look like 0/1, a box that cuts the object, a
+  // decimation stopped short) and empty frames fail the run with an
+  // InputError once every frame is done, instead of exiting 0. Default false.
+  bool strict = false;
   void Check() const;
 };
 
@@ -76,18 +80,26 @@ struct FrameReport {
   mesh::TopologyReport topology;  // of the mesh as written
   double cleanup_ms = 0;
   double write_ms = 0;
+  // What the log warned about this frame, one sentence each.
+  std::vector<std::string> warnings;
 };
 
 struct ReconstructReport {
   std::vector<FrameReport> frames;
   int empty_frames = 0;
   int non_watertight_frames = 0;
+  int warnings = 0;  // over all frames
   double seconds = 0;
 };
 
 // InputError on a missing or malformed capture, calibration or mask (naming
 // the file and the camera), masks of the wrong size, a camera of the capture
-// missing from the calibration, or a camera that sees none of the box.
+// missing from the calibration, a camera that sees none of the box,
+// --min-views or --max-missing that no rig of this size can meet, an --out
+// that is a file, or a frame whose surface would not fit in memory. On an
+// error nothing of this run is left behind (no meshes/ folder made for it);
+// on success, meshes of frames this run found empty or did not select are
+// removed, so the folder describes this run only.
 ReconstructReport Reconstruct(const ReconstructOptions& options);
 
 // "x0,y0,z0,x1,y1,z1" -> Box; InputError if malformed or empty.

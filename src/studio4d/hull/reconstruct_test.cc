@@ -131,6 +131,153 @@ TEST_F(ReconstructTest, EmptyHullIsFlaggedNotFatal) {
   EXPECT_TRUE(fs::exists(o.out_dir / "meshes" / "000001.ply"));
 }
 
+// Every mask of every frame through `edit` (a copy of the truth masks).
+template <typename Edit>
+fs::path EditMasks(const fs::path& masks, Edit&& edit) {
+  for (const auto& camera : fs::directory_iterator(masks)) {
+    for (const auto& file : fs::directory_iterator(camera.path())) {
+      cv::Mat m = cv::imread(file.path().string(), cv::IMREAD_GRAYSCALE);
+      edit(m);
+      cv::imwrite(file.path().string(), m);
+    }
+  }
+  return masks;
+}
+
+int CountFiles(const fs::path& dir) {
+  if (!fs::exists(dir)) return 0;
+  return static_cast<int>(std::distance(fs::directory_iterator(dir), {}));
+}
+
+TEST_F(ReconstructTest, RerunWithAnEmptyHullLeavesNoMeshOfTheFirstRun) {
+  ReconstructOptions o = Options(capture() / "truth" / "masks", "out_rerun");
+  Reconstruct(o);
+  ASSERT_EQ(CountFiles(o.out_dir / "meshes"), 6);  // 3 frames, PLY and GLB
+  o.masks_dir = EditMasks(CopyMasks("masks_all_off"), [](cv::Mat& m) { m = 0; });
+  const ReconstructReport report = Reconstruct(o);
+  EXPECT_EQ(report.empty_frames, 3);
+  EXPECT_EQ(CountFiles(o.out_dir / "meshes"), 0);
+  const auto j =
+      nlohmann::json::parse(core::ReadTextFile(o.out_dir / "reconstruct.json"));
+  EXPECT_EQ(j["empty_frames"].get<int>(), 3);
+}
+
+TEST_F(ReconstructTest, OutNamingAFileIsAUserError) {
+  const fs::path file = dir_->path() / "a_file.txt";
+  core::WriteFileAtomic(file, "keep\n");
+  ReconstructOptions o = Options(capture() / "truth" / "masks", "unused");
+  o.out_dir = file;
+  core::ExpectInputError([&] { Reconstruct(o); }, "not a folder");
+  EXPECT_EQ(core::ReadTextFile(file), "keep\n");
+}
+
+TEST_F(ReconstructTest, AFailedRunLeavesNoFolderAndTheLastRunIntact) {
+  const fs::path masks = CopyMasks("masks_bad_late");
+  const cv::Mat m = cv::imread((masks / "cam03" / "000002.png").string(), 0);
+  cv::Mat half;
+  cv::resize(m, half, cv::Size(m.cols / 2, m.rows / 2));
+  cv::imwrite((masks / "cam03" / "000002.png").string(), half);
+  ReconstructOptions o = Options(masks, "out_failed");
+  core::ExpectInputError([&] { Reconstruct(o); }, "cam03");
+  EXPECT_FALSE(fs::exists(o.out_dir)) << "a failed first run leaves nothing";
+  // Over a good run: its meshes stay as they were.
+  ReconstructOptions good = Options(capture() / "truth" / "masks", "out_failed");
+  Reconstruct(good);
+  const std::string before = core::ReadTextFile(o.out_dir / "meshes" / "000000.ply");
+  core::ExpectInputError([&] { Reconstruct(o); }, "cam03");
+  EXPECT_EQ(core::ReadTextFile(o.out_dir / "meshes" / "000000.ply"), before);
+  EXPECT_EQ(CountFiles(o.out_dir), 2) << "meshes/ and reconstruct.json, no staging left";
+}
+
+TEST_F(ReconstructTest, ViewCountsNoRigCanMeetAreUserErrors) {
+  ReconstructOptions o = Options(capture() / "truth" / "masks", "out_views");
+  o.hull.min_views = 6;  // the tiny rig has 5 cameras
+  core::ExpectInputError([&] { Reconstruct(o); }, "--min-views 6 is more than the 5");
+  o.hull.min_views = 2;
+  o.hull.max_missing = 5;
+  core::ExpectInputError([&] { Reconstruct(o); }, "--max-missing 5");
+  EXPECT_FALSE(fs::exists(o.out_dir));
+}
+
+TEST_F(ReconstructTest, ZeroOneMasksAreReadWithAWarningAndStrictFailsOnIt) {
+  const fs::path masks =
+      EditMasks(CopyMasks("masks_01"), [](cv::Mat& m) { m = m / 255; });
+  ReconstructOptions o = Options(masks, "out_01");
+  const ReconstructReport report = Reconstruct(o);
+  EXPECT_EQ(report.empty_frames, 0);
+  ASSERT_FALSE(report.frames[0].warnings.empty());
+  EXPECT_NE(report.frames[0].warnings[0].find("only 0 and 1"), std::string::npos);
+  o.strict = true;
+  core::ExpectInputError([&] { Reconstruct(o); }, "--strict");
+}
+
+TEST_F(ReconstructTest, StrictFailsOnAnEmptyFrame) {
+  ReconstructOptions o = Options(
+      EditMasks(CopyMasks("masks_strict_off"), [](cv::Mat& m) { m = 0; }), "out_strict");
+  o.hull.bbox = Box{Eigen::Vector3d(-1.5, -1.5, 0), Eigen::Vector3d(1.5, 1.5, 2.2)};
+  o.strict = true;
+  core::ExpectInputError([&] { Reconstruct(o); }, "3 empty frame(s)");
+}
+
+TEST_F(ReconstructTest, AllOffMasksGiveEmptyFramesThatSayWhy) {
+  ReconstructOptions o =
+      Options(EditMasks(CopyMasks("masks_off"), [](cv::Mat& m) { m = 0; }), "out_off");
+  const ReconstructReport report = Reconstruct(o);  // automatic box: nothing to find
+  EXPECT_EQ(report.empty_frames, 3);
+  EXPECT_EQ(CountFiles(o.out_dir / "meshes"), 0);
+}
+
+TEST_F(ReconstructTest, AllOnMasksGiveTheBoxCutAndFlagged) {
+  ReconstructOptions o =
+      Options(EditMasks(CopyMasks("masks_on"), [](cv::Mat& m) { m = 255; }), "out_on");
+  o.frames = "0:1";
+  o.hull.bbox = Box{Eigen::Vector3d(-0.5, -0.5, 0.2), Eigen::Vector3d(0.5, 0.5, 1.2)};
+  const ReconstructReport report = Reconstruct(o);
+  ASSERT_EQ(report.frames.size(), 1u);
+  EXPECT_FALSE(report.frames[0].empty);
+  EXPECT_TRUE(report.frames[0].hull.touches_bbox);
+  EXPECT_TRUE(report.frames[0].topology.IsClosedManifold());
+  ASSERT_FALSE(report.frames[0].warnings.empty());
+  EXPECT_NE(report.frames[0].warnings.back().find("box"), std::string::npos);
+}
+
+TEST_F(ReconstructTest, ABoxThatCutsTheActorSetsTouchesBbox) {
+  ReconstructOptions o = Options(capture() / "truth" / "masks", "out_cut");
+  // Waist height: the legs are below the box.
+  o.hull.bbox = Box{Eigen::Vector3d(-1.5, -1.5, 0.9), Eigen::Vector3d(1.5, 1.5, 2.3)};
+  const ReconstructReport report = Reconstruct(o);
+  for (const FrameReport& f : report.frames) {
+    EXPECT_TRUE(f.hull.touches_bbox) << "frame " << f.index;
+    EXPECT_FALSE(f.warnings.empty()) << "frame " << f.index;
+  }
+  const auto j =
+      nlohmann::json::parse(core::ReadTextFile(o.out_dir / "reconstruct.json"));
+  EXPECT_TRUE(j["frames"][0]["hull"]["touches_bbox"].get<bool>());
+}
+
+TEST_F(ReconstructTest, AnActorOutsideTheBoxGivesEmptyFrames) {
+  ReconstructOptions o = Options(capture() / "truth" / "masks", "out_outside");
+  // A corner of the studio the actor never reaches (seen by every camera).
+  o.hull.bbox = Box{Eigen::Vector3d(-1.0, -1.0, 1.5), Eigen::Vector3d(-0.6, -0.6, 1.9)};
+  const ReconstructReport report = Reconstruct(o);
+  EXPECT_EQ(report.empty_frames, 3);
+}
+
+TEST_F(ReconstructTest, DecimationKeepsTheMeshClosedOrStopsAndSaysSo) {
+  ReconstructOptions o = Options(capture() / "truth" / "masks", "out_decimate");
+  o.hull.voxel_size = 0.02;
+  o.target_triangles = 100;
+  const ReconstructReport report = Reconstruct(o);
+  EXPECT_EQ(report.non_watertight_frames, 0);
+  for (const FrameReport& f : report.frames) {
+    EXPECT_TRUE(f.topology.IsClosedManifold()) << f.topology.ToString();
+    if (f.triangles_after_decimation > 100) {
+      ASSERT_FALSE(f.warnings.empty());
+      EXPECT_NE(f.warnings[0].find("--decimate 100: stopped at"), std::string::npos);
+    }
+  }
+}
+
 // A calibration of mirrored P matrices (import-calib's x-mirror) gives meshes
 // in the data set's own frame on request: x negated, still facing out.
 TEST_F(ReconstructTest, DatasetFrameMirrorsTheMeshBackAndKeepsItFacingOut) {

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/memory.h"
 #include "studio4d/hull/silhouette.h"
 #include "studio4d/mesh/marching_cubes.h"
 
@@ -658,9 +659,25 @@ struct VisualHull::Impl {
   }
 };
 
+void CheckViewCounts(const HullOptions& options, int num_cameras) {
+  if (options.min_views > num_cameras) {
+    ThrowInputError(
+        "visual hull: --min-views {} is more than the {} cameras, so no voxel can be "
+        "inside; use at most {}",
+        options.min_views, num_cameras, num_cameras);
+  }
+  if (options.max_missing >= num_cameras) {
+    ThrowInputError(
+        "visual hull: --max-missing {} with {} cameras lets every voxel survive (the "
+        "hull would be the box itself); use at most {}",
+        options.max_missing, num_cameras, std::max(0, num_cameras - 1));
+  }
+}
+
 VisualHull::VisualHull(const core::Rig& rig, const HullOptions& options)
     : impl_(std::make_unique<Impl>()) {
   options.Check();
+  if (rig.size() > 0) CheckViewCounts(options, rig.size());
   try {
     rig.Check();
   } catch (const InputError&) {
@@ -716,6 +733,25 @@ HullResult VisualHull::Compute(const std::vector<cv::Mat>& masks) {
   const std::vector<CellRec> blocks =
       impl_->Carve(box, impl_->options.voxel_size, [](const CellRec&, int) {});
   s.carve_ms = MsSince(carve_start);
+  {
+    // The surface's memory grows with the border blocks: about 8 kB each for
+    // 4^3 blocks (the mesh, its bricks and cleanup; measured peak RSS on the
+    // synthetic studio at 4 and 2 mm), a third of that for 2^3. Refuse a
+    // frame that cannot fit rather than fail inside the allocator.
+    const double per_block = impl_->options.block_size == 2 ? 2.5e3 : 8e3;
+    const double need = per_block * static_cast<double>(blocks.size());
+    const int64_t available = core::AvailableMemoryBytes();
+    if (available > 0 && need > static_cast<double>(available)) {
+      ThrowInputError(
+          "visual hull: the surface at {:.3g} m voxels needs about {} ({} border blocks) "
+          "but only {} is available; use a larger voxel (about {:.2g} m fits) or a "
+          "smaller box",
+          impl_->options.voxel_size, core::FormatBytes(need), blocks.size(),
+          core::FormatBytes(static_cast<double>(available)),
+          impl_->options.voxel_size * std::sqrt(need / static_cast<double>(available)) *
+              1.2);
+    }
+  }
   const auto surface_start = Clock::now();
   impl_->Surface(blocks, &result.mesh);
   if (impl_->options.compute_normals) result.mesh.ComputeNormals();
@@ -731,11 +767,12 @@ HullResult VisualHull::Compute(const std::vector<cv::Mat>& masks) {
   const Eigen::Vector3f lo = impl_->origin;
   const Eigen::Vector3f hi = impl_->origin + impl_->voxel * impl_->n.cast<float>();
   for (const auto& p : result.mesh.positions) {
-    if (((p - lo).array() < tol).any() || ((hi - p).array() < tol).any()) {
-      s.touches_bbox = true;
-      break;
+    for (int a = 0; a < 3; ++a) {
+      if (p[a] - lo[a] < tol) s.touched_faces |= 1 << (2 * a);
+      if (hi[a] - p[a] < tol) s.touched_faces |= 1 << (2 * a + 1);
     }
   }
+  s.touches_bbox = s.touched_faces != 0;
   s.total_ms = MsSince(start);
   return result;
 }

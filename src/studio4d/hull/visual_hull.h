@@ -113,9 +113,19 @@ struct HullSummary {
   int triangles = 0;
   bool empty = true;          // no surface at all
   bool touches_bbox = false;  // the hull reaches the box, so the mesh is cut there
-  double prepare_ms = 0;      // masks -> packed silhouette bits
-  double carve_ms = 0;        // octree down to the border blocks
-  double surface_ms = 0;      // corner tests, bisection, marching cubes
+  // Which faces it reaches: bit 2 * axis for the face at bbox.min[axis], bit
+  // 2 * axis + 1 for bbox.max[axis] (bit 4: the bottom, z = min).
+  int touched_faces = 0;
+  // The hull is cut by a face other than the studio floor (a bottom face at
+  // z <= 2 cm in a world whose Z = 0 is the floor, where an actor stands):
+  // the box is too small for the object.
+  bool CutAboveTheFloor() const {
+    const int floor = bbox.min.z() <= 0.02 ? 1 << 4 : 0;
+    return (touched_faces & ~floor) != 0;
+  }
+  double prepare_ms = 0;  // masks -> packed silhouette bits
+  double carve_ms = 0;    // octree down to the border blocks
+  double surface_ms = 0;  // corner tests, bisection, marching cubes
   double total_ms = 0;
   std::string ToString() const;  // one line for the log
 };
@@ -151,6 +161,12 @@ class VisualHull {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// InputError when no point could pass these counts on a rig of
+// `num_cameras`: min_views above the number of cameras (nothing is ever
+// inside), or max_missing at or above it (nothing is ever carved: the hull
+// is the box itself).
+void CheckViewCounts(const HullOptions& options, int num_cameras);
 
 // One-shot convenience: VisualHull(rig, options).Compute(masks).
 HullResult ComputeVisualHull(const core::Rig& rig, const std::vector<cv::Mat>& masks,

@@ -367,6 +367,28 @@ TEST(VisualHullTest, AutomaticBoxHoldsTheHull) {
               0.01 * mesh::SignedVolume(b.mesh));
 }
 
+// Two cameras 1 cm apart looking the same way carve almost nothing along
+// their rays: the outcome is defined (a closed hull stretched to the box,
+// flagged as cut by it), not a crash or a NaN vertex.
+TEST(VisualHullTest, NearlyParallelCamerasGiveAClosedHullCutByTheBox) {
+  const CapsuleScene scene{
+      {{Eigen::Vector3d(0.0, 0.0, 1.0), Eigen::Vector3d(0.0, 0.0, 1.0), 0.3}}};
+  const core::Rig ring = MakeRingRig(SmallStudio());
+  core::Rig rig;
+  rig.cameras = {ring.cameras[0], ring.cameras[0]};
+  rig.cameras[1].name = "twin";
+  rig.cameras[1].t.x() += 0.01;  // 1 cm baseline: rays meet at ~0.003 degrees
+  HullOptions options;
+  options.voxel_size = 0.03;
+  options.bbox = Around(scene, 0.5);
+  const HullResult r = ComputeVisualHull(rig, RenderMasks(rig, scene), options);
+  ASSERT_FALSE(r.summary.empty);
+  ExpectWatertight(r.mesh, "parallel");
+  EXPECT_TRUE(r.summary.touches_bbox);
+  EXPECT_TRUE(r.summary.CutAboveTheFloor());
+  for (const auto& p : r.mesh.positions) ASSERT_TRUE(p.allFinite());
+}
+
 TEST(VisualHullTest, BoxCutsTheHullAndClosesIt) {
   const CapsuleScene scene = HumanLikeScene();
   const core::Rig rig = MakeRingRig(SmallStudio());

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "studio4d/core/error.h"
+#include "studio4d/mesh/topology.h"
 
 namespace studio4d::mesh {
 
@@ -230,6 +231,38 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
   if (options.update_normals && mesh->has_normals()) mesh->ComputeNormals();
 }
 
+namespace {
+
+// One meshoptimizer pass towards `target` triangles; returns the index list.
+std::vector<unsigned int> Simplify(const Mesh& mesh,
+                                   const std::vector<unsigned int>& indices, int target,
+                                   const DecimateOptions& options,
+                                   float* relative_error) {
+  std::vector<unsigned int> simplified(indices.size());
+  const size_t count = meshopt_simplify(
+      simplified.data(), indices.data(), indices.size(), mesh.positions[0].data(),
+      mesh.positions.size(), sizeof(Eigen::Vector3f), 3 * static_cast<size_t>(target),
+      static_cast<float>(options.max_relative_error),
+      options.lock_border ? meshopt_SimplifyLockBorder : 0, relative_error);
+  simplified.resize(count);
+  return simplified;
+}
+
+// The mesh with these triangles (and only the vertices they use).
+Mesh WithTriangles(const Mesh& mesh, const std::vector<unsigned int>& indices) {
+  Mesh out = mesh;
+  out.triangles.resize(indices.size() / 3);
+  for (size_t t = 0; t < out.triangles.size(); ++t) {
+    out.triangles[t] = Eigen::Vector3i(static_cast<int>(indices[3 * t]),
+                                       static_cast<int>(indices[3 * t + 1]),
+                                       static_cast<int>(indices[3 * t + 2]));
+  }
+  RemoveUnreferencedVertices(&out);
+  return out;
+}
+
+}  // namespace
+
 DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
   options.Check();
   S4D_CHECK(mesh != nullptr, "mesh is null");
@@ -247,25 +280,42 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
     for (int k = 0; k < 3; ++k)
       indices[3 * t + k] = static_cast<unsigned int>(mesh->triangles[t][k]);
   }
-  std::vector<unsigned int> simplified(indices.size());
-  const float* positions = mesh->positions[0].data();
+  const TopologyReport before = AnalyzeTopology(*mesh);
+  const bool keep_topology = before.IsClosedManifold();
+  const auto keeps = [&](const Mesh& m) {
+    if (!keep_topology) return true;
+    const TopologyReport after = AnalyzeTopology(m);
+    return after.IsClosedManifold() && after.components == before.components;
+  };
   float relative_error = 0;
-  const size_t count = meshopt_simplify(
-      simplified.data(), indices.data(), indices.size(), positions,
-      mesh->positions.size(), sizeof(Eigen::Vector3f),
-      3 * static_cast<size_t>(options.target_triangles),
-      static_cast<float>(options.max_relative_error),
-      options.lock_border ? meshopt_SimplifyLockBorder : 0, &relative_error);
-  stats.error = relative_error * meshopt_simplifyScale(positions, mesh->positions.size(),
-                                                       sizeof(Eigen::Vector3f));
-
-  mesh->triangles.resize(count / 3);
-  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
-    mesh->triangles[t] = Eigen::Vector3i(static_cast<int>(simplified[3 * t]),
-                                         static_cast<int>(simplified[3 * t + 1]),
-                                         static_cast<int>(simplified[3 * t + 2]));
+  Mesh best = WithTriangles(*mesh, Simplify(*mesh, indices, options.target_triangles,
+                                            options, &relative_error));
+  if (!keeps(best)) {
+    // Collapses that pinch the surface come late, at low counts: search for
+    // the smallest target that keeps it closed, between the one that failed
+    // and the mesh as it is (which keeps it, trivially). A dozen passes.
+    int bad = options.target_triangles, good = mesh->num_triangles();
+    best = *mesh;
+    float best_error = 0;
+    while (good - bad > std::max(16, good / 64)) {
+      const int mid = bad + (good - bad) / 2;
+      float error = 0;
+      Mesh trial = WithTriangles(*mesh, Simplify(*mesh, indices, mid, options, &error));
+      if (keeps(trial)) {
+        good = mid;
+        best = std::move(trial);
+        best_error = error;
+      } else {
+        bad = mid;
+      }
+    }
+    relative_error = best_error;
+    stats.stopped_for_topology = true;
   }
-  RemoveUnreferencedVertices(mesh);
+  stats.error = relative_error * meshopt_simplifyScale(mesh->positions[0].data(),
+                                                       mesh->positions.size(),
+                                                       sizeof(Eigen::Vector3f));
+  *mesh = std::move(best);
   stats.triangles_after = mesh->num_triangles();
   stats.vertices_after = mesh->num_vertices();
   return stats;
@@ -352,7 +402,7 @@ CleanMeshStats CleanMesh(Mesh* mesh, const CleanMeshOptions& options) {
   if (options.target_triangles > 0 && mesh->num_triangles() > options.target_triangles) {
     DecimateOptions decimate;
     decimate.target_triangles = options.target_triangles;
-    Decimate(mesh, decimate);
+    stats.decimate = Decimate(mesh, decimate);
     if (mesh->has_normals()) mesh->ComputeNormals();
   }
   stats.triangles_after = mesh->num_triangles();

@@ -101,14 +101,21 @@ struct DecimateStats {
   int vertices_after = 0;
   // The deviation the simplifier reports, in metres (0 if nothing was done).
   double error = 0;
+  // Edge collapses can pinch a closed surface into non-manifold edges or
+  // split it into pieces. When the input is a closed 2-manifold, the output
+  // keeps it and its number of components: if the target breaks either, the
+  // smallest count found that keeps both is used instead and this is set
+  // (triangles_after is then above the target).
+  bool stopped_for_topology = false;
 };
 
 // Edge-collapse simplification by meshoptimizer (quadric error metric). The
 // surviving vertices are a subset of the original ones, unmoved, so their
 // normals and colours are kept as they were. Duplicated vertices along a
 // seam count as an open border that cannot collapse, so weld first.
-// Precondition: no corner UVs (decimate before texturing; a texture atlas
-// would not survive collapses).
+// A closed 2-manifold input stays one, with as many components (see
+// stopped_for_topology). Precondition: no corner UVs (decimate before
+// texturing; a texture atlas would not survive collapses).
 DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options = {});
 
 // --- The chain after marching cubes --------------------------------------
@@ -124,6 +131,7 @@ struct CleanMeshOptions {
 
 struct CleanMeshStats {
   ComponentFilterStats components;
+  DecimateStats decimate;  // all zero when decimation did not run
   int triangles_after = 0;
 };
 

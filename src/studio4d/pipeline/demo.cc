@@ -39,6 +39,15 @@ DemoReport RunDemo(const DemoOptions& options) {
     ThrowInputError("{}: exists and is not a folder; choose another --out",
                     options.out_dir.string());
   }
+  // A folder of someone else's is not the demo's to write into (synth
+  // refuses the same): only an empty folder or an earlier demo's.
+  if (fs::is_directory(options.out_dir) && !fs::is_empty(options.out_dir) &&
+      !fs::exists(capture_dir / "capture.json")) {
+    ThrowInputError(
+        "{}: exists and is not a demo's folder (no capture/capture.json); choose a new "
+        "--out or remove it",
+        options.out_dir.string());
+  }
   synth::CheckCaptureOutput(capture_dir);
 
   // 1. The synthetic capture (the folder is replaced only if it is a capture).

@@ -210,13 +210,23 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
   phase = Clock::now();
   mesh::Mesh& mesh = hull_result.mesh;
   const CleanupOptions& cleanup = impl_->options.cleanup;
-  result.components_removed =
+  const mesh::CleanMeshStats cleaned =
       mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction,
-                              cleanup.smooth_iterations, cleanup.target_triangles})
-          .components.components_removed;
+                              cleanup.smooth_iterations, cleanup.target_triangles});
+  result.components_removed = cleaned.components.components_removed;
+  if (cleaned.decimate.stopped_for_topology) {
+    result.warnings.push_back(fmt::format(
+        "--decimate {}: stopped at {} triangles, the fewest that keep the mesh closed",
+        cleanup.target_triangles, cleaned.decimate.triangles_after));
+  }
   result.topology = mesh::AnalyzeTopology(mesh);
   result.empty = mesh.num_triangles() == 0;
   if (result.empty) result.warnings.push_back("empty visual hull: no mesh");
+  if (!result.empty && result.hull.CutAboveTheFloor()) {
+    result.warnings.push_back(
+        "the hull reaches the box's faces, so the mesh is cut there; widen --bbox (or "
+        "capture.json's \"volume\")");
+  }
   result.times.cleanup_ms = MsSince(phase);
 
   // 4. Texture.

@@ -172,6 +172,19 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   core::Rig rig;
   rig.rms_px = calib.rms_px;
   for (const std::string& name : capture.cameras) rig.cameras.push_back(calib.Get(name));
+  // Images of another size than the calibration's would fail (or worse, fit
+  // a wrong model) on every frame: say it once, before any work.
+  for (int c = 0; c < rig.size(); ++c) {
+    const cv::Size size = capture.image_sizes[c];
+    if (!size.empty() &&
+        (size.width != rig.cameras[c].width || size.height != rig.cameras[c].height)) {
+      ThrowInputError(
+          "camera '{}': the capture's images are {}x{} but the calibration's camera is "
+          "{}x{}; use the calibration of these images (or images of that size)",
+          rig.cameras[c].name, size.width, size.height, rig.cameras[c].width,
+          rig.cameras[c].height);
+    }
+  }
   core::WriteCalibJson(rig, workspace.CalibPath());
   report.calibrate_s = SecondsSince(phase);
 

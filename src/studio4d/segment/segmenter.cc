@@ -54,7 +54,8 @@ void RgbOptions::Check() const {
 }
 
 void Mog2Options::Check() const {
-  S4D_CHECK(var_threshold > 0, "mog2.var_threshold must be > 0, got {}", var_threshold);
+  S4D_CHECK(var_threshold > 0 && std::isfinite(var_threshold),
+            "mog2.var_threshold must be > 0, got {}", var_threshold);
   S4D_CHECK(seed_passes >= 1 && seed_passes <= 100,
             "mog2.seed_passes must be in [1, 100], got {}", seed_passes);
 }

@@ -208,7 +208,9 @@ void TextureOptions::Check() const {
     ThrowInputError("texture option {} {}", field, what);
   };
   if (!(depth_tolerance_m > 0)) bad("depth_tolerance_m", "must be > 0 (metres)");
-  if (!(edge_margin_px >= 0)) bad("edge_margin_px", "must be >= 0");
+  // Bounded: a margin wider than any image leaves no camera to texture from.
+  if (!(edge_margin_px >= 0 && edge_margin_px <= 1000))
+    bad("edge_margin_px", "must be in [0, 1000] px");
   if (!(min_cos >= 0 && min_cos < 1)) bad("min_cos", "must be in [0, 1)");
   if (!(smoothness >= 0 && smoothness <= 100)) bad("smoothness", "must be in [0, 100]");
   if (!(photo_consistency >= 0 && photo_consistency <= 100))
