@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cstring>
 #include <numeric>
 #include <unordered_map>
@@ -248,14 +249,30 @@ std::vector<unsigned int> Simplify(const Mesh& mesh,
   return simplified;
 }
 
-// The mesh with these triangles (and only the vertices they use).
+// The mesh with these triangles (and only the vertices they use). The
+// simplifier can fold a thin region into a flap: two triangles on the same
+// three vertices, back to back, hanging on a non-manifold edge. A flap
+// encloses nothing, so both go (of n copies, n % 2 stay).
 Mesh WithTriangles(const Mesh& mesh, const std::vector<unsigned int>& indices) {
   Mesh out = mesh;
-  out.triangles.resize(indices.size() / 3);
-  for (size_t t = 0; t < out.triangles.size(); ++t) {
-    out.triangles[t] = Eigen::Vector3i(static_cast<int>(indices[3 * t]),
-                                       static_cast<int>(indices[3 * t + 1]),
-                                       static_cast<int>(indices[3 * t + 2]));
+  out.triangles.clear();
+  std::unordered_map<uint64_t, int> copies;
+  const auto key = [&](size_t t) {
+    std::array<uint64_t, 3> v = {indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
+    std::sort(v.begin(), v.end());
+    return (v[0] << 42) ^ (v[1] << 21) ^ v[2];
+  };
+  for (size_t t = 0; t < indices.size() / 3; ++t) ++copies[key(t)];
+  for (size_t t = 0; t < indices.size() / 3; ++t) {
+    int& count = copies[key(t)];
+    // The first of an odd number of copies stays (marked by the sign); the
+    // rest, and all of an even number, go.
+    const bool keep = count > 0 && count % 2 == 1;
+    count = -1;
+    if (!keep) continue;
+    out.triangles.emplace_back(static_cast<int>(indices[3 * t]),
+                               static_cast<int>(indices[3 * t + 1]),
+                               static_cast<int>(indices[3 * t + 2]));
   }
   RemoveUnreferencedVertices(&out);
   return out;
