@@ -269,13 +269,18 @@ TEST_F(ReconstructTest, DecimationKeepsTheMeshClosedOrStopsAndSaysSo) {
   o.target_triangles = 100;
   const ReconstructReport report = Reconstruct(o);
   EXPECT_EQ(report.non_watertight_frames, 0);
+  int stopped = 0;
   for (const FrameReport& f : report.frames) {
     EXPECT_TRUE(f.topology.IsClosedManifold()) << f.topology.ToString();
-    if (f.triangles_after_decimation > 100) {
-      ASSERT_FALSE(f.warnings.empty());
-      EXPECT_NE(f.warnings[0].find("--decimate 100: stopped at"), std::string::npos);
+    // Above the target either for the simplifier's error bound (silent, as
+    // before) or for the topology, which is said.
+    for (const std::string& w : f.warnings) {
+      stopped += w.find("--decimate 100: stopped at") != std::string::npos;
     }
   }
+  // At 2 cm this actor does not survive 100 triangles whole (measured: it
+  // pinched into non-manifold edges and pieces before the fix).
+  EXPECT_GT(stopped, 0);
 }
 
 // A calibration of mirrored P matrices (import-calib's x-mirror) gives meshes
