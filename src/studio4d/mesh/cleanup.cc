@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cstring>
 #include <numeric>
 #include <unordered_map>
@@ -12,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include "studio4d/core/error.h"
+#include "studio4d/mesh/topology.h"
 
 namespace studio4d::mesh {
 
@@ -233,6 +235,54 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
   if (options.update_normals && mesh->has_normals()) mesh->ComputeNormals();
 }
 
+namespace {
+
+// One meshoptimizer pass towards `target` triangles; returns the index list.
+std::vector<unsigned int> Simplify(const Mesh& mesh,
+                                   const std::vector<unsigned int>& indices, int target,
+                                   const DecimateOptions& options,
+                                   float* relative_error) {
+  std::vector<unsigned int> simplified(indices.size());
+  const size_t count = meshopt_simplify(
+      simplified.data(), indices.data(), indices.size(), mesh.positions[0].data(),
+      mesh.positions.size(), sizeof(Eigen::Vector3f), 3 * static_cast<size_t>(target),
+      static_cast<float>(options.max_relative_error),
+      options.lock_border ? meshopt_SimplifyLockBorder : 0, relative_error);
+  simplified.resize(count);
+  return simplified;
+}
+
+// The mesh with these triangles (and only the vertices they use). The
+// simplifier can fold a thin region into a flap: two triangles on the same
+// three vertices, back to back, hanging on a non-manifold edge. A flap
+// encloses nothing, so both go (of n copies, n % 2 stay).
+Mesh WithTriangles(const Mesh& mesh, const std::vector<unsigned int>& indices) {
+  Mesh out = mesh;
+  out.triangles.clear();
+  std::unordered_map<uint64_t, int> copies;
+  const auto key = [&](size_t t) {
+    std::array<uint64_t, 3> v = {indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
+    std::sort(v.begin(), v.end());
+    return (v[0] << 42) ^ (v[1] << 21) ^ v[2];
+  };
+  for (size_t t = 0; t < indices.size() / 3; ++t) ++copies[key(t)];
+  for (size_t t = 0; t < indices.size() / 3; ++t) {
+    int& count = copies[key(t)];
+    // The first of an odd number of copies stays (marked by the sign); the
+    // rest, and all of an even number, go.
+    const bool keep = count > 0 && count % 2 == 1;
+    count = -1;
+    if (!keep) continue;
+    out.triangles.emplace_back(static_cast<int>(indices[3 * t]),
+                               static_cast<int>(indices[3 * t + 1]),
+                               static_cast<int>(indices[3 * t + 2]));
+  }
+  RemoveUnreferencedVertices(&out);
+  return out;
+}
+
+}  // namespace
+
 DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
   options.Check();
   S4D_CHECK(mesh != nullptr, "mesh is null");
@@ -250,25 +300,42 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
     for (int k = 0; k < 3; ++k)
       indices[3 * t + k] = static_cast<unsigned int>(mesh->triangles[t][k]);
   }
-  std::vector<unsigned int> simplified(indices.size());
-  const float* positions = mesh->positions[0].data();
+  const TopologyReport before = AnalyzeTopology(*mesh);
+  const bool keep_topology = before.IsClosedManifold();
+  const auto keeps = [&](const Mesh& m) {
+    if (!keep_topology) return true;
+    const TopologyReport after = AnalyzeTopology(m);
+    return after.IsClosedManifold() && after.components == before.components;
+  };
   float relative_error = 0;
-  const size_t count = meshopt_simplify(
-      simplified.data(), indices.data(), indices.size(), positions,
-      mesh->positions.size(), sizeof(Eigen::Vector3f),
-      3 * static_cast<size_t>(options.target_triangles),
-      static_cast<float>(options.max_relative_error),
-      options.lock_border ? meshopt_SimplifyLockBorder : 0, &relative_error);
-  stats.error = relative_error * meshopt_simplifyScale(positions, mesh->positions.size(),
-                                                       sizeof(Eigen::Vector3f));
-
-  mesh->triangles.resize(count / 3);
-  for (size_t t = 0; t < mesh->triangles.size(); ++t) {
-    mesh->triangles[t] = Eigen::Vector3i(static_cast<int>(simplified[3 * t]),
-                                         static_cast<int>(simplified[3 * t + 1]),
-                                         static_cast<int>(simplified[3 * t + 2]));
+  Mesh best = WithTriangles(*mesh, Simplify(*mesh, indices, options.target_triangles,
+                                            options, &relative_error));
+  if (!keeps(best)) {
+    // Collapses that pinch the surface come late, at low counts: search for
+    // the smallest target that keeps it closed, between the one that failed
+    // and the mesh as it is (which keeps it, trivially). A dozen passes.
+    int bad = options.target_triangles, good = mesh->num_triangles();
+    best = *mesh;
+    float best_error = 0;
+    while (good - bad > std::max(16, good / 64)) {
+      const int mid = bad + (good - bad) / 2;
+      float error = 0;
+      Mesh trial = WithTriangles(*mesh, Simplify(*mesh, indices, mid, options, &error));
+      if (keeps(trial)) {
+        good = mid;
+        best = std::move(trial);
+        best_error = error;
+      } else {
+        bad = mid;
+      }
+    }
+    relative_error = best_error;
+    stats.stopped_for_topology = true;
   }
-  RemoveUnreferencedVertices(mesh);
+  stats.error = relative_error * meshopt_simplifyScale(mesh->positions[0].data(),
+                                                       mesh->positions.size(),
+                                                       sizeof(Eigen::Vector3f));
+  *mesh = std::move(best);
   stats.triangles_after = mesh->num_triangles();
   stats.vertices_after = mesh->num_vertices();
   return stats;
@@ -355,7 +422,7 @@ CleanMeshStats CleanMesh(Mesh* mesh, const CleanMeshOptions& options) {
   if (options.target_triangles > 0 && mesh->num_triangles() > options.target_triangles) {
     DecimateOptions decimate;
     decimate.target_triangles = options.target_triangles;
-    Decimate(mesh, decimate);
+    stats.decimate = Decimate(mesh, decimate);
     if (mesh->has_normals()) mesh->ComputeNormals();
   }
   stats.triangles_after = mesh->num_triangles();

@@ -222,11 +222,22 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
         hull::SmoothInsideHull(*state->hull, result.hull.voxel_size, smoothing, &mesh);
   }
   if (cleanup.target_triangles > 0) {
-    mesh::CleanMesh(&mesh, {0.0, 0, cleanup.target_triangles});
+    const mesh::CleanMeshStats cleaned =
+        mesh::CleanMesh(&mesh, {0.0, 0, cleanup.target_triangles});
+    if (cleaned.decimate.stopped_for_topology) {
+      result.warnings.push_back(fmt::format(
+          "--decimate {}: stopped at {} triangles, the fewest that keep the mesh closed",
+          cleanup.target_triangles, cleaned.decimate.triangles_after));
+    }
   }
   result.topology = mesh::AnalyzeTopology(mesh);
   result.empty = mesh.num_triangles() == 0;
   if (result.empty) result.warnings.push_back("empty visual hull: no mesh");
+  if (!result.empty && result.hull.CutAboveTheFloor()) {
+    result.warnings.push_back(
+        "the hull reaches the box's faces, so the mesh is cut there; widen --bbox (or "
+        "capture.json's \"volume\")");
+  }
   result.times.cleanup_ms = MsSince(phase);
 
   // 4. Texture.
