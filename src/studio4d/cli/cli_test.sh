@@ -34,6 +34,22 @@ one_line_error() {  # one_line_error EXPECTED_FRAGMENT COMMAND...: exit != 0, 1 
   fi
 }
 
+one_error_after_progress() {  # the same, after our own log lines: exit != 0, one error
+  local fragment=$1
+  shift
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local code=$?
+  local errors others
+  errors=$(grep -c "error" "$tmp/err")
+  others=$(grep -vc -e '^\[[0-9:.]*\] ' -e '^studio4d ' "$tmp/err")
+  if [ "$code" -eq 0 ] || [ "$errors" -ne 1 ] || [ "$others" -ne 0 ] ||
+    ! grep -q -- "$fragment" "$tmp/err"; then
+    echo "  exit=$code stderr:" >&2
+    sed 's/^/    /' "$tmp/err" >&2
+    return 1
+  fi
+}
+
 check "--version" bash -c "'$bin' --version | grep -q '^studio4d [0-9]'"
 check "--help lists commands" bash -c "'$bin' --help | grep -q import-calib"
 check "no command is a usage error" bash -c "! '$bin' >/dev/null 2>&1"
@@ -172,7 +188,7 @@ check "reconstruct --out naming a file" one_line_error "not a folder" \
   rec --masks "$tmp/cap/truth/masks" --out "$tmp/mine/notes.txt"
 check "reconstruct --min-views above the cameras" one_line_error "--min-views 9 is more than" \
   rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --min-views 9
-check "reconstruct --max-missing at the cameras" one_line_error "--max-missing 5" \
+check "reconstruct --max-missing at the cameras" one_error_after_progress "--max-missing 5" \
   rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --max-missing 5
 check "and no result folder" test ! -e "$tmp/rec"
 cp -r "$tmp/cap/truth/masks" "$tmp/badmasks"
@@ -184,7 +200,7 @@ i = b.index(b"IDAT") + 40
 b[i] ^= 0x5A  # a CRC error inside the image data
 open(p, "wb").write(bytes(b))
 PY
-check "reconstruct with a corrupt PNG mask: our one line only" one_line_error \
+check "reconstruct with a corrupt PNG mask: our one line only" one_error_after_progress \
   "cam02/000000.png: corrupt PNG" rec --masks "$tmp/badmasks" --out "$tmp/rec"
 check "a failed reconstruct leaves no folder" test ! -e "$tmp/rec"
 check "reconstruct out of memory is refused with the figure" bash -c "ulimit -v 1500000; \
