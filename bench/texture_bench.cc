@@ -1,6 +1,6 @@
 // Texturing one frame of the reference studio: the synthetic studio's studio
 // preset (13 cameras at 1624x1236, wide-angle lenses), frame 0, its visual
-// hull at 5 mm decimated to 100k triangles, truth masks. The timed loop is
+// hull at 7.8 mm (about 100k triangles), truth masks. The timed loop is
 // Texturer::Texture (depth buffers, visibility, labelling, seam levelling,
 // atlas) on all cores TBB sees; the atlas' JPEG encoding is timed apart.
 // Counters give the time per phase (ms) and the atlas size.
@@ -12,7 +12,6 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "studio4d/hull/visual_hull.h"
-#include "studio4d/mesh/cleanup.h"
 #include "studio4d/mesh/gltf.h"
 #include "studio4d/synth/studio.h"
 #include "studio4d/texture/texturer.h"
@@ -39,13 +38,12 @@ const Frame& StudioFrame() {
     f.rig = studio.rig();
     f.images = std::move(images.images);
     f.masks = std::move(images.masks);
+    // The hull at 7.8 mm is a closed mesh of about 100k triangles as it
+    // comes (decimating the 5 mm hull's 249k keeps it closed only down to
+    // 131k).
     hull::HullOptions hull;
-    hull.voxel_size = 0.005;
+    hull.voxel_size = 0.0078;
     f.mesh = hull::ComputeVisualHull(f.rig, f.masks, hull).mesh;
-    mesh::DecimateOptions decimate;
-    decimate.target_triangles = 100000;
-    decimate.max_relative_error = 0.05;
-    mesh::Decimate(&f.mesh, decimate);
     f.mesh.ComputeNormals();
     return f;
   }();

@@ -14,7 +14,8 @@ struct SilhouetteScorer::Impl {
   std::vector<std::unique_ptr<render::Rasterizer>> rasterizers;
 };
 
-SilhouetteScorer::SilhouetteScorer(const core::Rig& rig) : impl_(std::make_unique<Impl>()) {
+SilhouetteScorer::SilhouetteScorer(const core::Rig& rig)
+    : impl_(std::make_unique<Impl>()) {
   impl_->rig = rig;
   impl_->rasterizers.resize(rig.size());
   tbb::parallel_for(0, rig.size(), [&](int c) {
@@ -28,15 +29,17 @@ std::vector<double> SilhouetteScorer::Score(const mesh::Mesh& mesh,
                                             const std::vector<cv::Mat>& masks) const {
   const int nc = impl_->rig.size();
   if (static_cast<int>(masks.size()) != nc) {
-    ThrowInputError("silhouette score: {} masks for a rig of {} cameras", masks.size(), nc);
+    ThrowInputError("silhouette score: {} masks for a rig of {} cameras", masks.size(),
+                    nc);
   }
   for (int c = 0; c < nc; ++c) {
     const core::Camera& camera = impl_->rig.cameras[c];
-    if (!masks[c].empty() && (masks[c].type() != CV_8UC1 || masks[c].cols != camera.width ||
-                              masks[c].rows != camera.height)) {
-      ThrowInputError("silhouette score: the mask of camera '{}' is {}x{}, expected {}x{} 8-bit",
-                      camera.name, masks[c].cols, masks[c].rows, camera.width,
-                      camera.height);
+    if (!masks[c].empty() &&
+        (masks[c].type() != CV_8UC1 || masks[c].cols != camera.width ||
+         masks[c].rows != camera.height)) {
+      ThrowInputError(
+          "silhouette score: the mask of camera '{}' is {}x{}, expected {}x{} 8-bit",
+          camera.name, masks[c].cols, masks[c].rows, camera.width, camera.height);
     }
   }
   std::vector<double> scores(nc, -1.0);

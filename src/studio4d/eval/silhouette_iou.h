@@ -24,7 +24,8 @@ class SilhouetteScorer {
   // Per camera: IoU of the mesh's coverage and masks[c] (> 127); -1 where
   // the mask is empty (missing) or both are empty. InputError on a mask of
   // the wrong size.
-  std::vector<double> Score(const mesh::Mesh& mesh, const std::vector<cv::Mat>& masks) const;
+  std::vector<double> Score(const mesh::Mesh& mesh,
+                            const std::vector<cv::Mat>& masks) const;
 
  private:
   struct Impl;

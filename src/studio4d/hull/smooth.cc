@@ -34,8 +34,9 @@ void HullSmoothingOptions::Check() const {
 }
 
 std::string HullSmoothingStats::ToString() const {
-  return fmt::format("smoothed {} vertices inside the hull ({} moves held back, {:.0f} ms)",
-                     vertices, held_back, ms);
+  return fmt::format(
+      "smoothed {} vertices inside the hull ({} moves held back, {:.0f} ms)", vertices,
+      held_back, ms);
 }
 
 HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
@@ -89,9 +90,9 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
   };
   mesh::TaubinSmooth(mesh, taubin);
   stats.held_back = held.load();
-  stats.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                       start)
-                 .count();
+  stats.ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+          .count();
   return stats;
 }
 

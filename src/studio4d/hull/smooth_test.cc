@@ -43,9 +43,10 @@ TEST(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
   const eval::SilhouetteScorer scorer(studio.rig());
   const double iou_before = eval::MeanIoU(scorer.Score(raw.mesh, images.masks));
   const double iou_after = eval::MeanIoU(scorer.Score(smoothed, images.masks));
-  std::printf("1 cm hull: %s -> %s; distance to truth %.2f -> %.2f mm; IoU %.4f -> %.4f\n",
-              before.ToString().c_str(), after.ToString().c_str(), 1e3 * d_before.mean(),
-              1e3 * d_after.mean(), iou_before, iou_after);
+  std::printf(
+      "1 cm hull: %s -> %s; distance to truth %.2f -> %.2f mm; IoU %.4f -> %.4f\n",
+      before.ToString().c_str(), after.ToString().c_str(), 1e3 * d_before.mean(),
+      1e3 * d_after.mean(), iou_before, iou_after);
   // Measured: median 19.0 -> 10.6 degrees, distance 4.50 -> 4.30 mm, IoU
   // 0.9927 -> 0.9891: at 406 px a 1 cm voxel is under a pixel, and the
   // half-voxel tolerance lets thin limbs lose a little of their outline (on

@@ -107,7 +107,28 @@ struct ProjectedVertex {
   bool valid;
 };
 
+// The first pixel centre (integer) at or after x, at least 0; and the last
+// at or before x, at most `last` (-1 when x < 0: an empty range). Pixel
+// boxes are clamped to the image anyway, and without SSE4.1 std::floor and
+// std::ceil are calls, four per triangle.
+int FirstCentre(float x) {
+  if (!(x > 0)) return 0;
+  const int i = static_cast<int>(x);
+  return i + (static_cast<float>(i) < x);
+}
+int LastCentre(float x, int last) {
+  if (!(x >= 0)) return -1;
+  return std::min(last, static_cast<int>(std::min(x, 2e9f)));
+}
+
 }  // namespace
+
+// Working memory of Render(), kept with the result it renders into.
+struct RenderResult::Scratch {
+  std::vector<ProjectedVertex> vertices;
+  std::vector<SetupTriangle> setups;
+  std::vector<std::vector<int>> bins;
+};
 
 RenderResult Rasterizer::Render(const mesh::Mesh& mesh,
                                 const RenderOptions& options) const {
@@ -129,7 +150,9 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   // 1. Vertices into the camera.
   const Eigen::Matrix3f R = camera_.R.cast<float>();
   const Eigen::Vector3f t = camera_.t.cast<float>();
-  std::vector<ProjectedVertex> vertices(mesh.positions.size());
+  if (!result.scratch) result.scratch = std::make_shared<RenderResult::Scratch>();
+  std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
+  vertices.resize(mesh.positions.size());
   result.vertex_pixels.resize(mesh.positions.size());
   result.vertex_depth.resize(mesh.positions.size());
   // The lens model in float: pixel positions only bound the triangles' pixel
@@ -178,7 +201,8 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   // 2. Triangle setup and binning into tiles.
   const int tile = options.tile_size;
   const int tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
-  std::vector<SetupTriangle> setups;
+  std::vector<SetupTriangle>& setups = result.scratch->setups;
+  setups.clear();
   setups.reserve(mesh.triangles.size());
   const bool distorted = camera_.HasDistortion();
   for (int id = 0; id < mesh.num_triangles(); ++id) {
@@ -231,10 +255,10 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
       // pixels they cover.
       const float w = x_max - x_min, h = y_max - y_min;
       const float margin = static_cast<float>(bow_per_px2_) * (w * w + h * h) + 1e-3f;
-      s.x0 = std::max(0, int(std::ceil(x_min - margin)));
-      s.y0 = std::max(0, int(std::ceil(y_min - margin)));
-      s.x1 = std::min(width - 1, int(std::floor(x_max + margin)));
-      s.y1 = std::min(height - 1, int(std::floor(y_max + margin)));
+      s.x0 = FirstCentre(x_min - margin);
+      s.y0 = FirstCentre(y_min - margin);
+      s.x1 = LastCentre(x_max + margin, width - 1);
+      s.y1 = LastCentre(y_max + margin, height - 1);
     }
     if (s.x0 > s.x1 || s.y0 > s.y1) continue;
     const float inv_area2 = 1.0f / area2;
@@ -251,7 +275,9 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
     s.id = id;
     setups.push_back(s);
   }
-  std::vector<std::vector<int>> bins(size_t(tiles_x) * tiles_y);
+  std::vector<std::vector<int>>& bins = result.scratch->bins;
+  bins.resize(size_t(tiles_x) * tiles_y);
+  for (auto& bin : bins) bin.clear();
   for (int i = 0; i < static_cast<int>(setups.size()); ++i) {
     const SetupTriangle& s = setups[i];
     for (int ty = s.y0 / tile; ty <= s.y1 / tile; ++ty) {

@@ -17,6 +17,7 @@
 // so tiles run in parallel (TBB) without locks.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -68,6 +69,11 @@ struct RenderResult {
   // rather than projecting every vertex a second time.
   std::vector<Eigen::Vector2f> vertex_pixels;
   std::vector<float> vertex_depth;
+  // The rasterizer's working memory, kept for the next render into this
+  // result (fresh pages cost more than the rendering on some VMs). Copies
+  // share it: render into a result from one thread at a time.
+  struct Scratch;
+  std::shared_ptr<Scratch> scratch;
   // Pixels covered by the mesh, as a CV_8U 0/255 mask.
   cv::Mat Mask() const;
 };

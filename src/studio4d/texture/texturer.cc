@@ -402,8 +402,10 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   for (int v = 0; v < nv; ++v) {
     if (!in_front[v]) continue;
     const Eigen::Vector2f& px = view.pixels[v];
-    const int mx = static_cast<int>(std::lround(px.x() / mask_scale)) - roi.x;
-    const int my = static_cast<int>(std::lround(px.y() / mask_scale)) - roi.y;
+    // Nearest mask pixel; px >= -0.5 here, so truncation rounds.
+    const float inv_scale = 1.0f / mask_scale;
+    const int mx = static_cast<int>(px.x() * inv_scale + 0.5f) - roi.x;
+    const int my = static_cast<int>(px.y() * inv_scale + 0.5f) - roi.y;
     if (mx < 0 || my < 0 || mx >= shrunk.cols || my >= shrunk.rows ||
         !shrunk.at<uint8_t>(my, mx))
       continue;
