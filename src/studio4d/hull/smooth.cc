@@ -27,6 +27,8 @@ void HullSmoothingOptions::Check() const {
     ThrowInputError("smoothing tolerance must be in [0, 1] voxels, got {}",
                     tolerance_voxels);
   }
+  if (check_every < 1)
+    ThrowInputError("smoothing check_every must be >= 1, got {}", check_every);
   if (bisection_steps < 0 || bisection_steps > 30) {
     ThrowInputError("smoothing bisection steps must be in [0, 30], got {}",
                     bisection_steps);
@@ -66,6 +68,7 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
   taubin.iterations = options.iterations;
   taubin.lambda = options.lambda;
   taubin.mu = options.mu;
+  taubin.constrain_every = options.check_every;
   taubin.constrain = [&](const std::vector<Eigen::Vector3d>& before,
                          std::vector<Eigen::Vector3d>* after) {
     const int n = static_cast<int>(before.size());

@@ -5,7 +5,7 @@
 // it shades as facets. Taubin's lambda|mu smoothing (mesh/cleanup.h) removes
 // the facets without shrinking, but on its own it also moves vertices
 // outward, out of the silhouette cones, where no camera saw the actor. Here
-// every lambda|mu pair is followed by a check of each moved vertex against
+// every few lambda|mu pairs are followed by a check of each moved vertex against
 // the hull's exact point test (VisualHull::IsInside: the same masks, the
 // same max_missing / min_views rule): a vertex that left the hull is pulled
 // back along its move, by bisection, to the last position inside. The
@@ -41,6 +41,11 @@ struct HullSmoothingOptions {
   // Bisection steps along a move that left the hull (default 5: to 1/32 of
   // the move).
   int bisection_steps = 5;
+  // Check the vertices against the hull after every this many pairs (and
+  // after the last). Default 5: on the studio preset the same figures as
+  // checking after every pair (7.5 degrees, IoU 0.9958) at half the time
+  // (cleanup 0.45 s a frame instead of 0.9 s).
+  int check_every = 5;
   void Check() const;  // InputError naming the field
 };
 

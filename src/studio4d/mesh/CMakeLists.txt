@@ -11,7 +11,7 @@ studio4d_add_library(NAME mesh
   SRCS mesh.cc cleanup.cc gltf.cc mesh_io.cc obj.cc ply.cc marching_cubes.cc topology.cc
   PUBLIC_DEPS studio4d::core opencv_core
   PRIVATE_DEPS opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json
-               TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer
+               TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer TBB::tbb
 )
 
 studio4d_add_test(mesh cleanup_test DEPS studio4d::mesh)

@@ -12,6 +12,9 @@
 #include <meshoptimizer.h>
 #include <Eigen/Geometry>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "studio4d/core/error.h"
 #include "studio4d/mesh/topology.h"
 
@@ -211,25 +214,31 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
   std::vector<Eigen::Vector3d> p(n), next(n);
   for (int v = 0; v < n; ++v) p[v] = mesh->positions[v].cast<double>();
   auto step = [&](double factor) {
-    for (int v = 0; v < n; ++v) {
-      const int begin = row[v], end = row[v + 1];
-      if (begin == end) {
-        next[v] = p[v];
-        continue;
+    // Each vertex reads the previous positions only: vertices in parallel.
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const auto& range) {
+      for (int v = range.begin(); v < range.end(); ++v) {
+        const int begin = row[v], end = row[v + 1];
+        if (begin == end) {
+          next[v] = p[v];
+          continue;
+        }
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (int i = begin; i < end; ++i) mean += p[edges[i].second];
+        mean /= end - begin;
+        next[v] = p[v] + factor * (mean - p[v]);
       }
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (int i = begin; i < end; ++i) mean += p[edges[i].second];
-      mean /= end - begin;
-      next[v] = p[v] + factor * (mean - p[v]);
-    }
+    });
     p.swap(next);
   };
   std::vector<Eigen::Vector3d> before;
+  const int every = std::max(1, options.constrain_every);
   for (int i = 0; i < options.iterations; ++i) {
-    if (options.constrain) before = p;
+    if (options.constrain && i % every == 0) before = p;
     step(options.lambda);
     step(options.mu);
-    if (options.constrain) options.constrain(before, &p);
+    if (options.constrain && ((i + 1) % every == 0 || i + 1 == options.iterations)) {
+      options.constrain(before, &p);
+    }
   }
   for (int v = 0; v < n; ++v) mesh->positions[v] = p[v].cast<float>();
   if (options.update_normals && mesh->has_normals()) mesh->ComputeNormals();

@@ -73,12 +73,14 @@ struct TaubinOptions {
   double mu = -0.53;
   // Recompute the normals afterwards if the mesh has them (default true).
   bool update_normals = true;
-  // Called after every lambda|mu pair with the positions before the pair
-  // and after it (per vertex); may move vertices of `after`, e.g. back
-  // towards `before` where the pair left a constraint. Default: none.
+  // Called after every `constrain_every` lambda|mu pairs (and after the
+  // last) with the positions before those pairs and after them (per
+  // vertex); may move vertices of `after`, e.g. back towards `before` where
+  // the pairs left a constraint. Default: none.
   std::function<void(const std::vector<Eigen::Vector3d>& before,
                      std::vector<Eigen::Vector3d>* after)>
       constrain;
+  int constrain_every = 1;
 
   // Throws studio4d::Error naming the bad field.
   void Check() const;
