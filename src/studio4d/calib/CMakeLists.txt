@@ -12,3 +12,4 @@ studio4d_add_test(calib calibrate_test DEPS studio4d::calib opencv_imgcodecs ope
 studio4d_add_test(calib export_test DEPS studio4d::calib opencv_imgproc)
 studio4d_add_test(calib real_images_test DEPS studio4d::calib opencv_calib3d opencv_imgcodecs opencv_imgproc)
 studio4d_add_test(calib synth_test DEPS studio4d::calib studio4d::synth)
+studio4d_add_test(calib bayer_test DEPS studio4d::calib studio4d::synth studio4d::eval)

@@ -18,6 +18,7 @@
 #include <tbb/task_arena.h>
 #include <Eigen/Dense>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/logging.h"
@@ -133,6 +134,12 @@ CalibrationImages ImagesFromCapture(const capture::CaptureInfo& capture) {
     }
     out.cameras.push_back(std::move(camera));
   }
+  if (capture.bayer != capture::Bayer::kNone) {
+    out.read = [capture](int camera, int view) {
+      return capture::ReadCalibrationImage(capture, camera,
+                                           capture.calibration_indices.at(view));
+    };
+  }
   return out;
 }
 
@@ -195,7 +202,17 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
     const int c = job / nv, v = job % nv;
     const auto& path = images.cameras[c].images[v];
     if (path.empty()) return;
-    const cv::Mat gray = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+    cv::Mat gray;
+    if (images.read) {
+      const cv::Mat image = images.read(c, v);
+      if (image.channels() == 3) {
+        cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+      } else {
+        gray = image;
+      }
+    } else {
+      gray = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+    }
     if (gray.empty()) {
       ThrowInputError(
           "camera {}: cannot read image {} (missing, not an image, or truncated)",
@@ -528,7 +545,12 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
     for (int v = 0; v < nv; ++v) active[c][v] = intr[c].used[v];
   }
   BundleOptions bundle_options = options.bundle;
-  bundle_options.num_threads = ThreadCount(options.num_threads);
+  // One thread: with more, Ceres adds residuals and Schur blocks in the order
+  // its threads finish, and every run gives another rig in the last digits
+  // (so another mesh downstream, and no byte-identical resume). The
+  // adjustment is a small share of a calibration (0.2 s of 39 s on the tiny
+  // studio, detection being the rest).
+  bundle_options.num_threads = 1;
   t0 = Clock::now();
   BundleSummary bundle;
   for (int round = 0; round < 3; ++round) {

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,11 @@ struct CalibrationImages {
   Board board;
   std::vector<std::string> view_names;  // one per view ("000012", a file stem)
   std::vector<CameraImages> cameras;
+  // How to decode view v of camera c (BGR or grey 8-bit; InputError naming
+  // the file if bad). Unset (default): cameras[c].images[v] is read as grey.
+  // A capture of raw Bayer mosaics sets it to debayer first, so the corners
+  // are found in the image the camera saw, not in its mosaic.
+  std::function<cv::Mat(int camera, int view)> read;
 };
 
 // Board corners found in each image (an empty list: no board accepted).

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include "studio4d/capture/videoio.h"
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
@@ -95,6 +96,60 @@ std::vector<int> IndexKind(const fs::path& root, const std::string& kind,
   std::vector<int> indices;
   for (const auto& [index, path] : first) indices.push_back(index);
   return indices;
+}
+
+// frames/<camera>.<ext> for every camera, if the take is stored as videos
+// (empty otherwise); the frame count and size are read from each file.
+std::vector<fs::path> FindVideos(const fs::path& root, const std::vector<std::string>& cameras,
+                                 std::vector<int>* indices, std::vector<cv::Size>* sizes) {
+  const fs::path base = root / "frames";
+  auto video_of = [&](const std::string& camera) {
+    for (const char* ext : {".mp4", ".mkv", ".avi", ".MP4", ".MKV", ".AVI"}) {
+      const fs::path p = base / (camera + ext);
+      if (fs::is_regular_file(p)) return p;
+    }
+    return fs::path();
+  };
+  if (!fs::is_directory(base) || video_of(cameras.front()).empty()) return {};
+  std::vector<fs::path> videos;
+  int first_count = 0;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const fs::path path = video_of(cameras[c]);
+    if (path.empty()) {
+      ThrowInputError(
+          "{}: camera '{}' has no video frames/{}.mp4 (.mkv, .avi) but camera '{}' has {}; "
+          "store every camera's take the same way",
+          root.string(), cameras[c], cameras[c], cameras.front(),
+          videos.front().filename().string());
+    }
+    cv::VideoCapture video(path.string(), cv::CAP_FFMPEG);
+    if (!video.isOpened()) {
+      ThrowInputError("{}: cannot open the video (not a video, or a codec FFmpeg lacks)",
+                      path.string());
+    }
+    const int count = static_cast<int>(video.get(cv::CAP_PROP_FRAME_COUNT));
+    const cv::Size size(static_cast<int>(video.get(cv::CAP_PROP_FRAME_WIDTH)),
+                        static_cast<int>(video.get(cv::CAP_PROP_FRAME_HEIGHT)));
+    if (count <= 0 || size.area() <= 0) {
+      ThrowInputError("{}: the video has no frames (or FFmpeg cannot tell how many)",
+                      path.string());
+    }
+    if (c == 0) {
+      first_count = count;
+    } else if (count != first_count) {
+      ThrowInputError(
+          "{}: camera '{}' has {} frames in {} but camera '{}' has {} in {}; camera '{}' "
+          "lacks frame {}; every camera needs the same frames",
+          root.string(), cameras[c], count, path.filename().string(), cameras.front(),
+          first_count, videos.front().filename().string(),
+          count < first_count ? cameras[c] : cameras.front(), std::min(count, first_count));
+    }
+    videos.push_back(path);
+    sizes->push_back(size);
+  }
+  indices->clear();
+  for (int i = 0; i < first_count; ++i) indices->push_back(i);
+  return videos;
 }
 
 cv::Size ImageSize(const fs::path& path) {
@@ -241,13 +296,24 @@ CaptureInfo OpenCapture(const fs::path& root, const OpenCaptureOptions& options)
   }
 
   std::vector<std::map<int, fs::path>> frames, backgrounds, calibration;
-  info.frame_indices = IndexKind(root, "frames", info.cameras, &frames);
+  std::vector<cv::Size> video_sizes;
+  info.frame_videos = FindVideos(root, info.cameras, &info.frame_indices, &video_sizes);
+  if (!info.frame_videos.empty() && info.bayer != Bayer::kNone) {
+    ThrowInputError(
+        "{}: capture.json says \"bayer\" but frames/ holds videos; a video stores colour "
+        "frames: remove \"bayer\" or store the raw frames as images",
+        json_path.string());
+  }
+  if (info.frame_videos.empty()) {
+    info.frame_indices = IndexKind(root, "frames", info.cameras, &frames);
+  }
   info.background_indices = IndexKind(root, "background", info.cameras, &backgrounds);
   info.calibration_indices = IndexKind(root, "calibration", info.cameras, &calibration);
   info.has_truth = fs::is_directory(root / "truth");
 
   // One image size per camera across all of its images.
   info.image_sizes.assign(info.cameras.size(), cv::Size());
+  if (!video_sizes.empty()) info.image_sizes = video_sizes;
   for (int c = 0; c < info.num_cameras(); ++c) {
     for (const auto* kind : {&frames, &backgrounds, &calibration}) {
       if (kind->empty()) continue;
@@ -277,6 +343,12 @@ cv::Mat ReadStored(const CaptureInfo& capture, const fs::path& path) {
 }  // namespace
 
 cv::Mat ReadFrame(const CaptureInfo& capture, int camera, int index) {
+  if (!capture.frame_videos.empty()) {
+    ThrowInputError(
+        "{}: the take is stored as videos ({}); this command reads image folders "
+        "frames/<camera>/NNNNNN.png: use `studio4d run`",
+        capture.root.string(), capture.frame_videos.at(camera).filename().string());
+  }
   return ReadStored(capture, capture.FramePath(camera, index));
 }
 cv::Mat ReadBackground(const CaptureInfo& capture, int camera, int index) {
@@ -320,6 +392,41 @@ cv::Mat MosaicRggb(const cv::Mat& bgr) {
     }
   }
   return mosaic;
+}
+
+void WriteVideo(const fs::path& path, const std::vector<fs::path>& images, double fps) {
+  if (images.empty()) ThrowInputError("{}: no frames to encode", path.string());
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  int fourcc = 0;
+  if (ext == ".mp4") {
+    fourcc = cv::VideoWriter::fourcc('a', 'v', 'c', '1');
+  } else if (ext == ".avi") {
+    fourcc = cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+  } else if (ext == ".mkv") {
+    fourcc = cv::VideoWriter::fourcc('F', 'F', 'V', '1');
+  } else {
+    ThrowInputError("{}: a video must be .mp4, .mkv or .avi", path.string());
+  }
+  const cv::Mat first = core::ReadColorImage(images.front());
+  core::WriteAtomically(path, [&](const fs::path& temporary) {
+    cv::VideoWriter writer(temporary.string(), cv::CAP_FFMPEG, fourcc, fps, first.size());
+    if (!writer.isOpened()) {
+      ThrowInputError("{}: FFmpeg cannot encode {} here (is libavcodec complete?)",
+                      path.string(), ext);
+    }
+    for (const fs::path& image_path : images) {
+      const cv::Mat image =
+          image_path == images.front() ? first : core::ReadColorImage(image_path);
+      if (image.size() != first.size()) {
+        ThrowInputError("{}: is {}x{} but {} is {}x{}; a video has one frame size",
+                        image_path.string(), image.cols, image.rows,
+                        images.front().string(), first.cols, first.rows);
+      }
+      writer.write(image);
+    }
+    writer.release();
+  });
 }
 
 std::vector<int> SelectFrames(const std::vector<int>& available,

@@ -5,7 +5,8 @@
 //                                      "volume": {"min": [x,y,z], "max": [x,y,z]}
 //   calibration/<cam>/NNNNNN.<ext>     board images; same index = same instant
 //   background/<cam>/NNNNNN.<ext>      the empty studio
-//   frames/<cam>/NNNNNN.<ext>          the take
+//   frames/<cam>/NNNNNN.<ext>          the take, or
+//   frames/<cam>.mp4 (.mkv, .avi)      the take as one video per camera
 //   truth/                             synthetic captures only
 //
 // Every camera must have the same indices in each folder and one image size
@@ -51,6 +52,9 @@ struct CaptureInfo {
   Bayer bayer = Bayer::kNone;
   // capture.json "volume", if it declares one.
   std::optional<CaptureVolume> volume;
+  // frames/<cam>.mp4 (.mkv, .avi) per camera when the take is stored as
+  // videos (empty for image folders); frame i is the videos' i-th frame.
+  std::vector<std::filesystem::path> frame_videos;
   // Sorted indices present for every camera (empty when the folder is absent).
   std::vector<int> frame_indices;
   std::vector<int> background_indices;
@@ -90,6 +94,7 @@ std::vector<int> IndexCameraFolders(const std::filesystem::path& dir,
                                     const std::vector<std::string>& cameras);
 
 // Colour images (BGR 8-bit) of one camera; InputError naming the file if bad.
+// A take stored as videos is read through capture::OpenFrameSource.
 cv::Mat ReadFrame(const CaptureInfo& capture, int camera, int index);
 cv::Mat ReadBackground(const CaptureInfo& capture, int camera, int index);
 cv::Mat ReadCalibrationImage(const CaptureInfo& capture, int camera, int index);
@@ -104,6 +109,13 @@ void WriteCaptureJson(const std::filesystem::path& root,
 // (samples a BGR image into a mosaic), which the synthetic studio uses.
 cv::Mat DebayerRggb(const cv::Mat& mosaic);
 cv::Mat MosaicRggb(const cv::Mat& bgr);
+
+// Encodes `images` (BGR, one size) in order as the video `path` at `fps`,
+// atomically, through OpenCV's FFmpeg backend: .mp4 as H.264, .avi as Motion
+// JPEG, .mkv as FFV1 (lossless). InputError naming the file if an image is
+// unreadable or of another size, or the encoder is not available.
+void WriteVideo(const std::filesystem::path& path,
+                const std::vector<std::filesystem::path>& images, double fps);
 
 // Frame ranges on the command line: "A:B" (B exclusive), "A:" or "" (all).
 // Returns the indices of `available` inside the range; InputError if malformed.

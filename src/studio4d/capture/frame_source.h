@@ -3,8 +3,10 @@
 // once, debayered where capture.json says so, and handed on in memory.
 //
 // ImageFolderSource reads a capture folder's frames/, background/ or
-// calibration/ images. Later sources (video files, raw recordings, GigE
-// cameras) implement the same interface.
+// calibration/ images; VideoFileSource its frames/<camera>.mp4 (.mkv, .avi)
+// through OpenCV's FFmpeg backend. OpenFrameSource picks the one a capture
+// holds. Later sources (raw recordings, GigE cameras) implement the same
+// interface.
 #pragma once
 
 #include <memory>
@@ -41,6 +43,13 @@ class FrameSource {
   // missing or corrupt image (see FrameSet::errors); safe to call from
   // several threads at once.
   virtual FrameSet Read(int index) const = 0;
+  // A digest (core::Fingerprint, hex) of the stored data Read(index) decodes,
+  // computed without decoding: the same digest means the same images, so a
+  // resumed run may keep that frame's results.
+  virtual std::string Fingerprint(int index) const = 0;
+  // True when Read is fastest called in increasing index order from one
+  // thread at a time (a video decodes forward); drivers then read in order.
+  virtual bool sequential() const { return false; }
 };
 
 enum class FrameKind { kTake, kBackground, kCalibration };
@@ -55,11 +64,38 @@ class ImageFolderSource : public FrameSource {
   const std::vector<int>& indices() const override;
   double fps() const override { return capture_.fps; }
   FrameSet Read(int index) const override;
+  std::string Fingerprint(int index) const override;
   const CaptureInfo& capture() const { return capture_; }
 
  private:
   CaptureInfo capture_;
   FrameKind kind_;
 };
+
+// The take of a capture whose frames/ holds one video per camera
+// (CaptureInfo::frame_videos). Frame index i is the video's i-th frame (from
+// 0). Reading forward decodes each frame once; reading backwards reopens the
+// video. Its fingerprint covers the video files' whole bytes (computed once),
+// so a change to a video redoes every frame.
+class VideoFileSource : public FrameSource {
+ public:
+  explicit VideoFileSource(CaptureInfo capture);
+  ~VideoFileSource() override;
+  const std::vector<std::string>& cameras() const override { return capture_.cameras; }
+  const std::vector<int>& indices() const override { return capture_.frame_indices; }
+  double fps() const override { return capture_.fps; }
+  FrameSet Read(int index) const override;
+  std::string Fingerprint(int index) const override;
+  bool sequential() const override { return true; }
+
+ private:
+  struct Impl;
+  CaptureInfo capture_;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The source of one of a capture's kinds: videos for a take stored as
+// videos, image folders otherwise.
+std::unique_ptr<FrameSource> OpenFrameSource(const CaptureInfo& capture, FrameKind kind);
 
 }  // namespace studio4d::capture

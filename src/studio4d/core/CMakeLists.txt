@@ -1,5 +1,5 @@
 studio4d_add_library(NAME core
-  SRCS camera.cc error.cc file_io.cc logging.cc rig.cc rig_formats.cc
+  SRCS camera.cc error.cc file_io.cc fingerprint.cc logging.cc rig.cc rig_formats.cc
   PUBLIC_DEPS Eigen3::Eigen fmt::fmt spdlog::spdlog
   PRIVATE_DEPS opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json
 )
@@ -10,3 +10,4 @@ studio4d_add_test(core camera_test DEPS studio4d::core opencv_calib3d)
 studio4d_add_test(core rig_test DEPS studio4d::core opencv_core)
 studio4d_add_test(core rig_formats_test DEPS studio4d::core opencv_core)
 studio4d_add_test(core file_io_test DEPS studio4d::core opencv_core opencv_imgcodecs)
+studio4d_add_test(core fingerprint_test DEPS studio4d::core)

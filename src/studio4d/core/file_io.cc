@@ -1,6 +1,12 @@
 // File helpers: reads that name the file and the problem, atomic writes.
 #include "studio4d/core/file_io.h"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -9,6 +15,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "studio4d/core/durable_writes.h"
 #include "studio4d/core/error.h"
 
 namespace fs = std::filesystem;
@@ -40,6 +47,31 @@ fs::path TemporaryPathFor(const fs::path& path) {
                                           rng() & 0xffffffffu, path.extension().string());
 }
 
+// fsync of a file or a folder: the bytes (or the rename) reach the disk
+// before the next step, so a crash leaves either the old file or the whole
+// new one.
+void Sync(const fs::path& path, bool folder) {
+  const int fd = ::open(path.c_str(), folder ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+  if (fd < 0) return;  // the rename still makes the file appear whole
+  ::fsync(fd);
+  ::close(fd);
+}
+
+// The crash-test hook: STUDIO4D_TEST_KILL_AT_WRITE=N kills the process with
+// SIGKILL at its N-th atomic write, after the temporary is written and
+// synced, before the rename: the worst moment for a crash.
+thread_local int durable_scopes = 0;
+
+void MaybeKillForTest() {
+  static const long kill_at = [] {
+    const char* value = std::getenv("STUDIO4D_TEST_KILL_AT_WRITE");
+    return value ? std::strtol(value, nullptr, 10) : 0L;
+  }();
+  if (kill_at <= 0) return;
+  static std::atomic<long> writes{0};
+  if (++writes == kill_at) ::raise(SIGKILL);
+}
+
 }  // namespace
 
 void WriteAtomically(const fs::path& path,
@@ -59,12 +91,24 @@ void WriteAtomically(const fs::path& path,
     fs::remove(temporary, ec);
     throw;
   }
+  const bool durable = durable_scopes > 0;
+  if (durable) Sync(temporary, false);
+  MaybeKillForTest();
   fs::rename(temporary, path, ec);
   if (ec) {
     std::error_code ignored;
     fs::remove(temporary, ignored);
     ThrowInputError("{}: cannot write: {}", path.string(), ec.message());
   }
+  if (durable) Sync(path.has_parent_path() ? path.parent_path() : fs::path("."), true);
+}
+
+DurableWrites::DurableWrites() { ++durable_scopes; }
+DurableWrites::~DurableWrites() { --durable_scopes; }
+
+bool IsTemporaryPath(const fs::path& path) {
+  const std::string name = path.filename().string();
+  return name.size() > 1 && name[0] == '.' && name.find(".tmp") != std::string::npos;
 }
 
 void WriteFileAtomic(const fs::path& path, const std::string& contents) {

@@ -19,10 +19,18 @@ std::string ReadTextFile(const std::filesystem::path& path);
 // Writes `contents` to `path` atomically, creating parent folders.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& contents);
 
-// Calls write(temporary_path), then renames it to `path`. If write throws, the
-// temporary is removed and the exception propagates; `path` is untouched.
+// Calls write(temporary_path), renames it to `path`: a killed process leaves
+// the old file or the whole new one; in a core::DurableWrites scope
+// (durable_writes.h) it is fsynced first, the folder after, for power cuts.
+// The temporary is ".<stem>.tmpXXXXXXXX<ext>" in the same folder. If write
+// throws, it is removed and the exception propagates; `path` is untouched.
+// For crash tests, STUDIO4D_TEST_KILL_AT_WRITE=N kills the process (SIGKILL)
+// at its N-th atomic write, just before the rename.
 void WriteAtomically(const std::filesystem::path& path,
                      const std::function<void(const std::filesystem::path&)>& write);
+
+// True for the temporaries of WriteAtomically (left behind by a crash).
+bool IsTemporaryPath(const std::filesystem::path& path);
 
 // Reads a colour image (BGR 8-bit, 3 channels). InputError naming the file if it
 // is missing, not an image, or truncated.

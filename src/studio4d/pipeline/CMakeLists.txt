@@ -8,3 +8,8 @@ studio4d_add_library(NAME pipeline
   PRIVATE_DEPS studio4d::calib nlohmann_json::nlohmann_json TBB::tbb
 )
 studio4d_add_test(pipeline run_test DEPS studio4d::pipeline studio4d::synth nlohmann_json::nlohmann_json)
+if(STUDIO4D_BUILD_TESTS)
+  add_test(NAME pipeline/resume_test
+    COMMAND ${CMAKE_COMMAND} -E env STUDIO4D=$<TARGET_FILE:studio4d>
+            bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh)
+endif()

@@ -61,6 +61,11 @@ DemoReport RunDemo(const DemoOptions& options) {
   RunOptions run;
   run.capture_dir = capture_dir;
   run.out_dir = options.out_dir;
+  // The folder is the demo's own, whichever take (preset, seed) it held
+  // before: without run.json the run does not refuse it as another take's
+  // (frames whose records still match are kept all the same).
+  std::error_code ec;
+  fs::remove(Workspace(options.out_dir).RunPath(), ec);
   // The synthetic board is printed on a 2 mm plate lying on the floor.
   run.board_height_m = 0.002;
   run.processor.hull.voxel_size = options.voxel_m;

@@ -61,6 +61,30 @@ json OptionsJson(const RunOptions& o) {
           {"jpeg_quality", o.jpeg_quality}};
 }
 
+}  // namespace
+
+std::string OutputOptionsText(const RunOptions& o) {
+  json j = OptionsJson(o);
+  for (const char* key : {"capture", "calib", "frames", "threads"}) j.erase(key);
+  const FrameProcessorOptions& p = o.processor;
+  const hull::HullOptions& h = p.hull;
+  const texture::TextureOptions& t = p.texturing;
+  if (h.bbox) {
+    j["bbox"] = {h.bbox->min.x(), h.bbox->min.y(), h.bbox->min.z(),
+                 h.bbox->max.x(), h.bbox->max.y(), h.bbox->max.z()};
+  }
+  j["hull"] = {h.auto_voxel_size, h.refine_steps,        h.block_size,
+               h.top_cell_size,   h.min_edge_fraction,   h.allow_blind_cameras,
+               h.compute_normals};
+  j["texturing"] = {static_cast<int>(t.selection), t.depth_tolerance_m, t.edge_margin_px,
+                    t.min_cos,        t.photo_consistency, t.outlier_distance,
+                    t.padding,        t.visibility_max_width, t.visibility_downscale};
+  j["board_height_m"] = o.board_height_m;
+  return j.dump();
+}
+
+namespace {
+
 json ReportJson(const core::Rig& rig, const RunOptions& options, const RunReport& report,
                 const std::string& quality_json) {
   json frames = json::array();
@@ -97,6 +121,12 @@ json ReportJson(const core::Rig& rig, const RunOptions& options, const RunReport
               {"rms_px", report.calibration_rms_px},
               {"seconds", report.calibrate_s},
               {"cameras", cameras}}},
+            {"fingerprint",
+             {{"take", report.fingerprint.take},
+              {"calibration", report.fingerprint.calibration},
+              {"setup", report.fingerprint.setup}}},
+            {"frames_reused", report.frames_reused},
+            {"calibration_reused", report.calibration_reused},
             {"frames_done", report.frames_done},
             {"frames_skipped", report.frames_skipped},
             {"frames_empty", report.frames_empty},

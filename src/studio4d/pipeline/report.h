@@ -18,6 +18,10 @@ void WriteRunReports(const Workspace& workspace, const core::Rig& rig,
                      const RunOptions& options, const RunReport& report,
                      const std::string& quality_json = "");
 
+// The options that change a run's outputs, as text: what the setup
+// fingerprint hashes (not the thread count, the frame range or the paths).
+std::string OutputOptionsText(const RunOptions& options);
+
 // The HTML page alone (tests look at it).
 std::string RunReportHtml(const core::Rig& rig, const RunOptions& options,
                           const RunReport& report, const std::string& quality_json);

@@ -5,6 +5,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -17,8 +19,10 @@
 #include "studio4d/calib/calibrate.h"
 #include "studio4d/capture/capture.h"
 #include "studio4d/capture/frame_source.h"
+#include "studio4d/core/durable_writes.h"
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/core/fingerprint.h"
 #include "studio4d/core/version.h"
 #include "studio4d/mesh/gltf.h"
 #include "studio4d/pipeline/report.h"
@@ -88,8 +92,146 @@ std::string RunReport::ToString() const {
       median(tex), median(total), triangles / n, bytes / n / 1e6);
 }
 
+namespace {
+
+// A frame's record: what the report and sequence.json need of it.
+json FrameJson(const RunFrame& f) {
+  return {{"index", f.index},
+          {"ok", f.ok},
+          {"error", f.error},
+          {"empty", f.empty},
+          {"triangles", f.triangles},
+          {"vertices", f.vertices},
+          {"watertight", f.watertight},
+          {"bytes", f.bytes},
+          {"unseen_share", f.unseen_share},
+          {"charts", f.charts},
+          {"atlas", {f.atlas_width, f.atlas_height}},
+          {"ms",
+           {f.times.segment_ms, f.times.hull_ms, f.times.cleanup_ms, f.times.texture_ms,
+            f.times.total_ms, f.write_ms}},
+          {"warnings", f.warnings},
+          {"bounds", {f.bounds_min, f.bounds_max}}};
+}
+
+RunFrame FrameFromJson(const json& j) {
+  RunFrame f;
+  f.index = j.at("index").get<int>();
+  f.ok = j.at("ok").get<bool>();
+  f.error = j.at("error").get<std::string>();
+  f.empty = j.at("empty").get<bool>();
+  f.triangles = j.at("triangles").get<int>();
+  f.vertices = j.at("vertices").get<int>();
+  f.watertight = j.at("watertight").get<bool>();
+  f.bytes = j.at("bytes").get<int64_t>();
+  f.unseen_share = j.at("unseen_share").get<double>();
+  f.charts = j.at("charts").get<int>();
+  f.atlas_width = j.at("atlas").at(0).get<int>();
+  f.atlas_height = j.at("atlas").at(1).get<int>();
+  const json& ms = j.at("ms");
+  f.times = {ms.at(0).get<double>(), ms.at(1).get<double>(), ms.at(2).get<double>(),
+             ms.at(3).get<double>(), ms.at(4).get<double>()};
+  f.write_ms = ms.at(5).get<double>();
+  f.warnings = j.at("warnings").get<std::vector<std::string>>();
+  f.bounds_min = j.at("bounds").at(0).get<std::array<float, 3>>();
+  f.bounds_max = j.at("bounds").at(1).get<std::array<float, 3>>();
+  return f;
+}
+
+// The texture state a frame leaves for the next (temporal stability), as
+// binary side data of its record.
+constexpr char kStateMagic[8] = {'S', '4', 'D', 'S', 'T', 'A', 'T', '1'};
+
+void WriteState(const fs::path& path, const texture::TemporalState& state) {
+  std::string bytes(kStateMagic, sizeof(kStateMagic));
+  const int64_t n = static_cast<int64_t>(state.labels.size());
+  bytes.append(reinterpret_cast<const char*>(&n), sizeof(n));
+  bytes.append(reinterpret_cast<const char*>(state.centroids.data()),
+               state.centroids.size() * sizeof(Eigen::Vector3f));
+  bytes.append(reinterpret_cast<const char*>(state.labels.data()),
+               state.labels.size() * sizeof(int));
+  core::WriteFileAtomic(path, bytes);
+}
+
+// nullopt when absent or damaged (the frame is then redone).
+std::optional<texture::TemporalState> ReadState(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return std::nullopt;
+  const std::string bytes = core::ReadTextFile(path);
+  int64_t n = 0;
+  if (bytes.size() < sizeof(kStateMagic) + sizeof(n) ||
+      bytes.compare(0, sizeof(kStateMagic), kStateMagic, sizeof(kStateMagic)) != 0) {
+    return std::nullopt;
+  }
+  std::memcpy(&n, bytes.data() + sizeof(kStateMagic), sizeof(n));
+  const size_t header = sizeof(kStateMagic) + sizeof(n);
+  if (n < 0 || bytes.size() != header + n * (sizeof(Eigen::Vector3f) + sizeof(int))) {
+    return std::nullopt;
+  }
+  texture::TemporalState state;
+  state.centroids.resize(n);
+  state.labels.resize(n);
+  std::memcpy(static_cast<void*>(state.centroids.data()), bytes.data() + header,
+              n * sizeof(Eigen::Vector3f));
+  std::memcpy(state.labels.data(), bytes.data() + header + n * sizeof(Eigen::Vector3f),
+              n * sizeof(int));
+  return state;
+}
+
+// The take: capture.json and the first frame's stored bytes (distinct takes
+// differ there, if only in sensor noise; a moved folder stays the same take).
+std::string TakeFingerprint(const capture::CaptureInfo& capture,
+                            const capture::FrameSource& take) {
+  core::Fingerprint f;
+  f.Add("take").AddFile(capture.root / "capture.json");
+  if (!take.indices().empty()) f.Add(take.Fingerprint(take.indices().front()));
+  return f.Hex();
+}
+
+// What calib.json is made from.
+std::string CalibrationFingerprint(const RunOptions& options,
+                                   const capture::CaptureInfo& capture) {
+  core::Fingerprint f;
+  f.Add(kVersion);
+  for (const std::string& name : capture.cameras) f.Add(name);
+  if (!options.calib_path.empty()) {
+    f.Add("given").AddFile(options.calib_path);
+    return f.Hex();
+  }
+  f.Add("calibrated").Add(fmt::format("{} {} {:.17g} {:.17g}", capture.board.cols,
+                                      capture.board.rows, capture.board.square,
+                                      options.board_height_m));
+  const capture::ImageFolderSource calibration(capture, capture::FrameKind::kCalibration);
+  for (int index : capture.calibration_indices) f.Add(calibration.Fingerprint(index));
+  return f.Hex();
+}
+
+// A frame's outputs as its record says they are.
+bool OutputsPresent(const Workspace& workspace, const RunFrame& f, const core::Rig& rig,
+                    bool save_masks) {
+  std::error_code ec;
+  if (f.ok && !f.empty) {
+    const fs::path mesh_path = workspace.MeshPath(f.index);
+    if (!fs::is_regular_file(mesh_path, ec) ||
+        static_cast<int64_t>(fs::file_size(mesh_path, ec)) != f.bytes) {
+      return false;
+    }
+  }
+  if (save_masks && f.ok) {
+    for (const core::Camera& c : rig.cameras) {
+      if (!fs::is_regular_file(workspace.MaskPath(c.name, f.index), ec)) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   options.Check();
+  // The results are what a resumed run trusts: this thread's writes are
+  // durable, and so are the frame writer's (below).
+  const core::DurableWrites durable;
   const auto start = Clock::now();
   RunReport report;
   capture::OpenCaptureOptions open;
@@ -103,8 +245,16 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
         "background/<camera>/NNNNNN.png",
         capture.root.string());
   }
+  const std::unique_ptr<capture::FrameSource> source =
+      capture::OpenFrameSource(capture, capture::FrameKind::kTake);
+
+  // 0. The result folder: this take's only, resumed where a run stopped.
   const Workspace workspace(options.out_dir);
-  workspace.Create();
+  RunFingerprint& fingerprint = report.fingerprint;
+  fingerprint.take = TakeFingerprint(capture, *source);
+  fingerprint.capture = fs::absolute(capture.root).lexically_normal().string();
+  const std::optional<RunFingerprint> previous = workspace.Open(fingerprint.take);
+  const std::string calibration_key = CalibrationFingerprint(options, capture);
 
   const int threads =
       options.threads > 0 ? options.threads : tbb::info::default_concurrency();
@@ -113,10 +263,21 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
 
   // 1. The rig, in the capture's camera order.
   auto phase = Clock::now();
-  core::Rig calib;
-  bool studio_frame = true;  // false: calibrated in a camera's frame
-  if (!options.calib_path.empty()) {
-    calib = core::ReadCalibJson(options.calib_path);
+  std::error_code ec;
+  if (previous && previous->calibration == calibration_key &&
+      fs::is_regular_file(workspace.CalibPath(), ec)) {
+    // Made from the same images and options by an earlier run of this take.
+    report.calibration_reused = true;
+    report.calibration = previous->calibration_summary;
+    report.calibration_rms_px = previous->calibration_rms_px;
+    fingerprint.studio_frame = previous->studio_frame;
+    spdlog::info("run: calibration reused from {}", workspace.CalibPath().string());
+  } else if (!options.calib_path.empty()) {
+    const core::Rig calib = core::ReadCalibJson(options.calib_path);
+    core::Rig rig;
+    rig.rms_px = calib.rms_px;
+    for (const std::string& name : capture.cameras) rig.cameras.push_back(calib.Get(name));
+    core::WriteCalibJson(rig, workspace.CalibPath());
     report.calibration = fmt::format("given: {}", options.calib_path.string());
   } else {
     if (capture.calibration_indices.empty()) {
@@ -158,21 +319,29 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
           "{}'s "
           "frame instead (Z is not up: give --calib for a studio frame)",
           floor_error.what(), fallback.world.camera);
-      studio_frame = false;
+      fingerprint.studio_frame = false;
       result.summary.world_frame =
           fmt::format("camera {}'s frame (no usable floor-board view: {})",
                       fallback.world.camera, floor_error.what());
     }
-    calib = result.rig;
+    core::Rig rig;
+    rig.rms_px = result.rig.rms_px;
+    for (const std::string& name : capture.cameras)
+      rig.cameras.push_back(result.rig.Get(name));
+    core::WriteCalibJson(rig, workspace.CalibPath());
     report.calibration_rms_px = result.summary.rms_px;
     report.calibration =
         fmt::format("calibrated {} cameras, RMS {:.3f} px; {}", result.rig.size(),
                     result.summary.rms_px, result.summary.world_frame);
   }
-  core::Rig rig;
-  rig.rms_px = calib.rms_px;
-  for (const std::string& name : capture.cameras) rig.cameras.push_back(calib.Get(name));
-  core::WriteCalibJson(rig, workspace.CalibPath());
+  fingerprint.calibration = calibration_key;
+  fingerprint.calibration_summary = report.calibration;
+  fingerprint.calibration_rms_px = report.calibration_rms_px;
+  workspace.WriteFingerprint(fingerprint);
+  // The rig as calib.json holds it, whether just written or reused: a
+  // resumed run computes from the very same numbers.
+  const core::Rig rig = core::ReadCalibJson(workspace.CalibPath());
+  const bool studio_frame = fingerprint.studio_frame;
   report.calibrate_s = SecondsSince(phase);
 
   // 2. Background models and the per-frame processor.
@@ -190,83 +359,138 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   const capture::ImageFolderSource backgrounds_source(capture,
                                                       capture::FrameKind::kBackground);
   std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
+  core::Fingerprint setup;
+  setup.Add(kVersion).Add(OutputOptionsText(options)).Add(studio_frame ? 1 : 0);
+  setup.AddFile(capture.root / "capture.json").AddFile(workspace.CalibPath());
   for (int index : capture.background_indices) {
     const capture::FrameSet set = backgrounds_source.Read(index);
     if (set.num_missing() > 0) {
       ThrowInputError("{}: background frame {}: {}", capture.root.string(), index,
                       set.MissingSummary(capture.cameras));
     }
+    setup.Add(backgrounds_source.Fingerprint(index));
     for (int c = 0; c < capture.num_cameras(); ++c)
       backgrounds[c].push_back(set.images[c]);
   }
+  fingerprint.setup = setup.Hex();
+  workspace.WriteFingerprint(fingerprint);
   const FrameProcessor processor(rig, std::move(backgrounds), processor_options);
-  const capture::ImageFolderSource source(capture, capture::FrameKind::kTake);
 
   // 3. Frames through the pipeline. Outputs of frames outside this run go
   // first, so the folder describes this run only.
   workspace.RemoveFramesExcept(frames);
+  if (!options.save_masks) workspace.RemoveMasks();
   mesh::GlbWriteOptions glb;
   glb.texture_codec = mesh::GlbWriteOptions::TextureCodec::kJpeg;
   glb.jpeg_quality = options.jpeg_quality;
   const bool temporal = options.processor.texturing.temporal_weight > 0 &&
                         options.processor.texture == TextureChoice::kAtlas;
-  texture::TemporalState previous;
+  texture::TemporalState previous_state;
+  std::string previous_key;  // with temporal stability a frame's key chains
   report.frames.resize(frames.size());
   size_t next = 0;
   int done = 0;
-  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f),
-                  hi = Eigen::Vector3f::Constant(-1e30f);
-  auto process = [&](size_t slot) {
-    const capture::FrameSet set = source.Read(frames[slot]);
-    auto result = std::make_shared<FrameResult>(
-        processor.Process(set, temporal && !previous.empty() ? &previous : nullptr));
-    return std::make_pair(slot, result);
+  // One frame on its way: either kept from an earlier run (its record) or
+  // computed now.
+  struct Item {
+    size_t slot = 0;
+    std::string key;
+    std::optional<RunFrame> kept;
+    std::optional<texture::TemporalState> kept_state;
+    std::shared_ptr<capture::FrameSet> set;  // read in order (sequential sources)
+    std::shared_ptr<FrameResult> result;
   };
-  using Item = std::pair<size_t, std::shared_ptr<FrameResult>>;
-  auto write = [&](const Item& item) {
-    const auto write_start = Clock::now();
-    const FrameResult& r = *item.second;
-    RunFrame& f = report.frames[item.first];
-    f.index = r.index;
-    f.ok = r.ok;
-    f.error = r.error;
-    f.empty = r.empty;
-    f.warnings = r.warnings;
-    f.times = r.times;
-    const fs::path mesh_path = workspace.MeshPath(r.index);
-    std::error_code ec;
-    if (!r.ok || r.empty) {
-      // No stale mesh of an earlier run beside this run's report.
-      fs::remove(mesh_path, ec);
-    } else {
-      f.triangles = r.mesh.num_triangles();
-      f.vertices = r.mesh.num_vertices();
-      f.watertight = r.topology.IsClosedManifold();
-      f.unseen_share = r.texture.unseen_share();
-      f.charts = r.texture.charts;
-      f.atlas_width = r.texture.atlas_width;
-      f.atlas_height = r.texture.atlas_height;
-      mesh::GlbWriteOptions frame_glb = glb;
-      frame_glb.name = "frame_" + Workspace::FrameStem(r.index);
-      mesh::WriteGlb(mesh_path, r.mesh, frame_glb);
-      f.bytes = static_cast<int64_t>(fs::file_size(mesh_path));
-      const auto [a, b] = r.mesh.Bounds();
-      lo = lo.cwiseMin(a);
-      hi = hi.cwiseMax(b);
-    }
-    if (options.save_masks && r.ok) {
-      for (int c = 0; c < rig.size(); ++c) {
-        core::WriteImage(workspace.MaskPath(rig.cameras[c].name, r.index), r.masks[c]);
+  auto find = [&](size_t slot) {
+    Item item;
+    item.slot = slot;
+    const int index = frames[slot];
+    core::Fingerprint key;
+    key.Add(fingerprint.setup).Add(index).Add(source->Fingerprint(index));
+    if (temporal) key.Add(previous_key);
+    item.key = key.Hex();
+    previous_key = item.key;
+    if (const std::optional<std::string> record = workspace.ReadRecord(index, item.key)) {
+      try {
+        RunFrame f = FrameFromJson(json::parse(*record));
+        if (f.index == index && OutputsPresent(workspace, f, rig, options.save_masks)) {
+          if (temporal && f.ok && !f.empty) {
+            item.kept_state = ReadState(workspace.StatePath(index));
+          }
+          if (!temporal || !f.ok || f.empty || item.kept_state) item.kept = std::move(f);
+        }
+      } catch (const json::exception&) {
+        // A record of another version: the frame is redone.
       }
     }
-    if (temporal && r.ok && !r.empty) {
-      previous = texture::MakeTemporalState(r.mesh, r.labels);
+    if (!item.kept && source->sequential()) {
+      item.set = std::make_shared<capture::FrameSet>(source->Read(index));
     }
-    f.write_ms =
-        std::chrono::duration<double, std::milli>(Clock::now() - write_start).count();
+    return item;
+  };
+  auto process = [&](const Item& in) {
+    Item item = in;
+    if (item.kept) return item;
+    const capture::FrameSet set = item.set ? *item.set : source->Read(frames[item.slot]);
+    item.set.reset();
+    item.result = std::make_shared<FrameResult>(processor.Process(
+        set, temporal && !previous_state.empty() ? &previous_state : nullptr));
+    return item;
+  };
+  auto write = [&](const Item& item) {
+    const core::DurableWrites durable_frame;  // on whichever thread TBB runs this
+    RunFrame& f = report.frames[item.slot];
+    if (item.kept) {
+      f = *item.kept;
+      f.reused = true;
+      if (temporal && !f.empty && f.ok) previous_state = *item.kept_state;
+    } else {
+      const auto write_start = Clock::now();
+      const FrameResult& r = *item.result;
+      f.index = r.index;
+      f.ok = r.ok;
+      f.error = r.error;
+      f.empty = r.empty;
+      f.warnings = r.warnings;
+      f.times = r.times;
+      const fs::path mesh_path = workspace.MeshPath(r.index);
+      if (!r.ok || r.empty) {
+        // No stale mesh of an earlier run beside this run's report.
+        fs::remove(mesh_path, ec);
+      } else {
+        f.triangles = r.mesh.num_triangles();
+        f.vertices = r.mesh.num_vertices();
+        f.watertight = r.topology.IsClosedManifold();
+        f.unseen_share = r.texture.unseen_share();
+        f.charts = r.texture.charts;
+        f.atlas_width = r.texture.atlas_width;
+        f.atlas_height = r.texture.atlas_height;
+        mesh::GlbWriteOptions frame_glb = glb;
+        frame_glb.name = "frame_" + Workspace::FrameStem(r.index);
+        mesh::WriteGlb(mesh_path, r.mesh, frame_glb);
+        f.bytes = static_cast<int64_t>(fs::file_size(mesh_path));
+        const auto [a, b] = r.mesh.Bounds();
+        for (int k = 0; k < 3; ++k) {
+          f.bounds_min[k] = a[k];
+          f.bounds_max[k] = b[k];
+        }
+      }
+      if (options.save_masks && r.ok) {
+        for (int c = 0; c < rig.size(); ++c) {
+          core::WriteImage(workspace.MaskPath(rig.cameras[c].name, r.index), r.masks[c]);
+        }
+      }
+      if (temporal && r.ok && !r.empty) {
+        previous_state = texture::MakeTemporalState(r.mesh, r.labels);
+        WriteState(workspace.StatePath(r.index), previous_state);
+      }
+      f.write_ms =
+          std::chrono::duration<double, std::milli>(Clock::now() - write_start).count();
+      // Last: the record says the frame's outputs are all there.
+      workspace.WriteRecord(r.index, item.key, FrameJson(f).dump());
+      if (!r.ok) spdlog::warn("{}", r.error);
+      for (const std::string& w : r.warnings) spdlog::debug("frame {}: {}", r.index, w);
+    }
     ++done;
-    if (!r.ok) spdlog::warn("{}", r.error);
-    for (const std::string& w : r.warnings) spdlog::debug("frame {}: {}", r.index, w);
     if (progress) progress(f, done, static_cast<int>(frames.size()));
   };
   arena.execute([&] {
@@ -275,23 +499,30 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
         temporal ? 1 : static_cast<size_t>(threads * options.frames_per_thread);
     tbb::parallel_pipeline(
         tokens,
-        tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order,
-                                       [&](tbb::flow_control& fc) -> size_t {
-                                         if (next >= frames.size()) {
-                                           fc.stop();
-                                           return 0;
-                                         }
-                                         return next++;
-                                       }) &
-            tbb::make_filter<size_t, Item>(
+        tbb::make_filter<void, Item>(tbb::filter_mode::serial_in_order,
+                                     [&](tbb::flow_control& fc) -> Item {
+                                       if (next >= frames.size()) {
+                                         fc.stop();
+                                         return {};
+                                       }
+                                       return find(next++);
+                                     }) &
+            tbb::make_filter<Item, Item>(
                 temporal ? tbb::filter_mode::serial_in_order : tbb::filter_mode::parallel,
                 process) &
             tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, write));
   });
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f),
+                  hi = Eigen::Vector3f::Constant(-1e30f);
   for (const RunFrame& f : report.frames) {
     report.frames_done += f.ok;
     report.frames_skipped += !f.ok;
     report.frames_empty += f.ok && f.empty;
+    report.frames_reused += f.reused;
+    if (f.ok && !f.empty) {
+      lo = lo.cwiseMin(Eigen::Vector3f(f.bounds_min[0], f.bounds_min[1], f.bounds_min[2]));
+      hi = hi.cwiseMax(Eigen::Vector3f(f.bounds_max[0], f.bounds_max[1], f.bounds_max[2]));
+    }
   }
   report.seconds = SecondsSince(start);
 

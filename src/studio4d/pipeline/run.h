@@ -9,8 +9,18 @@
 // results are written in frame order, each file atomically. The threads come
 // from the caller (an arena of RunOptions::threads), progress goes to the
 // caller's callback: the library draws no progress bar.
+//
+// Resume: a run into a folder that a killed run left continues it. Each
+// frame's record is keyed by a fingerprint of everything its outputs depend
+// on (see workspace.h); frames whose record matches are kept as they are,
+// the others are done, and the calibration is reused when its inputs are
+// unchanged. Outputs depend on nothing else (not the thread count, not the
+// order frames finish in), so a resumed run's meshes, masks, calib.json and
+// sequence.json are byte for byte those of an uninterrupted run; report.json
+// and report.html differ only in timings and the count of frames reused.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -63,6 +73,11 @@ struct RunFrame {
   StageTimes times;
   double write_ms = 0;
   std::vector<std::string> warnings;
+  // The mesh's bounding box (for sequence.json).
+  std::array<float, 3> bounds_min{}, bounds_max{};
+  // Kept from an earlier, interrupted run with the same inputs (its times
+  // are that run's).
+  bool reused = false;
 };
 
 struct RunReport {
@@ -71,6 +86,9 @@ struct RunReport {
   double calibrate_s = 0;
   std::vector<RunFrame> frames;
   int frames_done = 0, frames_skipped = 0, frames_empty = 0;
+  int frames_reused = 0;      // of frames_done + frames_skipped
+  bool calibration_reused = false;
+  RunFingerprint fingerprint;  // as written to run.json
   double seconds = 0;
   int threads = 0;
   std::string ToString() const;  // a short table for a person
@@ -79,8 +97,8 @@ struct RunReport {
 // Called after each frame is written, from one thread at a time.
 using RunProgress = std::function<void(const RunFrame& frame, int done, int total)>;
 
-// InputError on a bad capture, calibration or options, or an --out that is a
-// file. Frames whose images cannot be read are skipped and reported; the run
+// InputError on a bad capture, calibration or options, an --out that is a
+// file or holds another take's results. Frames whose images cannot be read are skipped and reported; the run
 // goes on.
 RunReport RunPipeline(const RunOptions& options, const RunProgress& progress = nullptr);
 

@@ -2,6 +2,8 @@
 // consistent, reruns leave nothing stale, bad frames are skipped and named.
 #include "studio4d/pipeline/run.h"
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -10,7 +12,9 @@
 #include "studio4d/capture/capture.h"
 #include "studio4d/core/file_io.h"
 #include "studio4d/core/test_util.h"
+#include "studio4d/eval/mesh_distance.h"
 #include "studio4d/mesh/gltf.h"
+#include "studio4d/mesh/mesh_io.h"
 #include "studio4d/synth/studio.h"
 
 namespace fs = std::filesystem;
@@ -169,6 +173,106 @@ TEST(RunTest, WithoutAFloorViewTheWorldFallsBackToACameraFrame) {
       << report.calibration;
   EXPECT_EQ(report.frames_done, 1);
   EXPECT_FALSE(report.frames[0].empty);
+}
+
+}  // namespace
+}  // namespace studio4d::pipeline
+
+namespace studio4d::pipeline {
+namespace {
+
+std::string Bytes(const fs::path& path) { return core::ReadTextFile(path); }
+
+// With temporal stability a frame's texture depends on the one before: a run
+// that stopped after frame 1 (its later outputs gone) continues from frame
+// 1's saved state and ends where an uninterrupted run does.
+TEST(RunTest, TemporalRunResumesFromTheSavedState) {
+  core::TempDir dir;
+  RunOptions options = TinyRun(dir.path() / "whole");
+  options.processor.texturing.temporal_weight = 0.3;
+  RunPipeline(options);
+  options.out_dir = dir.path() / "resumed";
+  RunPipeline(options);
+  const Workspace whole(dir.path() / "whole"), resumed(dir.path() / "resumed");
+  for (int i : {2, 3}) {
+    fs::remove(resumed.MeshPath(i));
+    fs::remove(resumed.RecordPath(i));
+    fs::remove(resumed.StatePath(i));
+  }
+  fs::remove(resumed.SequencePath());
+  const RunReport again = RunPipeline(options);
+  EXPECT_EQ(again.frames_reused, 2);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(Bytes(whole.MeshPath(i)), Bytes(resumed.MeshPath(i))) << i;
+    EXPECT_EQ(Bytes(whole.StatePath(i)), Bytes(resumed.StatePath(i))) << i;
+  }
+  EXPECT_EQ(Bytes(whole.SequencePath()), Bytes(resumed.SequencePath()));
+  // Without frame 1's state frame 1 is redone, the same as before.
+  fs::remove(resumed.StatePath(1));
+  EXPECT_EQ(RunPipeline(options).frames_reused, 3);
+  EXPECT_EQ(Bytes(whole.StatePath(1)), Bytes(resumed.StatePath(1)));
+  EXPECT_EQ(Bytes(whole.MeshPath(1)), Bytes(resumed.MeshPath(1)));
+}
+
+// The same take as videos. Losslessly (FFV1 in .mkv) it gives the PNG take's
+// meshes byte for byte: the frames are decoded whole and in step. As H.264
+// (.mp4, libx264 through OpenCV, encoded from the very PNGs) it gives them
+// within codec loss: at the tiny preset a pixel is about 13 mm at the actor,
+// and the chroma blur moves silhouettes by about a pixel.
+TEST(RunTest, AVideoTakeGivesThePngTakesMeshesWithinCodecLoss) {
+  core::TempDir dir;
+  const capture::CaptureInfo png_capture = capture::OpenCapture(TinyCapture());
+  const fs::path mkv = dir.path() / "mkv";
+  fs::create_directories(mkv / "frames");
+  fs::copy(TinyCapture() / "capture.json", mkv / "capture.json");
+  fs::copy(TinyCapture() / "background", mkv / "background", fs::copy_options::recursive);
+  for (int c = 0; c < png_capture.num_cameras(); ++c) {
+    std::vector<fs::path> images;
+    for (int i : png_capture.frame_indices) images.push_back(png_capture.FramePath(c, i));
+    capture::WriteVideo(mkv / "frames" / (png_capture.cameras[c] + ".mkv"), images, 25);
+  }
+  synth::SynthOptions synth_options;
+  synth_options.preset = synth::Preset::kTiny;
+  synth_options.frames = 4;
+  synth_options.calibration_frames = 4;
+  synth_options.background_frames = 3;
+  synth_options.format = synth::ImageFormat::kMp4;
+  synth::SyntheticStudio(synth_options).WriteCapture(dir.path() / "mp4");
+  ASSERT_TRUE(fs::exists(dir.path() / "mp4" / "frames" / "cam00.mp4"));
+
+  RunOptions png = TinyRun(dir.path() / "png_run");
+  png.processor.texture = TextureChoice::kOff;
+  RunOptions lossless = png, mp4 = png;
+  lossless.capture_dir = mkv;
+  lossless.out_dir = dir.path() / "mkv_run";
+  mp4.capture_dir = dir.path() / "mp4";
+  mp4.out_dir = dir.path() / "mp4_run";
+  ASSERT_EQ(RunPipeline(png).frames_done, 4);
+  ASSERT_EQ(RunPipeline(lossless).frames_done, 4);
+  ASSERT_EQ(RunPipeline(mp4).frames_done, 4);
+  double worst = 0, worst_p95 = 0, png_truth = 0, mp4_truth = 0;
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(Bytes(Workspace(png.out_dir).MeshPath(i)),
+              Bytes(Workspace(lossless.out_dir).MeshPath(i)))
+        << i;
+    const mesh::Mesh a = mesh::ReadGltf(Workspace(png.out_dir).MeshPath(i));
+    const mesh::Mesh b = mesh::ReadGltf(Workspace(mp4.out_dir).MeshPath(i));
+    const mesh::Mesh truth = mesh::ReadMeshFile(png_capture.TruthMeshPath(i));
+    const eval::ChamferReport between = eval::Chamfer(a, b);
+    worst = std::max(worst, between.mean());
+    worst_p95 = std::max({worst_p95, between.a_to_b_p95, between.b_to_a_p95});
+    png_truth += eval::Chamfer(a, truth).mean() / 4;
+    mp4_truth += eval::Chamfer(b, truth).mean() / 4;
+  }
+  std::printf(
+      "mp4 vs png: worst frame's mean Chamfer %.1f mm (p95 %.1f mm); to the truth: png "
+      "%.1f mm, mp4 %.1f mm\n",
+      worst * 1e3, worst_p95 * 1e3, png_truth * 1e3, mp4_truth * 1e3);
+  // Measured 9.8 mm (p95 40 mm), truth 10.4 vs 17.7 mm (2026-12-15): bounds
+  // of one pixel at the actor on average, and a few at worst.
+  EXPECT_LT(worst, 0.013);
+  EXPECT_LT(worst_p95, 0.060);
+  EXPECT_LT(mp4_truth, png_truth + 0.009);
 }
 
 }  // namespace

@@ -6,8 +6,10 @@
 #include <set>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/file_io.h"
 
 namespace fs = std::filesystem;
 
@@ -77,6 +79,90 @@ void Workspace::RemoveFramesExcept(const std::vector<int>& keep) const {
       if (entry.is_directory()) sweep(entry.path());
     }
   }
+}
+
+fs::path Workspace::StatePath(int index) const {
+  return root_ / "records" / (FrameStem(index) + ".state");
+}
+
+std::optional<RunFingerprint> Workspace::ReadFingerprint() const {
+  std::error_code ec;
+  if (!fs::exists(RunPath(), ec)) return std::nullopt;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(core::ReadTextFile(RunPath()));
+    RunFingerprint f;
+    f.take = j.at("take").get<std::string>();
+    f.capture = j.value("capture", "");
+    f.calibration = j.value("calibration", "");
+    f.calibration_summary = j.value("calibration_summary", "");
+    f.calibration_rms_px = j.value("calibration_rms_px", 0.0);
+    f.setup = j.value("setup", "");
+    f.studio_frame = j.value("world", "studio") == "studio";
+    return f;
+  } catch (const nlohmann::json::exception& e) {
+    ThrowInputError(
+        "{}: not a run.json of studio4d ({}); is --out another program's folder? "
+        "Choose another --out",
+        RunPath().string(), e.what());
+  }
+}
+
+void Workspace::WriteFingerprint(const RunFingerprint& f) const {
+  const nlohmann::json j = {{"format", "studio4d-run"},
+                            {"take", f.take},
+                            {"capture", f.capture},
+                            {"calibration", f.calibration},
+                            {"calibration_summary", f.calibration_summary},
+                            {"calibration_rms_px", f.calibration_rms_px},
+                            {"world", f.studio_frame ? "studio" : "camera"},
+                            {"setup", f.setup}};
+  core::WriteFileAtomic(RunPath(), j.dump(1) + "\n");
+}
+
+std::optional<RunFingerprint> Workspace::Open(const std::string& take) const {
+  Create();
+  std::optional<RunFingerprint> previous = ReadFingerprint();
+  if (previous && previous->take != take) {
+    ThrowInputError(
+        "{}: holds the results of another take (capture {}); choose another --out or "
+        "remove that folder",
+        root_.string(), previous->capture);
+  }
+  // What a killed run left half-written.
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(root_, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (it->is_regular_file() && core::IsTemporaryPath(it->path())) {
+      std::error_code ignored;
+      fs::remove(it->path(), ignored);
+    }
+  }
+  return previous;
+}
+
+void Workspace::WriteRecord(int index, const std::string& key,
+                            const std::string& frame_json) const {
+  // The frame JSON goes in as text so that it reads back exactly as written.
+  core::WriteFileAtomic(RecordPath(index), fmt::format("{{\"key\": {},\n\"frame\": {}}}\n",
+                                                       nlohmann::json(key).dump(),
+                                                       frame_json));
+}
+
+std::optional<std::string> Workspace::ReadRecord(int index, const std::string& key) const {
+  std::error_code ec;
+  if (!fs::exists(RecordPath(index), ec)) return std::nullopt;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(core::ReadTextFile(RecordPath(index)));
+    if (j.at("key").get<std::string>() != key) return std::nullopt;
+    return j.at("frame").dump();
+  } catch (const std::exception&) {
+    return std::nullopt;  // not ours or damaged: the frame is redone
+  }
+}
+
+void Workspace::RemoveMasks() const {
+  std::error_code ec;
+  fs::remove_all(MasksDir(), ec);
 }
 
 std::vector<int> Workspace::MeshIndices(const std::string& extension) const {

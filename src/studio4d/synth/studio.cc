@@ -217,7 +217,8 @@ ImageFormat ParseImageFormat(const std::string& name) {
   if (name == "png") return ImageFormat::kPng;
   if (name == "jpg" || name == "jpeg") return ImageFormat::kJpeg;
   if (name == "bayer") return ImageFormat::kBayerPng;
-  ThrowInputError("unknown image format '{}'; use png, jpg or bayer", name);
+  if (name == "mp4") return ImageFormat::kMp4;
+  ThrowInputError("unknown image format '{}'; use png, jpg, bayer or mp4", name);
 }
 
 void SynthOptions::Check() const {
@@ -854,6 +855,17 @@ void SyntheticStudio::WriteCapture(const fs::path& out_dir) const {
                      images.mesh);
       progress.Tick();
     });
+    if (options_.format == ImageFormat::kMp4) {
+      // One video per camera from the PNGs just written, which then go.
+      for (int c = 0; c < num_cameras(); ++c) {
+        const fs::path folder = temporary / "frames" / names[c];
+        std::vector<fs::path> images;
+        for (int f = 0; f < options_.frames; ++f)
+          images.push_back(folder / fmt::format("{:06d}.png", f));
+        capture::WriteVideo(temporary / "frames" / (names[c] + ".mp4"), images, fps());
+        fs::remove_all(folder);
+      }
+    }
     progress.Finish();
     if (fs::exists(out_dir)) fs::remove_all(out_dir);
     fs::rename(temporary, out_dir);

@@ -39,8 +39,10 @@ enum class Preset {
 Preset ParsePreset(const std::string& name);  // InputError on unknown names
 const char* PresetName(Preset preset);
 
-enum class ImageFormat { kPng, kJpeg, kBayerPng };
-ImageFormat ParseImageFormat(const std::string& name);  // png, jpg, bayer
+// kMp4: the take as frames/<camera>.mp4 (H.264), encoded from the very
+// images kPng stores; calibration and background images stay PNG.
+enum class ImageFormat { kPng, kJpeg, kBayerPng, kMp4 };
+ImageFormat ParseImageFormat(const std::string& name);  // png, jpg, bayer, mp4
 
 struct SynthOptions {
   Preset preset = Preset::kSmall;
