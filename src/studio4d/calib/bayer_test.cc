@@ -25,7 +25,7 @@ Outcome CalibrateTiny(synth::ImageFormat format, bool as_grey_mosaic = false) {
   options.preset = synth::Preset::kTiny;
   options.frames = 1;
   options.background_frames = 1;
-  options.calibration_frames = 12;
+  options.calibration_frames = 30;
   options.format = format;
   const synth::SyntheticStudio studio(options);
   core::TempDir dir;

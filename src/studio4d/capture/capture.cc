@@ -100,8 +100,10 @@ std::vector<int> IndexKind(const fs::path& root, const std::string& kind,
 
 // frames/<camera>.<ext> for every camera, if the take is stored as videos
 // (empty otherwise); the frame count and size are read from each file.
-std::vector<fs::path> FindVideos(const fs::path& root, const std::vector<std::string>& cameras,
-                                 std::vector<int>* indices, std::vector<cv::Size>* sizes) {
+std::vector<fs::path> FindVideos(const fs::path& root,
+                                 const std::vector<std::string>& cameras,
+                                 std::vector<int>* indices,
+                                 std::vector<cv::Size>* sizes) {
   const fs::path base = root / "frames";
   auto video_of = [&](const std::string& camera) {
     for (const char* ext : {".mp4", ".mkv", ".avi", ".MP4", ".MKV", ".AVI"}) {
@@ -117,7 +119,8 @@ std::vector<fs::path> FindVideos(const fs::path& root, const std::vector<std::st
     const fs::path path = video_of(cameras[c]);
     if (path.empty()) {
       ThrowInputError(
-          "{}: camera '{}' has no video frames/{}.mp4 (.mkv, .avi) but camera '{}' has {}; "
+          "{}: camera '{}' has no video frames/{}.mp4 (.mkv, .avi) but camera '{}' has "
+          "{}; "
           "store every camera's take the same way",
           root.string(), cameras[c], cameras[c], cameras.front(),
           videos.front().filename().string());
@@ -142,7 +145,8 @@ std::vector<fs::path> FindVideos(const fs::path& root, const std::vector<std::st
           "lacks frame {}; every camera needs the same frames",
           root.string(), cameras[c], count, path.filename().string(), cameras.front(),
           first_count, videos.front().filename().string(),
-          count < first_count ? cameras[c] : cameras.front(), std::min(count, first_count));
+          count < first_count ? cameras[c] : cameras.front(),
+          std::min(count, first_count));
     }
     videos.push_back(path);
     sizes->push_back(size);

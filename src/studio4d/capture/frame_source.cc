@@ -74,13 +74,15 @@ FrameSet ImageFolderSource::Read(int index) const {
 
 std::string ImageFolderSource::Fingerprint(int index) const {
   core::Fingerprint f;
-  f.Add("images").Add(static_cast<int64_t>(kind_)).Add(static_cast<int64_t>(capture_.bayer));
+  f.Add("images")
+      .Add(static_cast<int64_t>(kind_))
+      .Add(static_cast<int64_t>(capture_.bayer));
   f.Add(index);
   for (int c = 0; c < capture_.num_cameras(); ++c) {
-    const std::filesystem::path path = kind_ == FrameKind::kTake ? capture_.FramePath(c, index)
-                                       : kind_ == FrameKind::kBackground
-                                           ? capture_.BackgroundPath(c, index)
-                                           : capture_.CalibrationPath(c, index);
+    const std::filesystem::path path =
+        kind_ == FrameKind::kTake         ? capture_.FramePath(c, index)
+        : kind_ == FrameKind::kBackground ? capture_.BackgroundPath(c, index)
+                                          : capture_.CalibrationPath(c, index);
     // The extension picks the decoder; a missing file is a state of its own.
     f.Add(path.filename().string());
     std::error_code ec;
@@ -147,8 +149,8 @@ FrameSet VideoFileSource::Read(int index) const {
     }
     cv::Mat image;
     if (!r.video.read(image) || image.empty()) {
-      set.errors[c] = fmt::format("{}: cannot decode frame {} (the video ends or is damaged)",
-                                  path, index);
+      set.errors[c] = fmt::format(
+          "{}: cannot decode frame {} (the video ends or is damaged)", path, index);
       r.next = -1;
       return;
     }

@@ -21,9 +21,9 @@ cv::Mat Frame(int c, int f) {
   cv::Mat image(48, 64, CV_8UC3);
   for (int y = 0; y < image.rows; ++y) {
     for (int x = 0; x < image.cols; ++x) {
-      image.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(30 + 35 * f),
-                                            static_cast<uint8_t>(2 * x + 40 * c),
-                                            static_cast<uint8_t>(3 * y));
+      image.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uint8_t>(30 + 35 * f),
+                    static_cast<uint8_t>(2 * x + 40 * c), static_cast<uint8_t>(3 * y));
     }
   }
   return image;
@@ -70,14 +70,17 @@ TEST(VideoSource, ReadsEveryFrameForwardsAndBackwards) {
         // Within codec loss of its own frame, far from its neighbours (35
         // levels apart in blue).
         EXPECT_LT(MeanAbsDiff(set.images[c], Frame(c, f)), 4.0) << "frame " << f;
-        if (f > 0) EXPECT_GT(MeanAbsDiff(set.images[c], Frame(c, f - 1)), 8.0);
+        if (f > 0) {
+          EXPECT_GT(MeanAbsDiff(set.images[c], Frame(c, f - 1)), 8.0);
+        }
       }
     }
     const FrameSet beyond = source->Read(5);
     EXPECT_EQ(beyond.num_missing(), 2);
     EXPECT_NE(beyond.MissingSummary(info.cameras).find("cam00"), std::string::npos);
     // Fingerprints: per frame, stable, and they follow the file's bytes.
-    EXPECT_EQ(source->Fingerprint(2), OpenFrameSource(info, FrameKind::kTake)->Fingerprint(2));
+    EXPECT_EQ(source->Fingerprint(2),
+              OpenFrameSource(info, FrameKind::kTake)->Fingerprint(2));
     EXPECT_NE(source->Fingerprint(2), source->Fingerprint(3));
     // The image readers say the take is a video.
     ExpectInputError([&] { ReadFrame(info, 0, 0); }, "stored as videos");

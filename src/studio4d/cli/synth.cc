@@ -33,7 +33,9 @@ int RunSynth(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--motion", motion, "walk, dance, touch or mixed")
       ->capture_default_str();
-  app.add_option("--format", format, "png, jpg, bayer (raw RGGB mosaic in PNG) or mp4 (the take as frames/<camera>.mp4)")
+  app.add_option("--format", format,
+                 "png, jpg, bayer (raw RGGB mosaic in PNG) or mp4 (the take as "
+                 "frames/<camera>.mp4)")
       ->capture_default_str();
   app.add_option("--calibration-frames", options.calibration_frames,
                  "chessboard poses, the floor pose included (default: by preset, "

@@ -73,12 +73,18 @@ std::string OutputOptionsText(const RunOptions& o) {
     j["bbox"] = {h.bbox->min.x(), h.bbox->min.y(), h.bbox->min.z(),
                  h.bbox->max.x(), h.bbox->max.y(), h.bbox->max.z()};
   }
-  j["hull"] = {h.auto_voxel_size, h.refine_steps,        h.block_size,
-               h.top_cell_size,   h.min_edge_fraction,   h.allow_blind_cameras,
+  j["hull"] = {h.auto_voxel_size, h.refine_steps,      h.block_size,
+               h.top_cell_size,   h.min_edge_fraction, h.allow_blind_cameras,
                h.compute_normals};
-  j["texturing"] = {static_cast<int>(t.selection), t.depth_tolerance_m, t.edge_margin_px,
-                    t.min_cos,        t.photo_consistency, t.outlier_distance,
-                    t.padding,        t.visibility_max_width, t.visibility_downscale};
+  j["texturing"] = {static_cast<int>(t.selection),
+                    t.depth_tolerance_m,
+                    t.edge_margin_px,
+                    t.min_cos,
+                    t.photo_consistency,
+                    t.outlier_distance,
+                    t.padding,
+                    t.visibility_max_width,
+                    t.visibility_downscale};
   j["board_height_m"] = o.board_height_m;
   return j.dump();
 }

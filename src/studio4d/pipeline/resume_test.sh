@@ -32,10 +32,11 @@ check() {  # check NAME CONDITION...
   fi
 }
 
-# report.json without what differs between an interrupted and a whole run.
+# report.json without what differs between an interrupted and a whole run
+# (timings, what was kept) or names the threads used.
 stable_report() {
   sed -e '/"ms": {/,/}/d' -e '/"seconds":/d' -e '/"frames_reused":/d' \
-    -e '/"calibration_reused":/d' "$1/report.json"
+    -e '/"calibration_reused":/d' -e '/"threads":/d' "$1/report.json"
 }
 
 same_outputs() {  # same_outputs A B: every output equal, temporaries gone

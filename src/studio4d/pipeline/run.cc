@@ -80,16 +80,25 @@ std::string RunReport::ToString() const {
     return v[v.size() / 2];
   };
   const double n = std::max<size_t>(seg.size(), 1);
-  return fmt::format(
-      "calibration   {}\n"
-      "frames        {} done, {} skipped, {} empty, in {:.1f} s ({:.2f} frames/s, {} "
-      "threads)\n"
-      "per frame     segment {:.0f} ms, hull {:.0f} ms, texture {:.0f} ms, all {:.0f} ms "
-      "(medians, one frame's own time)\n"
-      "meshes        {:.0f} triangles, {:.2f} MB a frame on average\n",
-      calibration, frames_done, frames_skipped, frames_empty, seconds,
-      seconds > 0 ? frames_done / seconds : 0.0, threads, median(seg), median(hull),
-      median(tex), median(total), triangles / n, bytes / n / 1e6);
+  const std::string kept =
+      frames_reused > 0 || calibration_reused
+          ? fmt::format(
+                "resumed       {} frames{} kept from an earlier run of this take\n",
+                frames_reused, calibration_reused ? " and the calibration" : "")
+          : "";
+  return kept + fmt::format(
+                    "calibration   {}\n"
+                    "frames        {} done, {} skipped, {} empty, in {:.1f} s ({:.2f} "
+                    "frames/s, {} "
+                    "threads)\n"
+                    "per frame     segment {:.0f} ms, hull {:.0f} ms, texture {:.0f} ms, "
+                    "all {:.0f} ms "
+                    "(medians, one frame's own time)\n"
+                    "meshes        {:.0f} triangles, {:.2f} MB a frame on average\n",
+                    calibration, frames_done, frames_skipped, frames_empty, seconds,
+                    seconds > 0 ? frames_done / seconds : 0.0, threads, median(seg),
+                    median(hull), median(tex), median(total), triangles / n,
+                    bytes / n / 1e6);
 }
 
 namespace {
@@ -198,9 +207,9 @@ std::string CalibrationFingerprint(const RunOptions& options,
     f.Add("given").AddFile(options.calib_path);
     return f.Hex();
   }
-  f.Add("calibrated").Add(fmt::format("{} {} {:.17g} {:.17g}", capture.board.cols,
-                                      capture.board.rows, capture.board.square,
-                                      options.board_height_m));
+  f.Add("calibrated")
+      .Add(fmt::format("{} {} {:.17g} {:.17g}", capture.board.cols, capture.board.rows,
+                       capture.board.square, options.board_height_m));
   const capture::ImageFolderSource calibration(capture, capture::FrameKind::kCalibration);
   for (int index : capture.calibration_indices) f.Add(calibration.Fingerprint(index));
   return f.Hex();
@@ -276,7 +285,8 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     const core::Rig calib = core::ReadCalibJson(options.calib_path);
     core::Rig rig;
     rig.rms_px = calib.rms_px;
-    for (const std::string& name : capture.cameras) rig.cameras.push_back(calib.Get(name));
+    for (const std::string& name : capture.cameras)
+      rig.cameras.push_back(calib.Get(name));
     core::WriteCalibJson(rig, workspace.CalibPath());
     report.calibration = fmt::format("given: {}", options.calib_path.string());
   } else {
@@ -520,8 +530,10 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     report.frames_empty += f.ok && f.empty;
     report.frames_reused += f.reused;
     if (f.ok && !f.empty) {
-      lo = lo.cwiseMin(Eigen::Vector3f(f.bounds_min[0], f.bounds_min[1], f.bounds_min[2]));
-      hi = hi.cwiseMax(Eigen::Vector3f(f.bounds_max[0], f.bounds_max[1], f.bounds_max[2]));
+      lo =
+          lo.cwiseMin(Eigen::Vector3f(f.bounds_min[0], f.bounds_min[1], f.bounds_min[2]));
+      hi =
+          hi.cwiseMax(Eigen::Vector3f(f.bounds_max[0], f.bounds_max[1], f.bounds_max[2]));
     }
   }
   report.seconds = SecondsSince(start);

@@ -86,7 +86,7 @@ struct RunReport {
   double calibrate_s = 0;
   std::vector<RunFrame> frames;
   int frames_done = 0, frames_skipped = 0, frames_empty = 0;
-  int frames_reused = 0;      // of frames_done + frames_skipped
+  int frames_reused = 0;  // of frames_done + frames_skipped
   bool calibration_reused = false;
   RunFingerprint fingerprint;  // as written to run.json
   double seconds = 0;
@@ -98,8 +98,8 @@ struct RunReport {
 using RunProgress = std::function<void(const RunFrame& frame, int done, int total)>;
 
 // InputError on a bad capture, calibration or options, an --out that is a
-// file or holds another take's results. Frames whose images cannot be read are skipped and reported; the run
-// goes on.
+// file or holds another take's results. Frames whose images cannot be read are skipped
+// and reported; the run goes on.
 RunReport RunPipeline(const RunOptions& options, const RunProgress& progress = nullptr);
 
 }  // namespace studio4d::pipeline

@@ -143,12 +143,13 @@ std::optional<RunFingerprint> Workspace::Open(const std::string& take) const {
 void Workspace::WriteRecord(int index, const std::string& key,
                             const std::string& frame_json) const {
   // The frame JSON goes in as text so that it reads back exactly as written.
-  core::WriteFileAtomic(RecordPath(index), fmt::format("{{\"key\": {},\n\"frame\": {}}}\n",
-                                                       nlohmann::json(key).dump(),
-                                                       frame_json));
+  core::WriteFileAtomic(RecordPath(index),
+                        fmt::format("{{\"key\": {},\n\"frame\": {}}}\n",
+                                    nlohmann::json(key).dump(), frame_json));
 }
 
-std::optional<std::string> Workspace::ReadRecord(int index, const std::string& key) const {
+std::optional<std::string> Workspace::ReadRecord(int index,
+                                                 const std::string& key) const {
   std::error_code ec;
   if (!fs::exists(RecordPath(index), ec)) return std::nullopt;
   try {

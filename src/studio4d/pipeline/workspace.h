@@ -75,7 +75,8 @@ class Workspace {
   void WriteFingerprint(const RunFingerprint& fingerprint) const;
 
   // records/NNNNNN.json: {"key": key, "frame": <frame_json>}, atomically.
-  void WriteRecord(int index, const std::string& key, const std::string& frame_json) const;
+  void WriteRecord(int index, const std::string& key,
+                   const std::string& frame_json) const;
   // The frame JSON of the record of `index` if its key is `key`; nullopt if
   // there is none, it is unreadable or it was made from something else.
   std::optional<std::string> ReadRecord(int index, const std::string& key) const;
