@@ -25,7 +25,8 @@ Outcome CalibrateTiny(synth::ImageFormat format, bool as_grey_mosaic = false) {
   options.preset = synth::Preset::kTiny;
   options.frames = 1;
   options.background_frames = 1;
-  options.calibration_frames = 30;
+  // The preset's own board sequence (57 poses): fewer leave the tiny rig's
+  // camera graph unconnected for one format or the other.
   options.format = format;
   const synth::SyntheticStudio studio(options);
   core::TempDir dir;
@@ -51,10 +52,8 @@ void Print(const char* name, const Outcome& o) {
 TEST(BayerCalibration, CalibratesAsWellAsTheColourCapture) {
   const Outcome colour = CalibrateTiny(synth::ImageFormat::kPng);
   const Outcome bayer = CalibrateTiny(synth::ImageFormat::kBayerPng);
-  const Outcome mosaic = CalibrateTiny(synth::ImageFormat::kBayerPng, true);
   Print("colour", colour);
   Print("bayer, debayered", bayer);
-  Print("bayer, mosaic as grey", mosaic);
   // Debayering loses some sharpness: within 1.5 times the colour capture's
   // error plus a floor of what the colour run itself scatters by.
   EXPECT_LT(bayer.error.worst.focal_rel, 1.5 * colour.error.worst.focal_rel + 5e-4);
