@@ -18,6 +18,7 @@
 #include <tbb/task_arena.h>
 #include <Eigen/Dense>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
@@ -134,6 +135,12 @@ CalibrationImages ImagesFromCapture(const capture::CaptureInfo& capture) {
     }
     out.cameras.push_back(std::move(camera));
   }
+  if (capture.bayer != capture::Bayer::kNone) {
+    out.read = [capture](int camera, int view) {
+      return capture::ReadCalibrationImage(capture, camera,
+                                           capture.calibration_indices.at(view));
+    };
+  }
   return out;
 }
 
@@ -198,7 +205,21 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
     if (path.empty()) return;
     cv::Mat gray;
     try {
-      gray = core::ReadImageAsGray(path);
+      if (images.read) {
+        // The capture's own decoding (debayered where capture.json says so).
+        const cv::Mat image = images.read(c, v);
+        if (image.empty()) {
+          ThrowInputError("cannot read image {} (missing, not an image, or truncated)",
+                          path.string());
+        }
+        if (image.channels() == 3) {
+          cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+        } else {
+          gray = image;
+        }
+      } else {
+        gray = core::ReadImageAsGray(path);
+      }
     } catch (const InputError& e) {
       ThrowInputError("camera {}: {}", images.cameras[c].name, e.what());
     }
@@ -529,7 +550,12 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
     for (int v = 0; v < nv; ++v) active[c][v] = intr[c].used[v];
   }
   BundleOptions bundle_options = options.bundle;
-  bundle_options.num_threads = ThreadCount(options.num_threads);
+  // One thread: with more, Ceres adds residuals and Schur blocks in the order
+  // its threads finish, and every run gives another rig in the last digits
+  // (so another mesh downstream, and no byte-identical resume). The
+  // adjustment is a small share of a calibration (0.2 s of 39 s on the tiny
+  // studio, detection being the rest).
+  bundle_options.num_threads = 1;
   t0 = Clock::now();
   BundleSummary bundle;
   for (int round = 0; round < 3; ++round) {
