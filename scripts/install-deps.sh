@@ -13,6 +13,11 @@ packages=(
   libcpp-httplib-dev  # `studio4d view`: the viewer's HTTP server
   nodejs chromium     # viewer/: bundling (npm ci, esbuild) and the headless browser tests
   opencv-doc  # OpenCV's sample chessboard photos: calib/real_images_test
+  # Acquisition: GigE Vision cameras through Aravis (libusb and zlib headers
+  # are what aravis-0.8.pc requires of pkg-config); the camera simulator
+  # (aravis-tools), arv-tool (aravis-tools-cli) and network namespaces
+  # (iproute2) for acquire/gige_test.
+  libaravis-dev libusb-1.0-0-dev zlib1g-dev aravis-tools aravis-tools-cli iproute2
 )
 
 missing=()

@@ -6,6 +6,7 @@ set(STUDIO4D_MODULES
   render
   capture
   synth
+  acquire
   segment
   calib
   hull

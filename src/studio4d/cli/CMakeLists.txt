@@ -15,6 +15,10 @@ add_executable(studio4d
   view.cc
   compose.cc
   make_capture.cc
+  cameras.cc
+  record.cc
+  extract.cc
+  led_schedule.cc
 )
 target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
 target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11)
@@ -23,6 +27,7 @@ target_link_libraries(studio4d PRIVATE studio4d::hull)
 target_link_libraries(studio4d PRIVATE studio4d::segment)
 target_link_libraries(studio4d PRIVATE studio4d::render studio4d::view)
 target_link_libraries(studio4d PRIVATE studio4d::capture)
+target_link_libraries(studio4d PRIVATE studio4d::acquire)
 set_target_properties(studio4d PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 if(STUDIO4D_BUILD_TESTS)

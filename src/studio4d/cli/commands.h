@@ -38,5 +38,9 @@ int RunView(int argc, char** argv);
 int RunRender(int argc, char** argv);
 int RunCompose(int argc, char** argv);
 int RunMakeCapture(int argc, char** argv);
+int RunCameras(int argc, char** argv);
+int RunRecord(int argc, char** argv);
+int RunExtract(int argc, char** argv);
+int RunLedSchedule(int argc, char** argv);
 
 }  // namespace studio4d::cli
