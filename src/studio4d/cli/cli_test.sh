@@ -55,6 +55,18 @@ check "import-calib unknown format lists the formats" one_line_error "formats: c
   "$bin" import-calib --in "$tmp/what.txt" --out "$tmp/calib.json"
 check "import-calib unknown --format" one_line_error "opencv-stereo" \
   "$bin" import-calib --in "$tmp/what.txt" --format bundler --out "$tmp/calib.json"
+printf '{"fps": 25, "cameras": [{"name": "cam00", "id": "127.0.0.2", "exposure": 5}]}' >"$tmp/RIG.json"
+check "record: a bad RIG.json names the field" one_line_error "cameras\[0\]: unknown field 'exposure'" \
+  "$bin" record --config "$tmp/RIG.json" --out "$tmp/take" --seconds 1
+check "record: nothing written after a bad RIG.json" test ! -e "$tmp/take"
+printf '{"cameras": [{"name": "cam00", "id": "x", "pixel_format": "Bayer8"}]}' >"$tmp/RIG.json"
+check "record: a bad pixel format names camera and field" one_line_error "cameras\[0\] (cam00).pixel_format: 'Bayer8'" \
+  "$bin" record --config "$tmp/RIG.json" --out "$tmp/take" --seconds 1
+check "extract: not a recording" one_line_error "no recording.json" \
+  "$bin" extract --raw "$tmp" --out "$tmp/cap"
+check "extract: nothing written after a failure" test ! -e "$tmp/cap"
+check "led-schedule: missing calib.json" one_line_error "file not found" \
+  "$bin" led-schedule --calib "$tmp/none.json" --out "$tmp/leds"
 check "make-capture without images" one_line_error "images folder not found" \
   "$bin" make-capture --images "$tmp/none" --calib "$tmp/none.json" --out "$tmp/mc"
 check "a bad option is one line without a source line" one_line_error "chroma.ratio" \
