@@ -47,4 +47,9 @@ if(STUDIO4D_BUILD_TESTS AND TARGET studio4d)
             STUDIO4D_VIEWER_DIR=${viewer_out} NODE=${NODE_EXECUTABLE}
             bash ${viewer_src}/test/browser_test.sh)
   set_tests_properties(viewer/browser_test PROPERTIES TIMEOUT 300 LABELS browser)
+  add_test(NAME viewer/live_browser_test
+    COMMAND ${CMAKE_COMMAND} -E env STUDIO4D=$<TARGET_FILE:studio4d>
+            STUDIO4D_VIEWER_DIR=${viewer_out} NODE=${NODE_EXECUTABLE}
+            bash ${viewer_src}/test/live_browser_test.sh)
+  set_tests_properties(viewer/live_browser_test PROPERTIES TIMEOUT 300 LABELS browser)
 endif()

@@ -4,7 +4,7 @@
 // disposed so that a long take does not fill the GPU.
 import { MeshBasicMaterial } from 'three';
 
-function disposeScene(root) {
+export function disposeScene(root) {
   root.traverse((node) => {
     if (node.geometry) node.geometry.dispose();
     const materials = Array.isArray(node.material) ? node.material : [node.material];
@@ -18,7 +18,7 @@ function disposeScene(root) {
 
 // Captured colours (a texture atlas, vertex colours) are shown as they are,
 // like the CPU rasterizer's albedo render; only colourless meshes get lit.
-function toUnlit(root) {
+export function toUnlit(root) {
   root.traverse((node) => {
     if (!node.isMesh) return;
     const hasColours = !!node.geometry.getAttribute('color');

@@ -9,6 +9,7 @@ import {
   THREE_FROM_STUDIO, imageRectInCanvas, makeRigCamera, setKProjection,
 } from './camera_k.js';
 import { FrameCache } from './frames.js';
+import { LiveStream, disposeScene } from './live.js';
 import { buildFloor, buildRig } from './rig.js';
 import { ScenePlayer } from './scene.js';
 
@@ -79,6 +80,32 @@ function resetStats() {
 resetStats();
 
 const frameCount = () => (seq ? seq.frames.length : 0);
+// Live (sequence.json says "live": true): models come from live/next as the
+// studio makes them; there is no timeline.
+let live = null;
+let liveShown = null; // {index, sequence} of the model on screen
+
+function startLive() {
+  document.body.classList.add('live');
+  for (const control of [ui.play, ui.back, ui.forward, ui.timeline, ui.speed, ui.loop]) {
+    control.disabled = true;
+  }
+  setStatus('live: waiting for the first model');
+  live = new LiveStream(loader, {
+    onFrame: ({ index, sequence, scene: model }) => {
+      if (currentScene) {
+        scene.remove(currentScene);
+        disposeScene(currentScene);
+      }
+      scene.add(model);
+      currentScene = model;
+      liveShown = { index, sequence };
+      if (live.received === 1) setStatus('');
+    },
+    onStatus: setStatus,
+  });
+  live.run();
+}
 const frameAt = (time) => Math.max(0, Math.min(frameCount() - 1, Math.floor(time * fps + 1e-6)));
 
 async function fetchSequence() {
@@ -361,6 +388,11 @@ let lastNow = null;
 const shownWaiters = [];
 
 function updateLabels() {
+  if (live) {
+    ui.counter.textContent = liveShown
+      ? `live: frame ${liveShown.index} (model ${liveShown.sequence}, ${live.skipped} skipped)`
+      : 'live: waiting';
+  }
   const n = frameCount();
   if (n > 0) {
     const i = Math.max(0, state.shown);
@@ -398,7 +430,7 @@ function tick(now) {
       if (shownWaiters[k].index === state.shown) shownWaiters.splice(k, 1)[0].resolve();
     }
   }
-  maybeRefresh(now, frameAt(state.time));
+  if (!live) maybeRefresh(now, frameAt(state.time));
   const camera = rigCamera || orbitCamera;
   headlight.position.copy(camera.position);
   const forward = new THREE.Vector3();
@@ -430,6 +462,10 @@ function tick(now) {
 window.studio4d = {
   play, pause, seek, setView, resetStats,
   state: () => ({ ...state, frames: frameCount(), fps, decoded: cache.decodedCount() }),
+  live: () => (live ? {
+    received: live.received, skipped: live.skipped, ended: live.ended,
+    shown: liveShown, decodeMs: [...live.decodeMs],
+  } : null),
   stats: () => ({
     ...stats,
     dropped: stats.droppedNotDecoded + stats.droppedSlowDraw,
@@ -466,7 +502,8 @@ window.studio4d.ready = (sceneUrl ? loadScene() : fetchSequence()).then((data) =
     if (k >= 0) setView(k);
   }
   if (params.get('frame') !== null) seek(Number(params.get('frame')));
-  if (frameCount() === 0) setStatus('no frames yet; waiting for the run to write some');
+  if (seq.live) startLive();
+  else if (frameCount() === 0) setStatus('no frames yet; waiting for the run to write some');
   requestAnimationFrame(tick);
 }).catch((error) => {
   setStatus(String(error.message || error));

@@ -10,6 +10,7 @@ add_executable(studio4d
   stage_flags.cc
   texture.cc
   run.cc
+  live.cc
   eval.cc
   render.cc
   view.cc
@@ -21,7 +22,8 @@ add_executable(studio4d
   led_schedule.cc
 )
 target_compile_options(studio4d PRIVATE ${STUDIO4D_WARNINGS})
-target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11)
+target_link_libraries(studio4d PRIVATE studio4d::core studio4d::synth studio4d::pipeline CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
 target_link_libraries(studio4d PRIVATE studio4d::calib)
 target_link_libraries(studio4d PRIVATE studio4d::hull)
 target_link_libraries(studio4d PRIVATE studio4d::segment)

@@ -35,6 +35,7 @@ int RunTexture(int argc, char** argv);
 int RunRun(int argc, char** argv);
 int RunEval(int argc, char** argv);
 int RunView(int argc, char** argv);
+int RunLive(int argc, char** argv);
 int RunRender(int argc, char** argv);
 int RunCompose(int argc, char** argv);
 int RunMakeCapture(int argc, char** argv);

@@ -1,5 +1,7 @@
 // Entry point of the `studio4d` binary: dispatches to one subcommand per file
 // and turns exceptions into a one-line error and a non-zero exit code.
+#include <malloc.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -53,6 +55,10 @@ const std::vector<Command>& Commands() {
       {"render", "render a mesh from one calibrated camera (CPU rasterizer) to a PNG",
        RunRender},
       {"view", "serve a result folder and the free-viewpoint web viewer (HTTP)", RunView},
+      {"live",
+       "replay a capture as live cameras, reconstruct as frames arrive, stream to the "
+       "viewer",
+       RunLive},
       {"compose",
        "export a mixed-reality scene (scene.json) as one GLB, still or animated",
        RunCompose},
@@ -89,6 +95,12 @@ void PrintUsage(std::FILE* out) {
 
 int main(int argc, char** argv) {
   using namespace studio4d;
+  // Every frame allocates images, masks and meshes of a few MB each. By
+  // default glibc maps such blocks fresh and unmaps them at free, so each
+  // frame faults its pages in again: on a VM that costs a fifth of a live
+  // frame's work. Kept on the heap instead, they are reused frame after frame.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   spdlog::set_default_logger(spdlog::stderr_color_mt("studio4d"));
   spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");
   core::SilenceLibraryLogs();

@@ -43,6 +43,10 @@ int RunRun(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--jpeg-quality", options.jpeg_quality, "JPEG quality of the atlases")
       ->capture_default_str();
+  app.add_option("--downscale", options.processor.downscale,
+                 "process images at 1/N of the cameras' resolution (segmentation, hull, "
+                 "texture; 2: a quarter of the pixels)")
+      ->capture_default_str();
   bool strict = false;
   app.add_flag("--strict", strict,
                "fail (exit 1) when a frame is skipped or empty or warns, not only when "

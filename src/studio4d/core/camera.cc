@@ -1,6 +1,7 @@
 // Camera model: projection, distortion and its iterative inverse, frustum.
 #include "studio4d/core/camera.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/LU>
@@ -239,6 +240,22 @@ Eigen::Matrix3d LookAtRotation(const Eigen::Vector3d& centre,
   r.row(1) = y.transpose();
   r.row(2) = z.transpose();
   return r;
+}
+
+Camera DownscaledCamera(const Camera& camera, int factor) {
+  S4D_CHECK(factor >= 1, "DownscaledCamera: factor must be >= 1, got {}", factor);
+  if (factor == 1) return camera;
+  Camera scaled = camera;
+  scaled.width = std::max(1, camera.width / factor);
+  scaled.height = std::max(1, camera.height / factor);
+  const double sx = static_cast<double>(scaled.width) / camera.width;
+  const double sy = static_cast<double>(scaled.height) / camera.height;
+  scaled.K(0, 0) *= sx;
+  scaled.K(0, 1) *= sx;
+  scaled.K(1, 1) *= sy;
+  scaled.K(0, 2) = sx * (camera.K(0, 2) + 0.5) - 0.5;
+  scaled.K(1, 2) = sy * (camera.K(1, 2) + 0.5) - 0.5;
+  return scaled;
 }
 
 }  // namespace studio4d::core

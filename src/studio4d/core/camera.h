@@ -118,6 +118,12 @@ struct Camera {
   bool Sees(const Eigen::Vector3d& point_in_world) const;
 };
 
+// The camera of the same lens whose images are `camera`'s shrunk to
+// (width / factor) x (height / factor) pixels, as cv::resize with that size
+// does it: pixel edges scale by new/old per axis, so centres map as
+// u' = s (u + 0.5) - 0.5. `factor` 1 returns the camera itself.
+Camera DownscaledCamera(const Camera& camera, int factor);
+
 // The viewing frustum of a camera as inward-facing planes in the world frame
 // (n . X + d >= 0 inside): four side planes through the camera centre and the
 // undistorted image border (sampled along each edge, so that barrel distortion

@@ -13,6 +13,12 @@
 
 namespace studio4d::core {
 
+int64_t PeakResidentBytes() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0;
+  return static_cast<int64_t>(usage.ru_maxrss) * 1024;  // Linux reports KiB
+}
+
 int64_t AvailableMemoryBytes() {
   int64_t available = std::numeric_limits<int64_t>::max();
   bool known = false;

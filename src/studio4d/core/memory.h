@@ -12,6 +12,9 @@ namespace studio4d::core {
 // (ulimit -v) leaves beyond the current mappings. 0 when unknown.
 int64_t AvailableMemoryBytes();
 
+// The process's peak resident set so far (getrusage's ru_maxrss), bytes.
+int64_t PeakResidentBytes();
+
 // "1.25 GB": for messages.
 std::string FormatBytes(double bytes);
 

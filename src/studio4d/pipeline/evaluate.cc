@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "studio4d/capture/frame_source.h"
 #include "studio4d/core/error.h"
@@ -69,10 +70,15 @@ EvaluateReport EvaluateResult(const EvaluateOptions& options) {
       for (int c = 0; c < capture.num_cameras(); ++c) {
         const fs::path path = ws.MaskPath(capture.cameras[c], index);
         if (!fs::exists(path)) continue;
-        const double f1 =
-            segment::CompareMasks(core::ReadGrayImage(path),
-                                  core::ReadGrayImage(capture.TruthMaskPath(c, index)))
-                .f1;
+        cv::Mat ours = core::ReadGrayImage(path);
+        const cv::Mat truth = core::ReadGrayImage(capture.TruthMaskPath(c, index));
+        if (ours.size() != truth.size()) {
+          // A run at --downscale N saved its masks at 1/N size: judged at the
+          // truth's size, as the silhouette the hull was carved from.
+          cv::resize(ours, ours, truth.size(), 0, 0, cv::INTER_LINEAR);
+          cv::threshold(ours, ours, 127, 255, cv::THRESH_BINARY);
+        }
+        const double f1 = segment::CompareMasks(ours, truth).f1;
         sum += f1;
         report.mask_min_f1 = std::min(report.mask_min_f1, f1);
         ++count;

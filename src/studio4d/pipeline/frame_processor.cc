@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
 #include "studio4d/hull/smooth.h"
@@ -52,6 +54,10 @@ void CleanupOptions::Check() const {
 }
 
 void FrameProcessorOptions::Check() const {
+  if (downscale < 1 || downscale > 8)
+    ThrowInputError("--downscale must be in [1, 8], got {}", downscale);
+  if (threads_per_frame < 0)
+    ThrowInputError("--threads-per-frame must be >= 0, got {}", threads_per_frame);
   try {
     segment.Check();
     hull.Check();
@@ -70,10 +76,13 @@ void FrameProcessorOptions::Check() const {
 struct WorkerState {
   std::vector<std::unique_ptr<segment::Segmenter>> segmenters;
   std::unique_ptr<hull::VisualHull> hull;
+  // With threads_per_frame > 0: the arena this frame's stages run in.
+  std::unique_ptr<tbb::task_arena> arena;
 };
 
 struct FrameProcessor::Impl {
   core::Rig rig;
+  core::Rig processing_rig;  // rig downscaled
   std::vector<std::string> names;
   std::vector<std::vector<cv::Mat>> backgrounds;
   FrameProcessorOptions options;
@@ -93,7 +102,9 @@ struct FrameProcessor::Impl {
         ThrowInputError("camera {}: {}", rig.cameras[c].name, e.what());
       }
     }
-    state->hull = std::make_unique<hull::VisualHull>(rig, options.hull);
+    state->hull = std::make_unique<hull::VisualHull>(processing_rig, options.hull);
+    if (options.threads_per_frame > 0)
+      state->arena = std::make_unique<tbb::task_arena>(options.threads_per_frame);
     return state;
   }
   std::unique_ptr<WorkerState> Acquire() {
@@ -106,6 +117,16 @@ struct FrameProcessor::Impl {
       }
     }
     return MakeState();
+  }
+  // `image` shrunk to camera c's processing size (area averaging: each
+  // output pixel is the mean of the pixels it covers, as a sensor's
+  // binning would give).
+  cv::Mat Shrink(const cv::Mat& image, int c) const {
+    if (options.downscale == 1 || image.empty()) return image;
+    const core::Camera& small = processing_rig.cameras[c];
+    cv::Mat shrunk;
+    cv::resize(image, shrunk, cv::Size(small.width, small.height), 0, 0, cv::INTER_AREA);
+    return shrunk;
   }
   void Release(std::unique_ptr<WorkerState> state) {
     std::lock_guard<std::mutex> lock(mutex);
@@ -124,14 +145,26 @@ FrameProcessor::FrameProcessor(const core::Rig& rig,
                     backgrounds.size(), rig.size());
   }
   impl_->rig = rig;
-  for (const core::Camera& camera : rig.cameras) impl_->names.push_back(camera.name);
-  impl_->backgrounds = std::move(backgrounds);
   impl_->options = options;
+  impl_->processing_rig = rig;
+  for (core::Camera& camera : impl_->processing_rig.cameras)
+    camera = core::DownscaledCamera(camera, options.downscale);
+  for (const core::Camera& camera : rig.cameras) impl_->names.push_back(camera.name);
+  if (options.downscale > 1) {
+    for (int c = 0; c < rig.size(); ++c) {
+      for (cv::Mat& image : backgrounds[c]) image = impl_->Shrink(image, c);
+    }
+  }
+  impl_->backgrounds = std::move(backgrounds);
   if (options.texture != TextureChoice::kOff) {
     texture::TextureOptions t = options.texturing;
     t.mode = options.texture == TextureChoice::kVertex ? texture::Mode::kVertex
                                                        : texture::Mode::kAtlas;
-    impl_->texturer = std::make_unique<texture::Texturer>(rig, t);
+    if (options.downscale > 1 && t.mode == texture::Mode::kVertex) {
+      // The depth buffers keep the resolution they would have at full size.
+      t.visibility_downscale = std::max(1, t.visibility_downscale / 1);
+    }
+    impl_->texturer = std::make_unique<texture::Texturer>(impl_->processing_rig, t);
   }
   // One state now, so that bad backgrounds fail before the first frame.
   impl_->idle.push_back(impl_->MakeState());
@@ -140,6 +173,7 @@ FrameProcessor::FrameProcessor(const core::Rig& rig,
 FrameProcessor::~FrameProcessor() = default;
 
 const core::Rig& FrameProcessor::rig() const { return impl_->rig; }
+const core::Rig& FrameProcessor::processing_rig() const { return impl_->processing_rig; }
 const FrameProcessorOptions& FrameProcessor::options() const { return impl_->options; }
 
 FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
@@ -180,80 +214,93 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
     }
   } release{impl_.get(), &state};
 
-  // 1. Masks, cameras in parallel.
-  auto phase = Clock::now();
-  std::vector<cv::Mat> masks(nc);
-  std::vector<segment::SegmentInfo> infos(nc);
-  tbb::parallel_for(0, nc, [&](int c) {
-    masks[c] = state->segmenters[c]->Segment(frame.images[c], &infos[c]);
-  });
-  for (int c = 0; c < nc; ++c) {
-    result.mask_foreground_fraction += infos[c].foreground_fraction / nc;
-    if (!infos[c].warning.empty()) {
+  // The stages, on the caller's threads or within this frame's own arena.
+  const auto stages = [&] {
+    // 1. Masks, cameras in parallel.
+    auto phase = Clock::now();
+    std::vector<cv::Mat> masks(nc);
+    std::vector<cv::Mat> shrunk(impl_->options.downscale > 1 ? nc : 0);
+    std::vector<segment::SegmentInfo> infos(nc);
+    tbb::parallel_for(0, nc, [&](int c) {
+      if (!shrunk.empty()) shrunk[c] = impl_->Shrink(frame.images[c], c);
+      const cv::Mat& image = shrunk.empty() ? frame.images[c] : shrunk[c];
+      masks[c] = state->segmenters[c]->Segment(image, &infos[c]);
+    });
+    const std::vector<cv::Mat>& images = shrunk.empty() ? frame.images : shrunk;
+    for (int c = 0; c < nc; ++c) {
+      result.mask_foreground_fraction += infos[c].foreground_fraction / nc;
+      if (!infos[c].warning.empty()) {
+        result.warnings.push_back(
+            fmt::format("camera {}: {}", impl_->rig.cameras[c].name, infos[c].warning));
+      }
+    }
+    result.times.segment_ms = MsSince(phase);
+
+    // 2. Hull and marching cubes.
+    phase = Clock::now();
+    hull::HullResult hull_result;
+    try {
+      hull_result = state->hull->Compute(masks);
+    } catch (const InputError& e) {
+      ThrowInputError("frame {}: {}", frame.index, e.what());
+    }
+    result.hull = hull_result.summary;
+    result.times.hull_ms = MsSince(phase);
+
+    // 3. Cleanup.
+    phase = Clock::now();
+    mesh::Mesh& mesh = hull_result.mesh;
+    const CleanupOptions& cleanup = impl_->options.cleanup;
+    result.components_removed =
+        mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction, 0, 0})
+            .components.components_removed;
+    if (cleanup.smooth_iterations > 0) {
+      // Smoothed inside the hull (smooth.h), then decimated.
+      hull::HullSmoothingOptions smoothing;
+      smoothing.iterations = cleanup.smooth_iterations;
+      result.smoothing =
+          hull::SmoothInsideHull(*state->hull, result.hull.voxel_size, smoothing, &mesh);
+    }
+    if (cleanup.target_triangles > 0) {
+      const mesh::CleanMeshStats cleaned =
+          mesh::CleanMesh(&mesh, {0.0, 0, cleanup.target_triangles});
+      if (cleaned.decimate.stopped_for_topology) {
+        result.warnings.push_back(
+            fmt::format("--decimate {}: stopped at {} triangles, the fewest that keep "
+                        "the mesh closed",
+                        cleanup.target_triangles, cleaned.decimate.triangles_after));
+      }
+    }
+    if (impl_->options.analyze_topology) result.topology = mesh::AnalyzeTopology(mesh);
+    result.empty = mesh.num_triangles() == 0;
+    if (result.empty) result.warnings.push_back("empty visual hull: no mesh");
+    if (!result.empty && result.hull.CutAboveTheFloor()) {
       result.warnings.push_back(
-          fmt::format("camera {}: {}", impl_->rig.cameras[c].name, infos[c].warning));
+          "the hull reaches the box's faces, so the mesh is cut there; widen --bbox (or "
+          "capture.json's \"volume\")");
     }
-  }
-  result.times.segment_ms = MsSince(phase);
+    result.times.cleanup_ms = MsSince(phase);
 
-  // 2. Hull and marching cubes.
-  phase = Clock::now();
-  hull::HullResult hull_result;
-  try {
-    hull_result = state->hull->Compute(masks);
-  } catch (const InputError& e) {
-    ThrowInputError("frame {}: {}", frame.index, e.what());
-  }
-  result.hull = hull_result.summary;
-  result.times.hull_ms = MsSince(phase);
-
-  // 3. Cleanup.
-  phase = Clock::now();
-  mesh::Mesh& mesh = hull_result.mesh;
-  const CleanupOptions& cleanup = impl_->options.cleanup;
-  result.components_removed =
-      mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction, 0, 0})
-          .components.components_removed;
-  if (cleanup.smooth_iterations > 0) {
-    // Smoothed inside the hull (smooth.h), then decimated.
-    hull::HullSmoothingOptions smoothing;
-    smoothing.iterations = cleanup.smooth_iterations;
-    result.smoothing =
-        hull::SmoothInsideHull(*state->hull, result.hull.voxel_size, smoothing, &mesh);
-  }
-  if (cleanup.target_triangles > 0) {
-    const mesh::CleanMeshStats cleaned =
-        mesh::CleanMesh(&mesh, {0.0, 0, cleanup.target_triangles});
-    if (cleaned.decimate.stopped_for_topology) {
-      result.warnings.push_back(fmt::format(
-          "--decimate {}: stopped at {} triangles, the fewest that keep the mesh closed",
-          cleanup.target_triangles, cleaned.decimate.triangles_after));
+    // 4. Texture.
+    phase = Clock::now();
+    if (impl_->texturer && !result.empty) {
+      texture::TextureResult textured =
+          impl_->texturer->Texture(mesh, images, masks, previous);
+      result.texture = textured.summary;
+      for (const std::string& w : textured.summary.warnings) result.warnings.push_back(w);
+      result.labels = std::move(textured.labels);
+      result.mesh = std::move(textured.mesh);
+    } else {
+      result.mesh = std::move(mesh);
     }
-  }
-  result.topology = mesh::AnalyzeTopology(mesh);
-  result.empty = mesh.num_triangles() == 0;
-  if (result.empty) result.warnings.push_back("empty visual hull: no mesh");
-  if (!result.empty && result.hull.CutAboveTheFloor()) {
-    result.warnings.push_back(
-        "the hull reaches the box's faces, so the mesh is cut there; widen --bbox (or "
-        "capture.json's \"volume\")");
-  }
-  result.times.cleanup_ms = MsSince(phase);
-
-  // 4. Texture.
-  phase = Clock::now();
-  if (impl_->texturer && !result.empty) {
-    texture::TextureResult textured =
-        impl_->texturer->Texture(mesh, frame.images, masks, previous);
-    result.texture = textured.summary;
-    for (const std::string& w : textured.summary.warnings) result.warnings.push_back(w);
-    result.labels = std::move(textured.labels);
-    result.mesh = std::move(textured.mesh);
+    result.times.texture_ms = MsSince(phase);
+    if (impl_->options.keep_masks) result.masks = std::move(masks);
+  };
+  if (state->arena) {
+    state->arena->execute(stages);
   } else {
-    result.mesh = std::move(mesh);
+    stages();
   }
-  result.times.texture_ms = MsSince(phase);
-  if (impl_->options.keep_masks) result.masks = std::move(masks);
   result.times.total_ms = MsSince(start);
   return result;
 }

@@ -45,6 +45,12 @@ struct CleanupOptions {
 };
 
 struct FrameProcessorOptions {
+  // Process every image at 1/downscale of the cameras' resolution (default 1:
+  // full). Segmentation, the hull's silhouettes and the texture all see the
+  // shrunk images through the matching cameras (core::DownscaledCamera); 2
+  // is the live mode's default, a quarter of the pixels for a silhouette
+  // that moves by half a full-resolution pixel.
+  int downscale = 1;
   segment::SegmentOptions segment;
   hull::HullOptions hull;
   CleanupOptions cleanup;
@@ -53,10 +59,21 @@ struct FrameProcessorOptions {
   texture::TextureOptions texturing;
   // Keep the masks in the result (the driver may write them).
   bool keep_masks = false;
+  // Threads one frame's stages may use (default 0: all of the caller's).
+  // 1 runs each frame on the thread that calls Process: right when frames
+  // in flight already keep every core busy, since spreading a frame's
+  // cameras as well then only adds waiting (a quarter of a live frame's
+  // CPU time on two cores).
+  int threads_per_frame = 0;
+  // Check the mesh's topology (FrameResult::topology: closed, manifold;
+  // default true). Live skips it: a report figure that costs as much as the
+  // cleanup itself.
+  bool analyze_topology = true;
   void Check() const;  // InputError naming the field
 };
 
 struct StageTimes {
+  // segment_ms includes shrinking the images when downscale > 1.
   double segment_ms = 0, hull_ms = 0, cleanup_ms = 0, texture_ms = 0, total_ms = 0;
 };
 
@@ -67,7 +84,7 @@ struct FrameResult {
   bool ok = true;
   std::string error;
   bool empty = false;          // no surface: no mesh
-  std::vector<cv::Mat> masks;  // with keep_masks
+  std::vector<cv::Mat> masks;  // with keep_masks, at the processing resolution
   mesh::Mesh mesh;             // textured unless texture is kOff
   hull::HullSummary hull;
   hull::HullSmoothingStats smoothing;
@@ -91,6 +108,8 @@ class FrameProcessor {
   FrameProcessor& operator=(const FrameProcessor&) = delete;
 
   const core::Rig& rig() const;
+  // The rig the stages work in: rig() with every camera downscaled.
+  const core::Rig& processing_rig() const;
   const FrameProcessorOptions& options() const;
 
   // One frame. Never throws for a frame's own data (a missing image, an

@@ -46,6 +46,7 @@ json OptionsJson(const RunOptions& o) {
           {"frames", o.frames},
           {"threads", o.threads},
           {"save_masks", o.save_masks},
+          {"downscale", p.downscale},
           {"segment_method", segment::MethodName(p.segment.method)},
           {"voxel_m", p.hull.voxel_size},
           {"max_missing", p.hull.max_missing},
@@ -138,6 +139,8 @@ json ReportJson(const core::Rig& rig, const RunOptions& options, const RunReport
             {"frames_empty", report.frames_empty},
             {"threads", report.threads},
             {"seconds", report.seconds},
+            {"setup_seconds", report.setup_seconds},
+            {"frames_seconds", report.frames_seconds},
             {"frames", frames}};
   if (!quality_json.empty()) j["quality"] = json::parse(quality_json);
   return j;

@@ -26,6 +26,7 @@
 #include "studio4d/core/version.h"
 #include "studio4d/mesh/gltf.h"
 #include "studio4d/pipeline/report.h"
+#include "studio4d/pipeline/sequence.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -36,12 +37,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-json MatrixJson(const Eigen::Matrix3d& m) {
-  json rows = json::array();
-  for (int r = 0; r < 3; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2)});
-  return rows;
 }
 }  // namespace
 
@@ -516,6 +511,8 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     ++done;
     if (progress) progress(f, done, static_cast<int>(frames.size()));
   };
+  report.setup_seconds = SecondsSince(start);
+  const auto frames_start = Clock::now();
   arena.execute([&] {
     // With temporal stability a frame needs the one before: one at a time.
     const size_t tokens =
@@ -535,6 +532,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
                 process) &
             tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, write));
   });
+  report.frames_seconds = SecondsSince(frames_start);
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f),
                   hi = Eigen::Vector3f::Constant(-1e30f);
   for (const RunFrame& f : report.frames) {
@@ -552,39 +550,19 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   report.seconds = SecondsSince(start);
 
   // 4. sequence.json: what the viewer needs.
-  json sequence_frames = json::array();
+  SequenceInfo sequence;
+  sequence.fps = capture.fps;
   for (const RunFrame& f : report.frames) {
     if (!f.ok || f.empty) continue;
-    sequence_frames.push_back({{"index", f.index},
-                               {"time", f.index / capture.fps},
-                               {"file", Workspace::RelativeMeshPath(f.index)},
-                               {"bytes", f.bytes}});
+    sequence.frames.push_back(
+        {f.index, f.index / capture.fps, Workspace::RelativeMeshPath(f.index), f.bytes});
   }
-  json cameras = json::array();
-  for (const core::Camera& c : rig.cameras) {
-    cameras.push_back({{"name", c.name},
-                       {"width", c.width},
-                       {"height", c.height},
-                       {"K", MatrixJson(c.K)},
-                       {"dist", c.dist},
-                       {"R", MatrixJson(c.R)},
-                       {"t", {c.t.x(), c.t.y(), c.t.z()}}});
+  if (!sequence.frames.empty()) {
+    sequence.bbox_min = {lo.x(), lo.y(), lo.z()};
+    sequence.bbox_max = {hi.x(), hi.y(), hi.z()};
   }
-  if (sequence_frames.empty()) {
-    lo.setZero();
-    hi.setZero();
-  }
-  const json sequence = {
-      {"format", "studio4d-sequence"},
-      {"version", 1},
-      {"fps", capture.fps},
-      {"units", "m"},
-      {"up", "z"},
-      {"frames", sequence_frames},
-      {"bbox", {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}}},
-      {"cameras", cameras},
-      {"report", "report.html"}};
-  core::WriteFileAtomic(workspace.SequencePath(), sequence.dump(1) + "\n");
+  sequence.report = "report.html";
+  core::WriteFileAtomic(workspace.SequencePath(), SequenceJson(rig, sequence));
   WriteRunReports(workspace, rig, options, report);
   return report;
 }

@@ -90,6 +90,9 @@ struct RunReport {
   bool calibration_reused = false;
   RunFingerprint fingerprint;  // as written to run.json
   double seconds = 0;
+  // Of `seconds`: before the first frame (calibration, background models,
+  // set-up) and the frames themselves (read, processed, written).
+  double setup_seconds = 0, frames_seconds = 0;
   int threads = 0;
   std::string ToString() const;  // a short table for a person
 };

@@ -22,6 +22,9 @@ ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& backgroun
   const int step = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(pixels) /
                                                           std::max(1, max_samples))));
   std::array<std::vector<float>, 3> ratios;
+  const size_t expected = static_cast<size_t>((frame.rows + step - 1) / step) *
+                          static_cast<size_t>((frame.cols + step - 1) / step);
+  for (auto& r : ratios) r.reserve(expected);
   for (int y = step / 2; y < frame.rows; y += step) {
     const cv::Vec3b* f = frame.ptr<cv::Vec3b>(y);
     const cv::Vec3b* b = background.ptr<cv::Vec3b>(y);

@@ -6,7 +6,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 studio4d_add_library(NAME view
-  SRCS static_files.cc server.cc compose.cc
+  SRCS static_files.cc live_feed.cc server.cc compose.cc
   PUBLIC_DEPS studio4d::core
   PRIVATE_DEPS studio4d::mesh PkgConfig::HTTPLIB spdlog::spdlog Threads::Threads
                nlohmann_json::nlohmann_json
@@ -17,5 +17,6 @@ target_compile_definitions(studio4d_view PRIVATE
   STUDIO4D_VIEWER_BUILD_DIR="${CMAKE_BINARY_DIR}/share/studio4d/viewer")
 
 studio4d_add_test(view static_files_test DEPS studio4d::view)
+studio4d_add_test(view live_feed_test DEPS studio4d::view Threads::Threads)
 studio4d_add_test(view server_test DEPS studio4d::view Threads::Threads)
 studio4d_add_test(view compose_test DEPS studio4d::view studio4d::mesh nlohmann_json::nlohmann_json)

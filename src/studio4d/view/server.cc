@@ -3,6 +3,7 @@
 #include "studio4d/view/server.h"
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -60,7 +61,7 @@ const char* StatusText(int status) {
 
 void ViewServerOptions::Check() const {
   std::error_code error;
-  if (!fs::is_directory(result_dir, error)) {
+  if (!(live && result_dir.empty()) && !fs::is_directory(result_dir, error)) {
     ThrowInputError("result folder {} not found; pass the --out folder of a run",
                     result_dir.string());
   }
@@ -82,11 +83,60 @@ struct ViewServer::Impl {
   std::string host;
   int port = 0;
   bool log_requests = false;
+  std::shared_ptr<const LiveFeed> live;
+
+  // The live endpoints; false when `path` is none of them.
+  bool ServeLive(const httplib::Request& request, httplib::Response& response) const {
+    const std::string& path = request.path;
+    if (path == "/result/sequence.json") {
+      response.set_header("Cache-Control", "no-store");
+      response.set_content(live->sequence_json(), "application/json");
+      return true;
+    }
+    if (path == "/live/state.json") {
+      response.set_header("Cache-Control", "no-store");
+      response.set_content(live->StateJson(), "application/json");
+      return true;
+    }
+    if (path != "/live/next") return false;
+    int64_t after = 0;
+    if (request.has_param("after")) {
+      try {
+        after = std::stoll(request.get_param_value("after"));
+      } catch (const std::exception&) {
+        response.status = 400;
+        return true;
+      }
+    }
+    const std::optional<LiveFrame> frame =
+        live->WaitNewer(after, std::chrono::milliseconds(2000));
+    response.set_header("Cache-Control", "no-store");
+    if (!frame) {
+      response.status = live->finished() ? 410 : 204;
+      return true;
+    }
+    response.set_header("X-Studio4d-Sequence", std::to_string(frame->sequence));
+    response.set_header("X-Studio4d-Frame", std::to_string(frame->index));
+    response.set_header("X-Studio4d-Time", std::to_string(frame->time_s));
+    // The bytes are shared with the feed, which may drop them meanwhile.
+    std::shared_ptr<const std::string> glb = frame->glb;
+    response.set_content_provider(
+        glb->size(), "model/gltf-binary",
+        [glb](size_t offset, size_t length, httplib::DataSink& sink) {
+          return sink.write(glb->data() + offset, length);
+        });
+    return true;
+  }
 
   void Serve(const httplib::Request& request, httplib::Response& response) const {
     const std::string& path = request.path;
+    if (live && ServeLive(request, response)) return;
     Resolved resolved;
     if (path.compare(0, kResultPrefix.size(), kResultPrefix) == 0) {
+      if (result_root.empty()) {
+        response.status = 404;
+        return;
+      }
       resolved =
           ResolveUnder(result_root, std::string_view(path).substr(kResultPrefix.size()),
                        /*directory_index=*/false);
@@ -112,7 +162,8 @@ struct ViewServer::Impl {
 ViewServer::ViewServer(const ViewServerOptions& options)
     : impl_(std::make_unique<Impl>()) {
   options.Check();
-  impl_->result_root = fs::canonical(options.result_dir);
+  if (!options.result_dir.empty()) impl_->result_root = fs::canonical(options.result_dir);
+  impl_->live = options.live;
   impl_->viewer_root = fs::canonical(options.viewer_dir);
   impl_->host = options.host;
   impl_->log_requests = options.log_requests;

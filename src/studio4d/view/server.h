@@ -6,6 +6,15 @@
 // seen as it is now. Requests that try to leave either folder get 403, missing
 // files 404, malformed requests 400 (cpp-httplib); none of them stops the
 // server. It listens on loopback unless told otherwise.
+//
+// Live (ViewServerOptions::live): result/sequence.json is the feed's, and
+//   GET /live/next?after=S  the newest model published after sequence S, as
+//                           model/gltf-binary with headers X-Studio4d-Sequence,
+//                           X-Studio4d-Frame, X-Studio4d-Time; after a wait
+//                           of up to 2 s without one, 204 (ask again), or 410
+//                           once the stream has ended
+//   GET /live/state.json    LiveFeed::StateJson()
+// Other result/ files come from result_dir when one is given.
 #pragma once
 
 #include <filesystem>
@@ -13,11 +22,16 @@
 #include <string>
 #include <vector>
 
+#include "studio4d/view/live_feed.h"
+
 namespace studio4d::view {
 
 struct ViewServerOptions {
-  // The result folder to serve (sequence.json, meshes/, report.html, ...).
+  // The result folder to serve (sequence.json, meshes/, report.html, ...);
+  // may be empty when `live` is set.
   std::filesystem::path result_dir;
+  // A live feed to serve (see above); null for a result folder's files only.
+  std::shared_ptr<const LiveFeed> live;
   // The viewer's built files (index.html, main.js, ...); see FindViewerDir.
   std::filesystem::path viewer_dir;
   // Address to listen on (default 127.0.0.1: not reachable from other machines).

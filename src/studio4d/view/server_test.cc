@@ -232,5 +232,55 @@ TEST(ServerOptions, LoopbackByDefaultAndChecked) {
   core::ExpectInputError([&] { options.Check(); }, "make build");
 }
 
+// A live feed: sequence.json and the newest model come from memory, the
+// long poll answers at once when a newer model is there, 410 at the end.
+TEST(LiveServerTest, ServesTheFeedsNewestModelAndItsEnd) {
+  core::TempDir tmp;
+  const fs::path viewer = fs::canonical(tmp.path()) / "viewer";
+  Write(viewer / "index.html", "<html>viewer</html>");
+  Write(viewer / "main.js", "console.log(1);");
+  auto feed = std::make_shared<LiveFeed>(R"({"live": true})");
+  ViewServerOptions options;
+  options.live = feed;
+  options.viewer_dir = viewer;
+  options.port = 0;
+  ViewServer server(options);
+  std::thread thread([&server] { server.Run(); });
+  const int port = server.port();
+  for (int i = 0; i < 200 && Get(port, "/").status != 200; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const Reply sequence = Get(port, "/result/sequence.json");
+  EXPECT_EQ(sequence.status, 200);
+  EXPECT_EQ(sequence.body, R"({"live": true})");
+  EXPECT_EQ(Get(port, "/result/meshes/000000.glb").status, 404);  // no result folder
+
+  feed->Publish(7, 0.28, "model seven");
+  feed->Publish(8, 0.32, "model eight");
+  const Reply newest = Get(port, "/live/next?after=0");
+  EXPECT_EQ(newest.status, 200);
+  EXPECT_EQ(newest.body, "model eight");
+  EXPECT_NE(newest.head.find("model/gltf-binary"), std::string::npos) << newest.head;
+  EXPECT_NE(newest.head.find("X-Studio4d-Sequence: 2"), std::string::npos) << newest.head;
+  EXPECT_NE(newest.head.find("X-Studio4d-Frame: 8"), std::string::npos) << newest.head;
+  EXPECT_EQ(Get(port, "/live/next?after=x").status, 400);
+  const Reply state = Get(port, "/live/state.json");
+  EXPECT_NE(state.body.find("\"published\":2"), std::string::npos) << state.body;
+
+  // A poll that waits is answered by the next model.
+  std::thread publisher([&feed] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    feed->Publish(9, 0.36, "model nine");
+  });
+  const Reply waited = Get(port, "/live/next?after=2");
+  publisher.join();
+  EXPECT_EQ(waited.status, 200);
+  EXPECT_EQ(waited.body, "model nine");
+  feed->Finish();
+  EXPECT_EQ(Get(port, "/live/next?after=3").status, 410);
+  server.Stop();
+  thread.join();
+}
+
 }  // namespace
 }  // namespace studio4d::view

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# End-to-end workloads on the studio preset (13 cameras at 1624x1236), the
+# truth calibration given, on every core of this machine:
+#   quality  `studio4d run`: full-resolution masks, 5 mm voxels, graph-cut
+#            atlas texture, GLBs written
+#   live     `studio4d live`: the take replayed at 25 fps for 20 s (looped),
+#            half-resolution masks, 1 cm voxels, vertex colours, nothing written
+# Prints per-stage ms per frame (median, p95), frames per second, peak RSS
+# and the core count. The synthetic take is rendered once into
+# BUILD/bench-data/ and reused.
+# Usage: bench/end_to_end.sh [BUILD_DIR] [FRAMES] [LIVE_SECONDS]
+set -euo pipefail
+build=${1:-build}
+frames=${2:-6}
+live_seconds=${3:-20}
+bin=$build/bin/studio4d
+data=$build/bench-data/studio-$frames
+if [ ! -f "$data/capture.json" ]; then
+  echo "end_to_end: rendering the studio preset, $frames frames, into $data (once)" >&2
+  rm -rf "$data.partial"
+  mkdir -p "$(dirname "$data")"
+  "$bin" synth --preset studio --frames "$frames" --calibration-frames 2 \
+    --out "$data.partial" >/dev/null
+  mv "$data.partial" "$data"
+fi
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+export STUDIO4D_LOG_LEVEL=warn
+
+echo "== end-to-end, studio preset ($frames frames, 13 x 1624x1236), $(nproc) cores"
+/usr/bin/time -f '%e %M' -o "$tmp/quality.time" \
+  "$bin" run --capture "$data" --calib "$data/truth/calib.json" --out "$tmp/quality" \
+  --voxel 0.005 --texture atlas >/dev/null
+/usr/bin/time -f '%e %M' -o "$tmp/live.time" \
+  "$bin" live --capture "$data" --calib "$data/truth/calib.json" --paced 25 --loop \
+  --seconds "$live_seconds" --report "$tmp/live.json" >/dev/null
+
+python3 - "$tmp" <<'EOF'
+import json, os, statistics, sys
+tmp = sys.argv[1]
+def pct(values, q):
+    v = sorted(values)
+    return v[min(len(v) - 1, int(q * (len(v) - 1) + 0.5))] if v else 0.0
+def time_file(name):
+    wall, rss_kb = open(os.path.join(tmp, name)).read().split()[-2:]
+    return float(wall), int(rss_kb) / 1024
+run = json.load(open(os.path.join(tmp, 'quality', 'report.json')))
+frames = [f for f in run['frames'] if f['ok'] and not f['empty']]
+wall, rss = time_file('quality.time')
+print(f"quality (run: masks at full size, 5 mm, atlas): {len(frames)} frames, "
+      f"{wall:.1f} s wall in all, peak RSS {rss:.0f} MiB")
+for stage in ['segment', 'hull', 'cleanup', 'texture', 'write', 'total']:
+    values = [f['ms'].get(stage, 0) for f in frames]
+    print(f"  {stage:8s} median {statistics.median(values):7.1f} ms  "
+          f"p95 {pct(values, 0.95):7.1f} ms")
+frames_s = run.get('frames_seconds', 0)
+if frames_s:
+    print(f"  frames   {frames_s / len(frames):.3f} s a frame wall once set up "
+          f"({len(frames) / frames_s:.2f} fps)")
+live = json.load(open(os.path.join(tmp, 'live.json')))
+wall, rss = time_file('live.time')
+lat = live['latency_ms']
+print(f"live (half-size masks, 1 cm, vertex colours): offered {live['frames_offered']} at "
+      f"{live['fps_offered']:g} fps, done {live['frames_done']}, dropped "
+      f"{live['frames_dropped']}, {live['fps_achieved']:.2f} fps achieved, "
+      f"peak RSS {rss:.0f} MiB")
+print(f"  latency  p50 {lat['p50']:.1f} ms  p95 {lat['p95']:.1f} ms  max {lat['max']:.1f} ms")
+for stage, s in live['stage_ms'].items():
+    print(f"  {stage:8s} median {s['p50']:7.1f} ms  p95 {s['p95']:7.1f} ms")
+EOF

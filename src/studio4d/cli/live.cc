@@ -1,0 +1,210 @@
+// `studio4d live`: a capture replayed as cameras would deliver it, through the
+// frame path as frames arrive, the models streamed to the web viewer; a thin
+// wrapper over pipeline::RunLive and view::ViewServer.
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "studio4d/capture/capture.h"
+#include "studio4d/capture/frame_source.h"
+#include "studio4d/cli/commands.h"
+#include "studio4d/cli/stage_flags.h"
+#include "studio4d/core/error.h"
+#include "studio4d/core/file_io.h"
+#include "studio4d/core/memory.h"
+#include "studio4d/pipeline/live.h"
+#include "studio4d/pipeline/sequence.h"
+#include "studio4d/view/live_feed.h"
+#include "studio4d/view/server.h"
+
+namespace studio4d::cli {
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+void OnInterrupt(int) { g_interrupted = 1; }
+
+}  // namespace
+
+int RunLive(int argc, char** argv) {
+  CLI::App app(
+      "Replay a capture as live cameras would deliver it and reconstruct each frame as "
+      "it arrives: segment (half resolution) -> visual hull (1 cm) -> vertex colours, "
+      "streamed to the web viewer with --port; writes only the --report.",
+      "live");
+  std::string capture_dir, calib, report_path, frames, bbox, texture = "vertex";
+  double paced = 0, seconds = 0;
+  bool loop = false;
+  int port = -1;
+  std::string host = "127.0.0.1";
+  pipeline::LiveOptions live;
+  pipeline::FrameProcessorOptions processor = pipeline::LiveProcessorDefaults();
+  app.add_option("--capture", capture_dir,
+                 "capture folder to replay (capture.json, background/, frames/)")
+      ->required();
+  app.add_option("--calib", calib, "calib.json of the rig")->required();
+  app.add_option("--paced", paced,
+                 "frames per second to replay at (default: the capture's fps)");
+  app.add_flag("--loop", loop, "start the take again after its last frame");
+  app.add_option("--seconds", seconds,
+                 "stop after this many seconds (default: at the take's end; with "
+                 "--loop, 0 runs until Ctrl-C)");
+  app.add_option("--frames", frames, "frame range A:B (B exclusive), A: or all");
+  app.add_option("--port", port,
+                 "serve the web viewer here and stream the models to it (0: any free "
+                 "port); default: no viewer");
+  app.add_option("--host", host, "address the viewer listens on")->capture_default_str();
+  app.add_option("--report", report_path, "write live.json here");
+  app.add_option("--in-flight", live.max_in_flight,
+                 "frames in the pipeline at once; frames arriving beyond are dropped")
+      ->capture_default_str();
+  app.add_option("--threads", live.threads, "worker threads (0: all cores)")
+      ->capture_default_str();
+  app.add_option("--downscale", processor.downscale,
+                 "process images at 1/N of the cameras' resolution")
+      ->capture_default_str();
+  app.add_option("--texture", texture, "vertex (colours per vertex) or off")
+      ->capture_default_str();
+  AddHullFlags(app, &processor.hull, &bbox);
+  AddCleanupFlags(app, &processor.cleanup);
+  if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
+  ApplyHullFlags(bbox, &processor.hull);
+  processor.texture = pipeline::ParseTextureChoice(texture);
+  if (processor.texture == pipeline::TextureChoice::kAtlas) {
+    ThrowInputError(
+        "--texture atlas is not a live mode (hundreds of ms a frame); use vertex or off, "
+        "or `studio4d run` for atlases");
+  }
+  if (port > 65535) ThrowInputError("--port must be in [0, 65535], got {}", port);
+  live.Check();
+  if (!report_path.empty()) {
+    // Checked now, not after a long run that could not then be reported.
+    const std::filesystem::path path(report_path);
+    const std::filesystem::path parent =
+        path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error) ||
+        !std::filesystem::is_directory(parent, error)) {
+      ThrowInputError("--report {}: not a file in an existing folder", report_path);
+    }
+  }
+
+  capture::OpenCaptureOptions open;
+  open.check_all_sizes = false;  // the replay decodes its frames anyway
+  const capture::CaptureInfo capture = capture::OpenCapture(capture_dir, open);
+  const core::Rig calibration = core::ReadCalibJson(calib);
+  core::Rig rig;
+  rig.rms_px = calibration.rms_px;
+  for (const std::string& name : capture.cameras) rig.cameras.push_back(calibration.Get(name));
+  if (!processor.hull.bbox && capture.volume) {
+    hull::Box box;
+    for (int a = 0; a < 3; ++a) {
+      box.min[a] = capture.volume->min[a];
+      box.max[a] = capture.volume->max[a];
+    }
+    processor.hull.bbox = box;
+  }
+  if (capture.background_indices.empty()) {
+    ThrowInputError("{}: no background frames (background/<camera>/NNNNNN.png)",
+                    capture.root.string());
+  }
+  const capture::ImageFolderSource background_source(capture,
+                                                     capture::FrameKind::kBackground);
+  std::vector<std::vector<cv::Mat>> backgrounds(rig.size());
+  for (int index : capture.background_indices) {
+    const capture::FrameSet set = background_source.Read(index);
+    if (set.num_missing() > 0) {
+      ThrowInputError("{}: background frame {}: {}", capture.root.string(), index,
+                      set.MissingSummary(capture.cameras));
+    }
+    for (int c = 0; c < rig.size(); ++c) backgrounds[c].push_back(set.images[c]);
+  }
+  const pipeline::FrameProcessor frame_processor(rig, std::move(backgrounds), processor);
+
+  const std::unique_ptr<capture::FrameSource> take =
+      capture::OpenFrameSource(capture, capture::FrameKind::kTake);
+  const std::vector<int> indices = capture::SelectFrames(take->indices(), frames);
+  spdlog::info("live: decoding {} frames of {} cameras into memory", indices.size(),
+               rig.size());
+  pipeline::ReplaySource source(*take, indices, paced > 0 ? paced : capture.fps, loop,
+                                seconds);
+  spdlog::info("live: take in memory ({}); replaying at {:g} fps{}",
+               core::FormatBytes(static_cast<double>(source.bytes())), source.fps(),
+               loop ? ", looped" : "");
+
+  std::shared_ptr<view::LiveFeed> feed;
+  std::unique_ptr<view::ViewServer> server;
+  std::thread server_thread;
+  if (port >= 0) {
+    pipeline::SequenceInfo info;
+    info.fps = source.fps();
+    info.live = true;
+    if (processor.hull.bbox) {
+      for (int a = 0; a < 3; ++a) {
+        info.bbox_min[a] = static_cast<float>(processor.hull.bbox->min[a]);
+        info.bbox_max[a] = static_cast<float>(processor.hull.bbox->max[a]);
+      }
+    }
+    feed = std::make_shared<view::LiveFeed>(pipeline::SequenceJson(rig, info));
+    view::ViewServerOptions server_options;
+    server_options.live = feed;
+    server_options.viewer_dir = view::FindViewerDir();
+    server_options.host = host;
+    server_options.port = port;
+    server = std::make_unique<view::ViewServer>(server_options);
+    if (!view::IsLoopback(host))
+      spdlog::warn("listening on {}: other machines on the network can watch", host);
+    // stdout, flushed: scripts (and the browser tests) read the URL from here.
+    std::printf("studio4d live: streaming at %s\n", server->url().c_str());
+    std::fflush(stdout);
+    server_thread = std::thread([&server] { server->Run(); });
+  }
+
+  g_interrupted = 0;
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
+  const pipeline::LiveReport report = pipeline::RunLive(
+      frame_processor, source, live,
+      [&feed](pipeline::LiveOutput& output) {
+        if (feed) feed->Publish(output.index, output.arrival_s, std::move(output.glb));
+      },
+      [] { return g_interrupted != 0; });
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (feed) feed->Finish();
+
+  std::printf("%s", report.ToString().c_str());
+  if (!report_path.empty()) {
+    nlohmann::json options = {
+        {"capture", capture_dir},
+        {"calib", calib},
+        {"paced_fps", source.fps()},
+        {"loop", loop},
+        {"seconds", seconds},
+        {"frames", frames},
+        {"take_frames", source.num_frames()},
+        {"downscale", processor.downscale},
+        {"voxel_m", processor.hull.voxel_size},
+        {"smooth_iterations", processor.cleanup.smooth_iterations},
+        {"texture", pipeline::TextureChoiceName(processor.texture)},
+        {"max_in_flight", live.max_in_flight},
+        {"threads", live.threads}};
+    core::WriteFileAtomic(report_path, report.ToJson(options.dump()));
+    std::printf("wrote %s\n", report_path.c_str());
+  }
+  if (server) {
+    // Viewers keep the last model; the server stays until Ctrl-C so that it
+    // can still be looked at.
+    std::printf("stream ended; the viewer keeps the last model (Ctrl-C stops)\n");
+    std::fflush(stdout);
+    server_thread.join();
+  }
+  return report.frames_done > 0 ? 0 : 1;
+}
+
+}  // namespace studio4d::cli

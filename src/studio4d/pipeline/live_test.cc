@@ -1,0 +1,157 @@
+// The live frame graph on a tiny synthetic capture replayed from memory: a
+// rate it keeps up with drops nothing and delivers every frame in order; a
+// rate it cannot keep up with drops frames instead of queueing them; the
+// half-resolution model stays close to the truth.
+#include "studio4d/pipeline/live.h"
+
+#include <gtest/gtest.h>
+
+#include "studio4d/capture/capture.h"
+#include "studio4d/core/test_util.h"
+#include "studio4d/eval/mesh_distance.h"
+#include "studio4d/mesh/mesh_io.h"
+#include "studio4d/synth/studio.h"
+
+namespace fs = std::filesystem;
+
+namespace studio4d::pipeline {
+namespace {
+
+// A tiny capture (5 cameras at 320x240, 4 frames), written once.
+const fs::path& TinyCapture() {
+  static core::TempDir* dir = new core::TempDir();
+  static const fs::path path = [] {
+    synth::SynthOptions options;
+    options.preset = synth::Preset::kTiny;
+    options.frames = 4;
+    options.calibration_frames = 4;
+    options.background_frames = 3;
+    synth::SyntheticStudio(options).WriteCapture(dir->path() / "capture");
+    return dir->path() / "capture";
+  }();
+  return path;
+}
+
+struct Studio {
+  capture::CaptureInfo capture;
+  std::unique_ptr<capture::ImageFolderSource> take;
+  std::unique_ptr<FrameProcessor> processor;
+};
+
+Studio OpenStudio(FrameProcessorOptions options) {
+  Studio s;
+  s.capture = capture::OpenCapture(TinyCapture(), {});
+  const core::Rig calib = core::ReadCalibJson(TinyCapture() / "truth" / "calib.json");
+  core::Rig rig;
+  for (const std::string& name : s.capture.cameras) rig.cameras.push_back(calib.Get(name));
+  std::vector<std::vector<cv::Mat>> backgrounds(rig.size());
+  const capture::ImageFolderSource bg(s.capture, capture::FrameKind::kBackground);
+  for (int index : s.capture.background_indices) {
+    const capture::FrameSet set = bg.Read(index);
+    for (int c = 0; c < rig.size(); ++c) backgrounds[c].push_back(set.images[c]);
+  }
+  hull::Box box;
+  for (int a = 0; a < 3; ++a) {
+    box.min[a] = s.capture.volume->min[a];
+    box.max[a] = s.capture.volume->max[a];
+  }
+  options.hull.bbox = box;
+  s.take = std::make_unique<capture::ImageFolderSource>(s.capture, capture::FrameKind::kTake);
+  s.processor = std::make_unique<FrameProcessor>(rig, std::move(backgrounds), options);
+  return s;
+}
+
+FrameProcessorOptions TinyLive() {
+  FrameProcessorOptions o = LiveProcessorDefaults();
+  o.hull.voxel_size = 0.02;  // the tiny preset's actor is small in 160x120 images
+  return o;
+}
+
+TEST(LiveTest, ARateItKeepsUpWithDropsNothingAndKeepsTheOrder) {
+  Studio s = OpenStudio(TinyLive());
+  ReplaySource source(*s.take, s.take->indices(), /*fps=*/5, /*loop=*/true,
+                      /*seconds=*/1.6);
+  std::vector<int64_t> sequences;
+  std::vector<int> indices;
+  LiveOptions options;
+  options.threads = 2;
+  const LiveReport report =
+      RunLive(*s.processor, source, options, [&](LiveOutput& output) {
+        sequences.push_back(output.sequence);
+        indices.push_back(output.index);
+        // Each model is a coloured mesh, encoded as GLB.
+        EXPECT_EQ(output.glb.compare(0, 4, "glTF"), 0);
+        ASSERT_NE(output.result, nullptr);
+        EXPECT_GT(output.result->mesh.num_triangles(), 100);
+        EXPECT_TRUE(output.result->mesh.has_colors());
+      });
+  EXPECT_EQ(report.frames_offered, 8);  // 1.6 s at 5 fps, the 4 frames twice
+  EXPECT_EQ(report.frames_dropped, 0);
+  EXPECT_EQ(report.frames_done, 8);
+  EXPECT_EQ(sequences, (std::vector<int64_t>{0, 1, 2, 3, 4, 5, 6, 7}));
+  EXPECT_EQ(indices, (std::vector<int>{0, 1, 2, 3, 0, 1, 2, 3}));
+  EXPECT_NEAR(report.fps_achieved, 5.0, 0.6);
+  EXPECT_GT(report.latency.median_ms, 0);
+  EXPECT_GE(report.latency.p95_ms, report.latency.median_ms);
+  EXPECT_GE(report.latency.max_ms, report.latency.p95_ms);
+  ASSERT_EQ(report.stages.size(), 6u);
+  EXPECT_EQ(report.stages[0].first, "segment");
+  EXPECT_GT(report.stages[0].second.median_ms, 0);
+  const std::string json = report.ToJson(R"({"paced_fps": 5})");
+  for (const char* key : {"\"fps_offered\"", "\"fps_achieved\"", "\"frames_dropped\"",
+                          "\"latency_ms\"", "\"p95\"", "\"stage_ms\"", "\"paced_fps\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  }
+}
+
+TEST(LiveTest, FramesArrivingWhileThePipelineIsFullAreDropped) {
+  Studio s = OpenStudio(TinyLive());
+  // 1000 fps is far beyond two cores: most frames must be dropped at once,
+  // not queued (the latency stays that of one frame's work).
+  ReplaySource source(*s.take, s.take->indices(), 1000, true, 0.2);
+  LiveOptions options;
+  options.threads = 2;
+  options.max_in_flight = 1;
+  int64_t last = -1;
+  const LiveReport report = RunLive(*s.processor, source, options, [&](LiveOutput& o) {
+    EXPECT_EQ(o.sequence, last + 1);  // consecutive over the frames taken in
+    last = o.sequence;
+  });
+  EXPECT_EQ(report.frames_offered, 200);
+  EXPECT_GT(report.frames_dropped, 100);
+  EXPECT_EQ(report.frames_done + report.frames_dropped + report.frames_failed,
+            report.frames_offered);
+  EXPECT_EQ(last + 1, report.frames_done);
+  // With one frame in flight a frame waits for nobody: its latency is its
+  // own work, not a queue's.
+  EXPECT_LT(report.latency.max_ms, 3 * report.stages.back().second.max_ms + 50);
+}
+
+// Half-resolution images (the live default) against full resolution, both
+// against the synthetic truth: the surface moves little.
+TEST(LiveTest, HalfResolutionModelsStayCloseToTheTruth) {
+  FrameProcessorOptions full = TinyLive();
+  full.downscale = 1;
+  Studio half_studio = OpenStudio(TinyLive());
+  Studio full_studio = OpenStudio(full);
+  EXPECT_EQ(half_studio.processor->processing_rig().cameras[0].width, 160);
+  const capture::FrameSet frame = half_studio.take->Read(1);
+  const FrameResult half = half_studio.processor->Process(frame);
+  const FrameResult whole = full_studio.processor->Process(frame);
+  ASSERT_TRUE(half.ok && !half.empty);
+  ASSERT_TRUE(whole.ok && !whole.empty);
+  const mesh::Mesh truth = mesh::ReadMeshFile(TinyCapture() / "truth" / "meshes" / "000001.ply");
+  const double half_mm = 1000 * eval::Chamfer(half.mesh, truth).mean();
+  const double full_mm = 1000 * eval::Chamfer(whole.mesh, truth).mean();
+  // Measured: full 9.3 mm, half 16.5 mm. The tiny preset's pixels are about
+  // 1 cm on the actor at full size, 2 cm at half (160x120 images): the error
+  // follows the pixel. The studio preset's half size (812x618) has pixels
+  // of about 5 mm (docs/live.md has its figures).
+  EXPECT_LT(half_mm, 2.0 * full_mm) << "half " << half_mm << " full " << full_mm;
+  EXPECT_LT(half_mm, 20.0);
+  std::printf("chamfer to the truth: full resolution %.2f mm, half %.2f mm\n", full_mm,
+              half_mm);
+}
+
+}  // namespace
+}  // namespace studio4d::pipeline
