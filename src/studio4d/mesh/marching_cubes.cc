@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #include <Eigen/Geometry>
@@ -178,21 +179,34 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
   volume.Check();
   options.Check();
   const auto& table = McCaseTable();
-  // Work on the grid padded by one outside corner on every side.
+  // Work on the grid padded by one outside corner on every side. A cell reads
+  // two z-slices of corners, so only two padded slices of values and of
+  // vertex ids are held (a ring indexed by k & 1), loaded as the sweep moves
+  // up: memory follows a slice, not the volume. Whole-volume tables (16 bytes
+  // a corner) were fresh pages on every call, 1.2 s instead of 0.1 s for the
+  // 17 M corners of a 5 mm actor volume (docs/BENCHMARKS.md "Peers side by side").
   const int px = volume.dims.x() + 2, py = volume.dims.y() + 2, pz = volume.dims.z() + 2;
+  const size_t slice = static_cast<size_t>(px) * py;
   const auto padded_index = [&](int i, int j, int k) {
-    return (static_cast<size_t>(k) * py + j) * px + i;
+    return (static_cast<size_t>(k & 1) * py + j) * px + i;
   };
   constexpr float kOutside = std::numeric_limits<float>::infinity();
-  std::vector<float> values(static_cast<size_t>(px) * py * pz, kOutside);
-  for (int k = 0; k < volume.dims.z(); ++k) {
-    for (int j = 0; j < volume.dims.y(); ++j) {
-      for (int i = 0; i < volume.dims.x(); ++i) {
-        values[padded_index(i + 1, j + 1, k + 1)] = volume.at(i, j, k);
-      }
-    }
-  }
+  std::vector<float> values(2 * slice, kOutside);
   std::vector<int> vertex_of_edge(values.size() * 3, -1);
+  // Padded slice k holds the volume's slice k - 1; slices 0 and pz - 1 are outside.
+  const auto load_slice = [&](int k) {
+    std::fill_n(values.begin() + static_cast<std::ptrdiff_t>((k & 1) * slice), slice,
+                kOutside);
+    std::fill_n(vertex_of_edge.begin() + static_cast<std::ptrdiff_t>((k & 1) * slice * 3),
+                slice * 3, -1);
+    if (k < 1 || k > volume.dims.z()) return;
+    for (int j = 0; j < volume.dims.y(); ++j) {
+      const float* row =
+          &volume.values[(static_cast<size_t>(k - 1) * volume.dims.y() + j) *
+                         volume.dims.x()];
+      std::copy_n(row, volume.dims.x(), &values[padded_index(1, j + 1, k)]);
+    }
+  };
   Mesh mesh;
   const Eigen::Vector3d origin = volume.origin - Eigen::Vector3d::Constant(volume.voxel);
   const float lo = options.min_edge_fraction, hi = 1.0f - options.min_edge_fraction;
@@ -202,8 +216,9 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
     const size_t corner = padded_index(i0, j0, k0);
     int& id = vertex_of_edge[3 * corner + axis];
     if (id >= 0) return id;
-    const size_t stride[3] = {1, static_cast<size_t>(px), static_cast<size_t>(px) * py};
-    const float v0 = values[corner], v1 = values[corner + stride[axis]];
+    const float v0 = values[corner];
+    const float v1 =
+        values[padded_index(i0 + (axis == 0), j0 + (axis == 1), k0 + (axis == 2))];
     float t;
     if (!std::isfinite(v1)) {
       t = lo;
@@ -218,16 +233,30 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
     mesh.positions.push_back((origin + volume.voxel * p).cast<float>());
     return id;
   };
-  const auto inside = [&](size_t c) { return values[c] < options.iso; };
+  const float iso = options.iso;
+  load_slice(0);
   for (int k = 0; k + 1 < pz; ++k) {
+    load_slice(k + 1);
+    const float* lower = &values[padded_index(0, 0, k)];
+    const float* upper = &values[padded_index(0, 0, k + 1)];
     for (int j = 0; j + 1 < py; ++j) {
+      const float* r0 = lower + static_cast<size_t>(j) * px;
+      const float* r1 = r0 + px;
+      const float* r2 = upper + static_cast<size_t>(j) * px;
+      const float* r3 = r2 + px;
+      // Inside bits of the four corners at x, in the places of corners 0, 2,
+      // 4, 6; the cell's case is a column and the next one shifted by one, so
+      // each column is classified once, not by both its cells.
+      const auto column = [&](int x) {
+        return static_cast<int>(r0[x] < iso) | (static_cast<int>(r1[x] < iso) << 2) |
+               (static_cast<int>(r2[x] < iso) << 4) |
+               (static_cast<int>(r3[x] < iso) << 6);
+      };
+      int left = column(0);
       for (int i = 0; i + 1 < px; ++i) {
-        int index = 0;
-        for (int c = 0; c < 8; ++c) {
-          if (inside(padded_index(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)))) {
-            index |= 1 << c;
-          }
-        }
+        const int right = column(i + 1);
+        const int index = left | (right << 1);
+        left = right;
         if (index == 0 || index == 255) continue;
         const McCase& cell = table[index];
         std::array<int, 16> slot;
