@@ -1,6 +1,7 @@
 # Thin wrapper over CMake presets; see README.md.
 #   make demo   install deps, build Release, run the demo
 #   make test   install deps, build, run ctest and the other checks
+#   make bench  the benchmarks, and the peers side by side (bench/peers.sh)
 # CI (CI=true) builds with warnings as errors.
 PRESET ?= $(if $(filter true,$(CI)),ci,release)
 BUILD_DIR := build
@@ -28,8 +29,11 @@ test: build format-check
 demo: build
 	@$(BUILD_DIR)/bin/studio4d demo --out out/demo
 
+# The peers (Open3D, VTK) are installed for the benchmarks only.
 bench: build
+	@bash scripts/install-bench-deps.sh
 	@bash bench/run.sh $(BUILD_DIR)
+	@bash bench/peers.sh $(BUILD_DIR)
 
 format:
 	@git ls-files -z -- '*.h' '*.cc' | xargs -0 clang-format -i
