@@ -193,18 +193,26 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
   constexpr float kOutside = std::numeric_limits<float>::infinity();
   std::vector<float> values(2 * slice, kOutside);
   std::vector<int> vertex_of_edge(values.size() * 3, -1);
+  // Per padded row: does any corner lie inside? A row of cells whose four
+  // corner rows are all outside has no surface and is skipped (most rows of
+  // a volume around a body: 82% at 5 mm), as flying edges trims its rows.
+  std::vector<uint8_t> row_inside(2 * static_cast<size_t>(py), 0);
   // Padded slice k holds the volume's slice k - 1; slices 0 and pz - 1 are outside.
   const auto load_slice = [&](int k) {
     std::fill_n(values.begin() + static_cast<std::ptrdiff_t>((k & 1) * slice), slice,
                 kOutside);
     std::fill_n(vertex_of_edge.begin() + static_cast<std::ptrdiff_t>((k & 1) * slice * 3),
                 slice * 3, -1);
+    std::fill_n(row_inside.begin() + (k & 1) * py, py, 0);
     if (k < 1 || k > volume.dims.z()) return;
     for (int j = 0; j < volume.dims.y(); ++j) {
       const float* row =
           &volume.values[(static_cast<size_t>(k - 1) * volume.dims.y() + j) *
                          volume.dims.x()];
       std::copy_n(row, volume.dims.x(), &values[padded_index(1, j + 1, k)]);
+      int inside = 0;  // a count, not a flag, so that the loop vectorises
+      for (int i = 0; i < volume.dims.x(); ++i) inside += row[i] < options.iso;
+      row_inside[(k & 1) * py + j + 1] = inside > 0;
     }
   };
   Mesh mesh;
@@ -239,7 +247,11 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
     load_slice(k + 1);
     const float* lower = &values[padded_index(0, 0, k)];
     const float* upper = &values[padded_index(0, 0, k + 1)];
+    const uint8_t* lower_rows = &row_inside[(k & 1) * py];
+    const uint8_t* upper_rows = &row_inside[((k + 1) & 1) * py];
     for (int j = 0; j + 1 < py; ++j) {
+      if (!(lower_rows[j] | lower_rows[j + 1] | upper_rows[j] | upper_rows[j + 1]))
+        continue;
       const float* r0 = lower + static_cast<size_t>(j) * px;
       const float* r1 = r0 + px;
       const float* r2 = upper + static_cast<size_t>(j) * px;
