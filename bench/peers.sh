@@ -24,6 +24,6 @@ echo "peers.sh: $(date -u '+%F %H:%M UTC'), load:$(uptime | sed 's/.*load averag
 "$bench" inputs "$work"
 # The peers on the same core, one thread each.
 OMP_NUM_THREADS=1 taskset -c 0 "$py" "$here/peers/open3d_hull.py" "$work" "${PEERS_O3D_RUNS:-3}"
-OMP_NUM_THREADS=1 taskset -c 0 "$py" "$here/peers/vtk_mc.py" "$work" "${PEERS_VTK_RUNS:-5}"
+OMP_NUM_THREADS=1 taskset -c 0 "$py" "$here/peers/vtk_mc.py" "$work" "${PEERS_VTK_RUNS:-7}"
 "$bench" report "$work"
 echo "peers.sh: done $(date -u '+%H:%M UTC'), load:$(uptime | sed 's/.*load average://')" >&2

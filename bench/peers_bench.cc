@@ -55,7 +55,7 @@ using Json = nlohmann::json;
 constexpr int kFrame = 0;        // the take's frame every stage works on
 constexpr int kSegmentRuns = 5;  // timed runs per camera image
 constexpr int kHullRuns = 5;
-constexpr int kMcRuns = 5;
+constexpr int kMcRuns = 7;
 // Voxel sizes in millimetres; the box is a whole number of centimetres so
 // both lattices cover the same volume.
 constexpr int kVoxelsMm[] = {10, 5};
@@ -174,8 +174,8 @@ Json SegmentationSide(const synth::SyntheticStudio& studio,
   PinToCpu0();
   tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
   Json rows = Json::array();
-  // name, run(camera) -> mask; each method's state is built per camera,
-  // outside the timed region.
+  // A method times as make(camera) -> its per-camera state (built outside
+  // the timed region) and run(state, image) -> the mask.
   struct Side {
     std::string name;
     std::vector<double> ms;  // per camera, median of the runs
@@ -185,7 +185,7 @@ Json SegmentationSide(const synth::SyntheticStudio& studio,
     for (int c = 0; c < cameras; ++c) {
       auto state = make(c);
       std::vector<double> runs;
-      cv::Mat mask;
+      cv::Mat mask = run(state, frame.images[c]);  // warm-up, untimed
       for (int r = 0; r < kSegmentRuns; ++r) {
         const auto start = Clock::now();
         mask = run(state, frame.images[c]);
@@ -259,7 +259,7 @@ int Inputs(const fs::path& dir) {
   synth::SynthOptions options;
   options.preset = synth::Preset::kStudio;
   options.frames = kFrame + 1;
-  options.calibration_frames = 1;  // not used; the default renders nothing either
+  options.calibration_frames = 1;  // the board is never rendered here
   const auto render_start = Clock::now();
   const synth::SyntheticStudio studio(options);
   const synth::FrameImages frame = studio.RenderFrame(kFrame);
@@ -330,8 +330,10 @@ int Inputs(const fs::path& dir) {
     ho.bbox = hull::Box{lat.Point(0, 0, 0),
                         lat.Point(lat.dims.x() - 1, lat.dims.y() - 1, lat.dims.z() - 1)};
     hull::VisualHull vh(pinhole, ho);
+    // One untimed warm-up run per kernel (first-touch allocations; the VM
+    // makes fresh pages dear), as the VTK script does.
+    hull::HullResult result = vh.Compute(masks);
     std::vector<double> runs;
-    hull::HullResult result;
     for (int r = 0; r < kHullRuns; ++r) {
       const auto start = Clock::now();
       result = vh.Compute(masks);
@@ -342,7 +344,7 @@ int Inputs(const fs::path& dir) {
     mesh::MarchingCubesOptions mco;
     mco.compute_normals = false;  // the VTK filters are run without normals too
     runs.clear();
-    mesh::Mesh mc;
+    mesh::Mesh mc = mesh::MarchingCubes(volume, mco);
     for (int r = 0; r < kMcRuns; ++r) {
       const auto start = Clock::now();
       mc = mesh::MarchingCubes(volume, mco);

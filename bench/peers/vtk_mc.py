@@ -1,7 +1,8 @@
 # Peers of our marching cubes: VTK's vtkFlyingEdges3D and vtkMarchingCubes on
 # the signed-distance volumes that `peers_bench inputs DIR` wrote (float32,
 # x fastest, iso 0). Normals, gradients and scalars off, as ours runs without
-# normals. Writes DIR/vtk.json (median time of the runs) and each surface as
+# normals. One untimed warm-up run, then RUNS timed. Writes DIR/vtk.json
+# (median time of the runs) and each surface as
 # DIR/vtk_<filter>_<N>mm.{pts.f32,tris.i32}.
 # Usage: taskset -c 0 python3 bench/peers/vtk_mc.py DIR [RUNS]
 import json
@@ -14,7 +15,7 @@ import vtk
 from vtk.util import numpy_support
 
 out = sys.argv[1]
-runs = int(sys.argv[2]) if len(sys.argv) > 2 else 5
+runs = int(sys.argv[2]) if len(sys.argv) > 2 else 7
 meta = json.load(open(f"{out}/inputs.json"))
 # One thread: VTK's SMP backend (TBB in Debian) would otherwise use both cores.
 vtk.vtkSMPTools.Initialize(1)
@@ -37,6 +38,7 @@ for v in meta["volumes"]:
         f.ComputeNormalsOff()
         f.ComputeGradientsOff()
         f.ComputeScalarsOff()
+        f.Update()  # warm-up, untimed: first allocations, as on our side
         times = []
         for _ in range(runs):
             f.Modified()  # force a fresh execution
