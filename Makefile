@@ -1,7 +1,8 @@
 # Thin wrapper over CMake presets; see README.md.
 #   make demo   install deps, build Release, run the demo
 #   make test   install deps, build, run ctest and the other checks
-#   make bench  the benchmarks, and the peers side by side (bench/peers.sh)
+#   make bench  the benchmarks, the peers side by side (bench/peers.sh) and the
+#               end-to-end workloads, quality and live (bench/end_to_end.sh)
 # CI (CI=true) builds with warnings as errors.
 PRESET ?= $(if $(filter true,$(CI)),ci,release)
 BUILD_DIR := build
@@ -34,6 +35,7 @@ bench: build
 	@bash scripts/install-bench-deps.sh
 	@bash bench/run.sh $(BUILD_DIR)
 	@bash bench/peers.sh $(BUILD_DIR)
+	@bash bench/end_to_end.sh $(BUILD_DIR)
 
 format:
 	@git ls-files -z -- '*.h' '*.cc' | xargs -0 clang-format -i
