@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <thread>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "studio4d/capture/capture.h"
 #include "studio4d/capture/frame_source.h"
@@ -100,7 +100,8 @@ int RunLive(int argc, char** argv) {
   const core::Rig calibration = core::ReadCalibJson(calib);
   core::Rig rig;
   rig.rms_px = calibration.rms_px;
-  for (const std::string& name : capture.cameras) rig.cameras.push_back(calibration.Get(name));
+  for (const std::string& name : capture.cameras)
+    rig.cameras.push_back(calibration.Get(name));
   if (!processor.hull.bbox && capture.volume) {
     hull::Box box;
     for (int a = 0; a < 3; ++a) {
@@ -180,20 +181,19 @@ int RunLive(int argc, char** argv) {
 
   std::printf("%s", report.ToString().c_str());
   if (!report_path.empty()) {
-    nlohmann::json options = {
-        {"capture", capture_dir},
-        {"calib", calib},
-        {"paced_fps", source.fps()},
-        {"loop", loop},
-        {"seconds", seconds},
-        {"frames", frames},
-        {"take_frames", source.num_frames()},
-        {"downscale", processor.downscale},
-        {"voxel_m", processor.hull.voxel_size},
-        {"smooth_iterations", processor.cleanup.smooth_iterations},
-        {"texture", pipeline::TextureChoiceName(processor.texture)},
-        {"max_in_flight", live.max_in_flight},
-        {"threads", live.threads}};
+    nlohmann::json options = {{"capture", capture_dir},
+                              {"calib", calib},
+                              {"paced_fps", source.fps()},
+                              {"loop", loop},
+                              {"seconds", seconds},
+                              {"frames", frames},
+                              {"take_frames", source.num_frames()},
+                              {"downscale", processor.downscale},
+                              {"voxel_m", processor.hull.voxel_size},
+                              {"smooth_iterations", processor.cleanup.smooth_iterations},
+                              {"texture", pipeline::TextureChoiceName(processor.texture)},
+                              {"max_in_flight", live.max_in_flight},
+                              {"threads", live.threads}};
     core::WriteFileAtomic(report_path, report.ToJson(options.dump()));
     std::printf("wrote %s\n", report_path.c_str());
   }

@@ -39,9 +39,21 @@ std::string ReadTextFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
     ThrowInputError("{}: cannot open for reading; check its permissions", path.string());
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
+  // Sized once and read in one call: a stream buffer's growth copies a
+  // frame's PNGs several times over (a sixth of a run's set-up).
+  std::string contents;
+  const uintmax_t size = fs::file_size(path, ec);
+  if (!ec) {
+    contents.resize(size);
+    in.read(contents.data(), static_cast<std::streamsize>(size));
+    contents.resize(static_cast<size_t>(in.gcount()));
+  }
+  // Whatever the size did not cover (a file still growing, or one whose size
+  // the file system does not know).
+  std::ostringstream rest;
+  rest << in.rdbuf();
+  contents += rest.str();
+  return contents;
 }
 
 namespace {

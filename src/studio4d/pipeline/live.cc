@@ -10,10 +10,10 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <nlohmann/json.hpp>
 #include <tbb/flow_graph.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
+#include <nlohmann/json.hpp>
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/memory.h"
@@ -59,7 +59,8 @@ ReplaySource::ReplaySource(const capture::FrameSource& source,
                            const std::vector<int>& indices, double fps, bool loop,
                            double seconds)
     : cameras_(source.cameras()), fps_(fps), loop_(loop), seconds_(seconds) {
-  if (!(fps > 0 && fps <= 1000)) ThrowInputError("--paced must be in (0, 1000], got {}", fps);
+  if (!(fps > 0 && fps <= 1000))
+    ThrowInputError("--paced must be in (0, 1000], got {}", fps);
   if (!(seconds >= 0)) ThrowInputError("--seconds must be >= 0, got {}", seconds);
   if (indices.empty()) ThrowInputError("the take has no frames to replay");
   take_.reserve(indices.size());
@@ -130,7 +131,8 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
   }
   LiveReport report;
   report.fps_offered = source.fps();
-  report.threads = options.threads > 0 ? options.threads : tbb::info::default_concurrency();
+  report.threads =
+      options.threads > 0 ? options.threads : tbb::info::default_concurrency();
   report.max_in_flight = options.max_in_flight;
 
   struct Job {
@@ -166,8 +168,8 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
     // Built inside the arena, so the graph's tasks run there.
     graph = std::make_unique<tbb::flow::graph>();
     limiter = std::make_unique<Limiter>(*graph, options.max_in_flight);
-    process_node = std::make_unique<Process>(
-        *graph, tbb::flow::unlimited, [&processor](JobPtr job) {
+    process_node =
+        std::make_unique<Process>(*graph, tbb::flow::unlimited, [&processor](JobPtr job) {
           job->result = processor.Process(job->frame);
           if (job->result.ok && !job->result.empty) {
             const LiveClock::time_point t = LiveClock::now();
@@ -308,7 +310,8 @@ std::string LiveReport::ToJson(const std::string& options_json) const {
 std::string LiveReport::ToString() const {
   std::string out = fmt::format(
       "frames        {} offered at {:.1f} fps, {} done, {} dropped, {} without a model\n"
-      "rate          {:.2f} fps achieved over {:.1f} s ({} threads, {} frames in flight)\n"
+      "rate          {:.2f} fps achieved over {:.1f} s ({} threads, {} frames in "
+      "flight)\n"
       "latency       p50 {:.0f} ms, p95 {:.0f} ms, max {:.0f} ms (arrival to model)\n",
       frames_offered, fps_offered, frames_done, frames_dropped, frames_failed,
       fps_achieved, seconds, threads, max_in_flight, latency.median_ms, latency.p95_ms,

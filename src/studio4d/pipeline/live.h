@@ -41,8 +41,8 @@ class LiveSource {
   virtual const std::vector<std::string>& cameras() const = 0;
   // The rate frames arrive at.
   virtual double fps() const = 0;
-  using Offer = std::function<bool(const capture::FrameSet& frame,
-                                   LiveClock::time_point arrival)>;
+  using Offer =
+      std::function<bool(const capture::FrameSet& frame, LiveClock::time_point arrival)>;
   virtual void Run(const Offer& offer, const std::function<bool()>& stop) = 0;
 };
 
@@ -86,11 +86,11 @@ FrameProcessorOptions LiveProcessorDefaults();
 
 // What the sink receives, in arrival order.
 struct LiveOutput {
-  int index = 0;          // the frame's index in its take
-  int64_t sequence = 0;   // 0, 1, 2, ... over the frames that were not dropped
-  double arrival_s = 0;   // since the first arrival
+  int index = 0;         // the frame's index in its take
+  int64_t sequence = 0;  // 0, 1, 2, ... over the frames that were not dropped
+  double arrival_s = 0;  // since the first arrival
   const FrameResult* result = nullptr;
-  std::string glb;        // the model (empty when the frame has none)
+  std::string glb;  // the model (empty when the frame has none)
 };
 using LiveSink = std::function<void(LiveOutput& output)>;
 
@@ -120,7 +120,7 @@ struct LiveReport {
   int max_in_flight = 0;
   int64_t peak_rss_bytes = 0;
   int triangles_median = 0;
-  std::vector<std::string> warnings;  // distinct, with counts
+  std::vector<std::string> warnings;                          // distinct, with counts
   std::string ToJson(const std::string& options_json) const;  // live.json
   std::string ToString() const;                               // for a person
 };

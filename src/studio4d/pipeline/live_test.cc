@@ -43,7 +43,8 @@ Studio OpenStudio(FrameProcessorOptions options) {
   s.capture = capture::OpenCapture(TinyCapture(), {});
   const core::Rig calib = core::ReadCalibJson(TinyCapture() / "truth" / "calib.json");
   core::Rig rig;
-  for (const std::string& name : s.capture.cameras) rig.cameras.push_back(calib.Get(name));
+  for (const std::string& name : s.capture.cameras)
+    rig.cameras.push_back(calib.Get(name));
   std::vector<std::vector<cv::Mat>> backgrounds(rig.size());
   const capture::ImageFolderSource bg(s.capture, capture::FrameKind::kBackground);
   for (int index : s.capture.background_indices) {
@@ -56,7 +57,8 @@ Studio OpenStudio(FrameProcessorOptions options) {
     box.max[a] = s.capture.volume->max[a];
   }
   options.hull.bbox = box;
-  s.take = std::make_unique<capture::ImageFolderSource>(s.capture, capture::FrameKind::kTake);
+  s.take =
+      std::make_unique<capture::ImageFolderSource>(s.capture, capture::FrameKind::kTake);
   s.processor = std::make_unique<FrameProcessor>(rig, std::move(backgrounds), options);
   return s;
 }
@@ -140,7 +142,8 @@ TEST(LiveTest, HalfResolutionModelsStayCloseToTheTruth) {
   const FrameResult whole = full_studio.processor->Process(frame);
   ASSERT_TRUE(half.ok && !half.empty);
   ASSERT_TRUE(whole.ok && !whole.empty);
-  const mesh::Mesh truth = mesh::ReadMeshFile(TinyCapture() / "truth" / "meshes" / "000001.ply");
+  const mesh::Mesh truth =
+      mesh::ReadMeshFile(TinyCapture() / "truth" / "meshes" / "000001.ply");
   const double half_mm = 1000 * eval::Chamfer(half.mesh, truth).mean();
   const double full_mm = 1000 * eval::Chamfer(whole.mesh, truth).mean();
   // Measured: full 9.3 mm, half 16.5 mm. The tiny preset's pixels are about

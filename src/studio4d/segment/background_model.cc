@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -25,12 +26,38 @@ void CheckColorImage(const cv::Mat& image, const char* what, int index) {
   }
 }
 
-// Median of v[0..n) (destroys the order); for even n the two middle values
+// Sorts n rows of `length` bytes element by element (after it, rows[i][k]
+// is the i-th smallest of the n values at k): odd-even transposition, n
+// rounds of compare-exchange between neighbouring rows. Each exchange is a
+// loop of min and max that the compiler vectorises, 32 pixels' channels an
+// instruction; per pixel and channel, sorting five values took 10x longer.
+void SortColumns(std::vector<uint8_t*>& rows, int length) {
+  const int n = static_cast<int>(rows.size());
+  for (int round = 0; round < n; ++round) {
+    for (int i = round % 2; i + 1 < n; i += 2) {
+      uint8_t* __restrict a = rows[i];
+      uint8_t* __restrict b = rows[i + 1];
+      for (int k = 0; k < length; ++k) {
+        const uint8_t lo = std::min(a[k], b[k]);
+        const uint8_t hi = std::max(a[k], b[k]);
+        a[k] = lo;
+        b[k] = hi;
+      }
+    }
+  }
+}
+
+// The median row of sorted columns; for even n the two middle values
 // averaged, rounded up.
-int MedianOf(uint8_t* v, int n) {
-  std::sort(v, v + n);  // n is small (a few to a few dozen frames)
-  if (n % 2 == 1) return v[n / 2];
-  return (v[n / 2 - 1] + v[n / 2] + 1) / 2;
+void MedianRow(const std::vector<uint8_t*>& sorted, int length, uint8_t* out) {
+  const int n = static_cast<int>(sorted.size());
+  if (n % 2 == 1) {
+    std::copy(sorted[n / 2], sorted[n / 2] + length, out);
+    return;
+  }
+  const uint8_t* a = sorted[n / 2 - 1];
+  const uint8_t* b = sorted[n / 2];
+  for (int k = 0; k < length; ++k) out[k] = static_cast<uint8_t>((a[k] + b[k] + 1) / 2);
 }
 
 }  // namespace
@@ -60,31 +87,48 @@ BackgroundModel BackgroundModel::FromFrames(const std::vector<cv::Mat>& frames) 
     frames[0].copyTo(model.median_);
     return model;
   }
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& r) {
-        std::vector<uint8_t> values(n);
-        std::vector<const uint8_t*> in(n);
-        for (int y = r.begin(); y < r.end(); ++y) {
-          for (int i = 0; i < n; ++i) in[i] = frames[i].ptr<uint8_t>(y);
-          uint8_t* med = model.median_.ptr<uint8_t>(y);
-          float* noise = model.noise_.ptr<float>(y);
-          for (int x = 0; x < cols; ++x) {
-            for (int c = 0; c < 3; ++c) {
-              for (int i = 0; i < n; ++i) values[i] = in[i][3 * x + c];
-              med[3 * x + c] = static_cast<uint8_t>(MedianOf(values.data(), n));
-            }
-            if (n < 3) continue;
-            for (int i = 0; i < n; ++i) {
-              int dev = 0;
-              for (int c = 0; c < 3; ++c) {
-                dev = std::max(dev, std::abs(in[i][3 * x + c] - med[3 * x + c]));
-              }
-              values[i] = static_cast<uint8_t>(dev);
-            }
-            noise[x] = 1.4826f * static_cast<float>(MedianOf(values.data(), n));
-          }
-        }
-      });
+  tbb::parallel_for(tbb::blocked_range<int>(0, rows),
+                    [&](const tbb::blocked_range<int>& r) {
+                      // One row of every frame, sorted across the frames: the median row
+                      // is then the middle one.
+                      const int length = 3 * cols;
+                      std::vector<uint8_t> buffer(static_cast<size_t>(n) * length);
+                      std::vector<uint8_t> dev_buffer(static_cast<size_t>(n) * cols);
+                      std::vector<uint8_t*> values(n), devs(n);
+                      std::vector<uint8_t> dev_median(cols);
+                      for (int i = 0; i < n; ++i) {
+                        values[i] = buffer.data() + static_cast<size_t>(i) * length;
+                        devs[i] = dev_buffer.data() + static_cast<size_t>(i) * cols;
+                      }
+                      for (int y = r.begin(); y < r.end(); ++y) {
+                        for (int i = 0; i < n; ++i) {
+                          const uint8_t* in = frames[i].ptr<uint8_t>(y);
+                          std::copy(in, in + length, values[i]);
+                        }
+                        std::vector<uint8_t*> sorted = values;
+                        SortColumns(sorted, length);
+                        uint8_t* med = model.median_.ptr<uint8_t>(y);
+                        MedianRow(sorted, length, med);
+                        if (n < 3) continue;
+                        // Noise: the median over frames of each pixel's largest channel
+                        // deviation from the median.
+                        for (int i = 0; i < n; ++i) {
+                          const uint8_t* in = frames[i].ptr<uint8_t>(y);
+                          uint8_t* dev = devs[i];
+                          for (int x = 0; x < cols; ++x) {
+                            int d = 0;
+                            for (int c = 0; c < 3; ++c)
+                              d = std::max(d, std::abs(in[3 * x + c] - med[3 * x + c]));
+                            dev[x] = static_cast<uint8_t>(d);
+                          }
+                        }
+                        std::vector<uint8_t*> sorted_devs = devs;
+                        SortColumns(sorted_devs, cols);
+                        MedianRow(sorted_devs, cols, dev_median.data());
+                        float* noise = model.noise_.ptr<float>(y);
+                        for (int x = 0; x < cols; ++x) noise[x] = 1.4826f * dev_median[x];
+                      }
+                    });
   return model;
 }
 

@@ -23,8 +23,8 @@ struct LiveFrame {
   // 1, 2, 3, ... in the order frames were published (the frame indices may
   // skip where the pipeline dropped frames, and restart when a replay loops).
   int64_t sequence = 0;
-  int index = 0;       // the frame's index in its take
-  double time_s = 0;   // seconds since the live run started, at its arrival
+  int index = 0;      // the frame's index in its take
+  double time_s = 0;  // seconds since the live run started, at its arrival
   std::shared_ptr<const std::string> glb;
 };
 
