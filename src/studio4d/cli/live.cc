@@ -6,10 +6,13 @@
 #include <filesystem>
 #include <thread>
 
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "studio4d/acquire/aravis_camera.h"
+#include "studio4d/acquire/rig_config.h"
 #include "studio4d/capture/capture.h"
 #include "studio4d/capture/frame_source.h"
 #include "studio4d/cli/commands.h"
@@ -18,6 +21,7 @@
 #include "studio4d/core/file_io.h"
 #include "studio4d/core/memory.h"
 #include "studio4d/pipeline/live.h"
+#include "studio4d/pipeline/live_cameras.h"
 #include "studio4d/pipeline/sequence.h"
 #include "studio4d/view/live_feed.h"
 #include "studio4d/view/server.h"
@@ -37,7 +41,7 @@ int RunLive(int argc, char** argv) {
       "it arrives: segment (half resolution) -> visual hull (1 cm) -> vertex colours, "
       "streamed to the web viewer with --port; writes only the --report.",
       "live");
-  std::string capture_dir, calib, report_path, frames, bbox, texture = "vertex";
+  std::string capture_dir, calib, report_path, frames, bbox, texture = "vertex", rig_path;
   double paced = 0, seconds = 0;
   bool loop = false;
   int port = -1;
@@ -45,8 +49,12 @@ int RunLive(int argc, char** argv) {
   pipeline::LiveOptions live;
   pipeline::FrameProcessorOptions processor = pipeline::LiveProcessorDefaults();
   app.add_option("--capture", capture_dir,
-                 "capture folder to replay (capture.json, background/, frames/)")
+                 "capture folder: its take is replayed (frames/), and its background/ "
+                 "and capture.json's volume are used")
       ->required();
+  app.add_option("--cameras", rig_path,
+                 "RIG.json: take the frames from these GigE Vision cameras instead of "
+                 "replaying the capture's take");
   app.add_option("--calib", calib, "calib.json of the rig")->required();
   app.add_option("--paced", paced,
                  "frames per second to replay at (default: the capture's fps)");
@@ -127,23 +135,45 @@ int RunLive(int argc, char** argv) {
   }
   const pipeline::FrameProcessor frame_processor(rig, std::move(backgrounds), processor);
 
-  const std::unique_ptr<capture::FrameSource> take =
-      capture::OpenFrameSource(capture, capture::FrameKind::kTake);
-  const std::vector<int> indices = capture::SelectFrames(take->indices(), frames);
-  spdlog::info("live: decoding {} frames of {} cameras into memory", indices.size(),
-               rig.size());
-  pipeline::ReplaySource source(*take, indices, paced > 0 ? paced : capture.fps, loop,
-                                seconds);
-  spdlog::info("live: take in memory ({}); replaying at {:g} fps{}",
-               core::FormatBytes(static_cast<double>(source.bytes())), source.fps(),
-               loop ? ", looped" : "");
+  std::unique_ptr<pipeline::LiveSource> source;
+  std::unique_ptr<capture::FrameSource> take;
+  int take_frames = 0;
+  if (!rig_path.empty()) {
+    const acquire::RigConfig rig_config = acquire::ReadRigConfig(rig_path);
+    std::vector<std::string> names;
+    std::vector<std::array<double, 3>> white_balance;
+    for (const acquire::CameraConfig& camera : rig_config.cameras) {
+      names.push_back(camera.name);
+      white_balance.push_back(camera.white_balance);
+    }
+    if (names != capture.cameras) {
+      ThrowInputError(
+          "--cameras {}: the cameras ({}) must be the capture's ({}), in order", rig_path,
+          fmt::join(names, ", "), fmt::join(capture.cameras, ", "));
+    }
+    spdlog::info("live: opening {} cameras of {}", names.size(), rig_path);
+    source = std::make_unique<pipeline::CameraLiveSource>(
+        acquire::OpenCameras(rig_config), names, white_balance, rig_config.fps, seconds);
+  } else {
+    take = capture::OpenFrameSource(capture, capture::FrameKind::kTake);
+    const std::vector<int> indices = capture::SelectFrames(take->indices(), frames);
+    spdlog::info("live: decoding {} frames of {} cameras into memory", indices.size(),
+                 rig.size());
+    auto replay = std::make_unique<pipeline::ReplaySource>(
+        *take, indices, paced > 0 ? paced : capture.fps, loop, seconds);
+    spdlog::info("live: take in memory ({}); replaying at {:g} fps{}",
+                 core::FormatBytes(static_cast<double>(replay->bytes())), replay->fps(),
+                 loop ? ", looped" : "");
+    take_frames = replay->num_frames();
+    source = std::move(replay);
+  }
 
   std::shared_ptr<view::LiveFeed> feed;
   std::unique_ptr<view::ViewServer> server;
   std::thread server_thread;
   if (port >= 0) {
     pipeline::SequenceInfo info;
-    info.fps = source.fps();
+    info.fps = source->fps();
     info.live = true;
     if (processor.hull.bbox) {
       for (int a = 0; a < 3; ++a) {
@@ -170,7 +200,7 @@ int RunLive(int argc, char** argv) {
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);
   const pipeline::LiveReport report = pipeline::RunLive(
-      frame_processor, source, live,
+      frame_processor, *source, live,
       [&feed](pipeline::LiveOutput& output) {
         if (feed) feed->Publish(output.index, output.arrival_s, std::move(output.glb));
       },
@@ -183,11 +213,12 @@ int RunLive(int argc, char** argv) {
   if (!report_path.empty()) {
     nlohmann::json options = {{"capture", capture_dir},
                               {"calib", calib},
-                              {"paced_fps", source.fps()},
+                              {"cameras", rig_path},
+                              {"paced_fps", source->fps()},
                               {"loop", loop},
                               {"seconds", seconds},
                               {"frames", frames},
-                              {"take_frames", source.num_frames()},
+                              {"take_frames", take_frames},
                               {"downscale", processor.downscale},
                               {"voxel_m", processor.hull.voxel_size},
                               {"smooth_iterations", processor.cleanup.smooth_iterations},
