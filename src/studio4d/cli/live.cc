@@ -196,6 +196,19 @@ int RunLive(int argc, char** argv) {
     server_thread = std::thread([&server] { server->Run(); });
   }
 
+  // Whatever ends the run early (an error thrown below) stops the server
+  // first: a running thread must not outlive this scope.
+  struct StopServer {
+    view::ViewServer* server;
+    std::thread* thread;
+    ~StopServer() {
+      if (thread->joinable()) {
+        server->Stop();
+        thread->join();
+      }
+    }
+  } stop_server{server.get(), &server_thread};
+
   g_interrupted = 0;
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);

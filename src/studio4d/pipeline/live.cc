@@ -240,17 +240,30 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
   // is idle between two arrivals.
   graph->reserve_wait();
   const double cpu_start = ProcessCpuSeconds();
-  std::exception_ptr source_error;
+  // A frame that throws (bad input: an image of the wrong size) ends the
+  // run: the source is told to stop, and the error is rethrown here.
+  std::atomic<bool> failed{false};
+  const std::function<bool()> stop_source = [&] { return failed || (stop && stop()); };
+  std::exception_ptr source_error, graph_error;
   std::thread clock([&] {
     try {
-      source.Run(offer, stop);
+      source.Run(offer, stop_source);
     } catch (...) {
       source_error = std::current_exception();
     }
     graph->release_wait();
   });
-  arena.execute([&] { graph->wait_for_all(); });
+  try {
+    arena.execute([&] { graph->wait_for_all(); });
+  } catch (...) {
+    graph_error = std::current_exception();
+    failed = true;
+  }
   clock.join();
+  if (graph_error) {
+    arena.execute([&] { graph->wait_for_all(); });  // the rest of the cancelled graph
+    std::rethrow_exception(graph_error);
+  }
   if (source_error) std::rethrow_exception(source_error);
   const double cpu_seconds = ProcessCpuSeconds() - cpu_start;
   if (report.frames_done + report.frames_failed > 0) {

@@ -25,7 +25,8 @@ CameraLiveSource::CameraLiveSource(
     ThrowInputError("{} camera streams for {} names and {} white balances",
                     streams_.size(), names_.size(), white_balance_.size());
   }
-  if (!(fps > 0 && fps <= 1000)) ThrowInputError("camera fps must be in (0, 1000], got {}", fps);
+  if (!(fps > 0 && fps <= 1000))
+    ThrowInputError("camera fps must be in (0, 1000], got {}", fps);
   if (!(seconds >= 0)) ThrowInputError("--seconds must be >= 0, got {}", seconds);
 }
 
@@ -127,8 +128,8 @@ void CameraLiveSource::Run(const Offer& offer, const std::function<bool()>& stop
         set.errors[c] = "frame of the wrong size";
         continue;
       }
-      set.images[c] = acquire::DecodeFrame(payloads[c], format, acquire::Debayer::kEdgeAware,
-                                           white_balance_[c]);
+      set.images[c] = acquire::DecodeFrame(
+          payloads[c], format, acquire::Debayer::kEdgeAware, white_balance_[c]);
     }
     offer(set, arrival);
   }

@@ -4,6 +4,8 @@
 // half-resolution model stays close to the truth.
 #include "studio4d/pipeline/live.h"
 
+#include <thread>
+
 #include <gtest/gtest.h>
 
 #include "studio4d/capture/capture.h"
@@ -154,6 +156,38 @@ TEST(LiveTest, HalfResolutionModelsStayCloseToTheTruth) {
   EXPECT_LT(half_mm, 20.0);
   std::printf("chamfer to the truth: full resolution %.2f mm, half %.2f mm\n", full_mm,
               half_mm);
+}
+
+// A source whose images do not fit the calibration (a camera of another
+// size): the run ends with the user-facing error, not a crash.
+class WrongSizeSource : public LiveSource {
+ public:
+  explicit WrongSizeSource(std::vector<std::string> cameras)
+      : cameras_(std::move(cameras)) {}
+  const std::vector<std::string>& cameras() const override { return cameras_; }
+  double fps() const override { return 100; }
+  void Run(const Offer& offer, const std::function<bool()>& stop) override {
+    capture::FrameSet set;
+    set.images.assign(cameras_.size(), cv::Mat(10, 10, CV_8UC3, cv::Scalar::all(0)));
+    set.errors.resize(cameras_.size());
+    for (int k = 0; k < 50 && !stop(); ++k) {
+      set.index = k;
+      offer(set, LiveClock::now());
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+
+ private:
+  std::vector<std::string> cameras_;
+};
+
+TEST(LiveTest, AFrameThatDoesNotFitTheCalibrationEndsTheRunWithItsError) {
+  Studio s = OpenStudio(TinyLive());
+  WrongSizeSource source(s.capture.cameras);
+  LiveOptions options;
+  options.threads = 2;
+  core::ExpectInputError([&] { RunLive(*s.processor, source, options); },
+                         "but the calibration says");
 }
 
 }  // namespace
