@@ -241,5 +241,16 @@ check "run wrote the sequence" bash -c "test -s '$tmp/runout/meshes/000000.glb' 
 check "eval scores it" bash -c "'$bin' eval --capture '$tmp/cap' --result '$tmp/runout' \
   --json 2>/dev/null | grep -q psnr_db"
 
+# live: a replay of the tiny capture, its report, and its mistakes.
+live() { "$bin" live --capture "$tmp/cap" --calib "$tmp/cap/truth/calib.json" --voxel 0.02 "$@"; }
+check "live --texture atlas is refused" one_line_error "not a live mode" live --texture atlas
+check "live --report into a missing folder" one_line_error "--report" \
+  live --report "$tmp/none/live.json"
+check "live --in-flight 0" one_line_error "--in-flight" live --in-flight 0
+check "live replays the take and reports" bash -c "'$bin' live --capture '$tmp/cap' \
+  --calib '$tmp/cap/truth/calib.json' --voxel 0.02 --paced 20 --report '$tmp/live.json' \
+  >'$tmp/live.out' 2>&1 && grep -q '\"frames_done\"' '$tmp/live.json' && \
+  grep -q 'fps achieved' '$tmp/live.out'"
+
 echo "cli_test: $passes passed, $failures failed"
 [ "$failures" -eq 0 ]
