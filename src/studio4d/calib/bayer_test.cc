@@ -53,6 +53,13 @@ void Print(const char* name, const Outcome& o) {
 // on the tiny preset (2026-12-15) colour gave RMS 0.093 px, focal 0.067%,
 // principal point 0.30 px, centre 6.8 mm, rotation 0.129 deg; debayered
 // (bilinear) RMS 0.133 px, focal 0.161%, 0.69 px, 24.0 mm, 0.382 deg.
+// Tried later the same day, against colour at RMS 0.093 px, focal 0.039%,
+// 0.36 px, 9.7 mm, 0.189 deg: corners in the mosaic's luminance ([1 2 1]^2
+// / 16, no interpolation) RMS 0.077 px but focal 0.308%, 0.91 px, 14.8 mm,
+// 0.201 deg; VNG debayering focal 0.082%, 4.3 mm, 0.115 deg but principal
+// point 2.12 px; edge-aware debayering lost boards (a camera unconnected).
+// On the tiny preset's 320x240 boards the worst camera moves a lot with
+// the method; none is better than colour on every figure.
 TEST(BayerCalibration, DISABLED_CalibratesAsWellAsTheColourCapture) {
   const Outcome colour = CalibrateTiny(synth::ImageFormat::kPng);
   const Outcome bayer = CalibrateTiny(synth::ImageFormat::kBayerPng);
