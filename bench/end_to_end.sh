@@ -65,6 +65,10 @@ print(f"live (half-size masks, 1 cm, vertex colours): offered {live['frames_offe
       f"{live['frames_dropped']}, {live['fps_achieved']:.2f} fps achieved, "
       f"peak RSS {rss:.0f} MiB")
 print(f"  latency  p50 {lat['p50']:.1f} ms  p95 {lat['p95']:.1f} ms  max {lat['max']:.1f} ms")
+cpu = live.get('cpu_ms_per_frame', 0)
+if cpu:
+    print(f"  cpu      {cpu:.1f} ms a frame, all threads: {1000 * live['threads'] / cpu:.1f} fps "
+          f"on {live['threads']} cores nobody else uses")
 for stage, s in live['stage_ms'].items():
     print(f"  {stage:8s} median {s['p50']:7.1f} ms  p95 {s['p95']:7.1f} ms")
 EOF
