@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <csetjmp>
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +17,7 @@
 #include <random>
 #include <sstream>
 #include <system_error>
+#include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -53,14 +55,26 @@ fs::path TemporaryPathFor(const fs::path& path) {
                                           rng() & 0xffffffffu, path.extension().string());
 }
 
+// A failed write, for the user: a full disk says what to do (a resumed run
+// keeps what was finished), anything else the system's reason.
+[[noreturn]] void ThrowWriteError(const fs::path& path, int error) {
+  if (error == ENOSPC || error == EDQUOT) {
+    ThrowInputError("{}: cannot write: the disk is full; free some space and run again",
+                    path.string());
+  }
+  ThrowInputError("{}: cannot write: {}", path.string(), std::strerror(error));
+}
+
 // fsync of a file or a folder: the bytes (or the rename) reach the disk
 // before the next step, so a crash leaves either the old file or the whole
-// new one.
-void Sync(const fs::path& path, bool folder) {
+// new one. Returns 0 or the errno of a failed fsync: a file system that
+// allocates late reports a full disk there, not at write().
+int Sync(const fs::path& path, bool folder) {
   const int fd = ::open(path.c_str(), folder ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) return;  // the rename still makes the file appear whole
-  ::fsync(fd);
+  if (fd < 0) return 0;  // the rename still makes the file appear whole
+  const int error = ::fsync(fd) == 0 ? 0 : errno;
   ::close(fd);
+  return error;
 }
 
 // The crash-test hook: STUDIO4D_TEST_KILL_AT_WRITE=N kills the process with
@@ -98,7 +112,12 @@ void WriteAtomically(const fs::path& path,
     throw;
   }
   const bool durable = durable_scopes > 0;
-  if (durable) Sync(temporary, false);
+  if (durable) {
+    if (const int error = Sync(temporary, false); error != 0) {
+      fs::remove(temporary, ec);
+      ThrowWriteError(path, error);
+    }
+  }
   MaybeKillForTest();
   fs::rename(temporary, path, ec);
   if (ec) {
@@ -119,10 +138,23 @@ bool IsTemporaryPath(const fs::path& path) {
 
 void WriteFileAtomic(const fs::path& path, const std::string& contents) {
   WriteAtomically(path, [&](const fs::path& temporary) {
-    std::ofstream out(temporary, std::ios::binary);
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.close();
-    if (!out) ThrowInputError("{}: write failed (disk full?)", path.string());
+    // POSIX calls rather than a stream: a failure keeps its errno, so a full
+    // disk is named as such.
+    const int fd =
+        ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) ThrowWriteError(path, errno);
+    size_t written = 0;
+    while (written < contents.size()) {
+      const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        const int error = errno;
+        ::close(fd);
+        ThrowWriteError(path, error);
+      }
+      written += static_cast<size_t>(n);
+    }
+    if (::close(fd) != 0) ThrowWriteError(path, errno);
   });
 }
 
@@ -319,16 +351,17 @@ cv::Mat ReadImageAsGray(const fs::path& path) {
 
 void WriteImage(const fs::path& path, const cv::Mat& image) {
   S4D_CHECK(!image.empty(), "WriteImage({}): empty image", path.string());
-  WriteAtomically(path, [&](const fs::path& temporary) {
-    bool ok = false;
-    try {
-      ok = cv::imwrite(temporary.string(), image);
-    } catch (const cv::Exception& e) {
-      ThrowInputError("{}: cannot write image: {}", path.string(), e.what());
-    }
-    if (!ok)
-      ThrowInputError("{}: cannot write image (unknown extension?)", path.string());
-  });
+  // Encoded in memory, then written as any file: cv::imwrite ignores a
+  // failed fwrite on a full disk and reports success for a truncated PNG.
+  std::vector<uchar> encoded;
+  bool ok = false;
+  try {
+    ok = cv::imencode(path.extension().string(), image, encoded);
+  } catch (const cv::Exception& e) {
+    ThrowInputError("{}: cannot write image: {}", path.string(), e.what());
+  }
+  if (!ok) ThrowInputError("{}: cannot write image (unknown extension?)", path.string());
+  WriteFileAtomic(path, std::string(encoded.begin(), encoded.end()));
 }
 
 }  // namespace studio4d::core

@@ -12,4 +12,13 @@ if(STUDIO4D_BUILD_TESTS)
   add_test(NAME pipeline/resume_test
     COMMAND ${CMAKE_COMMAND} -E env STUDIO4D=$<TARGET_FILE:studio4d>
             bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_test.sh)
+  # The faults of docs/robustness.md "studio4d run": a disk filling up (a
+  # small tmpfs; skipped, exit 77, where none can be mounted), SIGKILL at
+  # random points, bad takes.
+  foreach(name disk_full_test kill_test faults_test)
+    add_test(NAME pipeline/${name}
+      COMMAND ${CMAKE_COMMAND} -E env STUDIO4D=$<TARGET_FILE:studio4d>
+              bash ${CMAKE_CURRENT_SOURCE_DIR}/${name}.sh)
+    set_tests_properties(pipeline/${name} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+  endforeach()
 endif()
