@@ -40,8 +40,11 @@ format-check:
 
 # Sanitizer and fuzz builds (docs/robustness.md), each in its own folder;
 # .ci/run runs all three after `make test`. Low priority: they are long.
+# ASAN_MODULES: a prefix of the module graph (src/studio4d/CMakeLists.txt)
+# to build and test, e.g. "core;mesh;capture"; empty: the whole suite.
+ASAN_MODULES ?=
 asan: deps
-	@cmake --preset asan >/dev/null
+	@cmake --preset asan -DSTUDIO4D_ONLY_MODULES="$(ASAN_MODULES)" >/dev/null
 	@nice -n 15 cmake --build --preset asan -j $(JOBS)
 	@ctest --preset asan -j $(JOBS) $(ASAN_CTEST_ARGS)
 

@@ -211,9 +211,11 @@ void PngError(png_structp png, png_const_charp message) {
 void PngWarning(png_structp, png_const_charp) {}
 
 // The setjmp lives here, apart from any C++ object with a destructor: a
-// longjmp out of libpng lands on it, and `image` (the caller's) is only
-// written through a pointer. Returns false with src->message set on failure.
-bool ReadPng(png_structp png, png_infop info, cv::Mat* image) {
+// longjmp out of libpng lands on it, skipping the destructors of anything
+// between, so `image` and the row pointers (the caller's) are only written
+// through pointers. Returns false with src->message set on failure.
+bool ReadPng(png_structp png, png_infop info, cv::Mat* image,
+             std::vector<png_bytep>* rows) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_read_info(png, info);
   png_uint_32 width = 0, height = 0;
@@ -241,9 +243,9 @@ bool ReadPng(png_structp png, png_infop info, cv::Mat* image) {
   }
   image->create(static_cast<int>(height), static_cast<int>(width),
                 CV_MAKETYPE(depth == 16 ? CV_16U : CV_8U, channels));
-  std::vector<png_bytep> rows(height);
-  for (png_uint_32 r = 0; r < height; ++r) rows[r] = image->ptr(static_cast<int>(r));
-  png_read_image(png, rows.data());
+  rows->resize(height);
+  for (png_uint_32 r = 0; r < height; ++r) (*rows)[r] = image->ptr(static_cast<int>(r));
+  png_read_image(png, rows->data());
   png_read_end(png, nullptr);
   return true;
 }
@@ -263,7 +265,8 @@ cv::Mat DecodePng(const std::string& bytes, const std::string& source) {
   png_set_user_limits(png, 1u << 17, 1u << 17);
   png_set_read_fn(png, &src, PngRead);
   cv::Mat image;
-  const bool ok = ReadPng(png, info, &image);
+  std::vector<png_bytep> rows;
+  const bool ok = ReadPng(png, info, &image, &rows);
   png_destroy_read_struct(&png, &info, nullptr);
   if (!ok) {
     ThrowInputError("{}: corrupt PNG ({}); re-export the image", source, src.message);

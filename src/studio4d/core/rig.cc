@@ -16,6 +16,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/core/file_storage.h"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -325,15 +326,14 @@ Camera ReadOpenCvYaml(const fs::path& path, const std::string& camera_name) {
   if (!fs_in.isOpened()) ThrowInputError("{}: not a valid OpenCV YAML/XML file", source);
   auto read_mat = [&](std::initializer_list<const char*> keys, bool required) -> cv::Mat {
     for (const char* key : keys) {
-      cv::Mat m;
+      cv::FileNode node;
       try {
-        const cv::FileNode node = fs_in[key];
-        if (node.empty()) continue;
-        node >> m;
+        node = fs_in[key];
       } catch (const cv::Exception& e) {
         ThrowInputError("{}: field '{}' is not a matrix: {}", source, key, e.err);
       }
-      if (m.empty()) ThrowInputError("{}: field '{}' is not a matrix", source, key);
+      if (node.empty()) continue;
+      cv::Mat m = ReadStorageMatrix(node, source, key);
       m.convertTo(m, CV_64F);
       return m;
     }

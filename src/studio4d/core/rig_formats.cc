@@ -15,6 +15,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/core/file_storage.h"
 
 namespace fs = std::filesystem;
 
@@ -128,13 +129,7 @@ class YamlSet {
       for (const char* key : keys) {
         const cv::FileNode node = (*f.storage)[key];
         if (node.empty()) continue;
-        cv::Mat m;
-        try {
-          node >> m;
-        } catch (const cv::Exception& e) {
-          ThrowInputError("{}: field '{}' is not a matrix: {}", f.source, key, e.err);
-        }
-        if (m.empty()) ThrowInputError("{}: field '{}' is not a matrix", f.source, key);
+        cv::Mat m = ReadStorageMatrix(node, f.source, key);
         m.convertTo(m, CV_64F);
         if (found_in) *found_in = f.source;
         if (found_key) *found_key = key;

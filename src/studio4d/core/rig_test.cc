@@ -93,6 +93,16 @@ TEST(Rig, ReadsOpenCvYamlIntrinsics) {
   const fs::path garbage = dir.path() / "garbage.yml";
   WriteFileAtomic(garbage, "]]]: {{{ not yaml \x01\x02");
   ExpectInputError([&] { ReadOpenCvYaml(garbage, "x"); }, "garbage.yml");
+  // A matrix header claiming a huge size: refused before OpenCV allocates
+  // it (fuzz/regressions/opencv_yaml_fuzz holds the input that asked for
+  // 16 GiB).
+  const fs::path huge = dir.path() / "huge.yml";
+  WriteFileAtomic(huge,
+                  "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
+                  "camera_matrix: !!opencv-matrix\n   rows: 100000\n   cols: 100000\n"
+                  "   dt: d\n   data: [ 1. ]\n");
+  ExpectInputError([&] { ReadOpenCvYaml(huge, "x"); },
+                   "huge.yml: field 'camera_matrix' is not a matrix (its rows and cols");
 }
 
 TEST(Rig, ReadsThePMatrixListOfTheDinoDataset) {

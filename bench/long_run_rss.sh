@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The long-run memory record (docs/BENCHMARKS.md "Long run"): `studio4d run`
+# over a take of FRAMES frames with its resident memory sampled every second
+# into OUT/rss.csv (seconds, VmRSS KiB, frames done), then peak and the RSS
+# after each tenth of the frames, to see whether memory grows with frames.
+#
+# A take of FRAMES frames made from the RENDERED frames of CAPTURE looped
+# (frame i is rendered frame i mod RENDERED, as symlinks: rendering 250
+# studio-preset frames takes longer than running them); background,
+# calibration and truth are the capture's own.
+#   bench/long_run_rss.sh STUDIO4D CAPTURE FRAMES OUT [run options...]
+set -euo pipefail
+bin=${1:?studio4d binary}
+capture=$(cd "${2:?capture folder}" && pwd)
+frames=${3:?number of frames}
+out=${4:?output folder}
+shift 4
+mkdir -p "$out"
+take=$out/take
+rm -rf "$take" "$out/result"
+mkdir -p "$take/frames"
+for f in capture.json background calibration truth; do
+  [ -e "$capture/$f" ] && ln -s "$capture/$f" "$take/$f"
+done
+for camera_dir in "$capture/frames"/*/; do
+  camera=$(basename "$camera_dir")
+  mapfile -t rendered < <(cd "$camera_dir" && ls)
+  mkdir -p "$take/frames/$camera"
+  for ((i = 0; i < frames; i++)); do
+    ln -s "$camera_dir${rendered[i % ${#rendered[@]}]}" \
+      "$take/frames/$camera/$(printf '%06d' "$i").${rendered[0]##*.}"
+  done
+done
+
+STUDIO4D_LOG_LEVEL=info nice -n 10 "$bin" run --capture "$take" \
+  --calib "$capture/truth/calib.json" --out "$out/result" "$@" >"$out/run.log" 2>&1 &
+pid=$!
+echo "seconds,rss_kib,frames_done" >"$out/rss.csv"
+start=$(date +%s)
+while kill -0 "$pid" 2>/dev/null; do
+  rss=$(awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)
+  done_frames=$( (ls "$out/result/records" 2>/dev/null || true) | wc -l)
+  [ -n "$rss" ] && echo "$(($(date +%s) - start)),$rss,$done_frames" >>"$out/rss.csv"
+  sleep 1
+done
+wait "$pid"
+echo "exit 0 after $(($(date +%s) - start)) s"
+# Peak, and the RSS at each tenth of the frames.
+awk -F, -v n="$frames" 'NR > 1 {
+    if ($2 > peak) { peak = $2; at = $3 }
+    tenth = int($3 * 10 / n)
+    if (!(tenth in seen)) { seen[tenth] = 1; printf "frames %4d: %7.1f MiB\n", $3, $2 / 1024 }
+  }
+  END { printf "peak %.1f MiB (at %d frames done)\n", peak / 1024, at }' "$out/rss.csv"
+grep -E '^(frames|per frame|meshes) ' "$out/run.log" || true
