@@ -45,11 +45,18 @@ while kill -0 "$pid" 2>/dev/null; do
 done
 wait "$pid"
 echo "exit 0 after $(($(date +%s) - start)) s"
-# Peak, and the RSS at each tenth of the frames.
+# Peak, and the lowest and highest RSS over each tenth of the frames (once
+# the first frame is done: before it, the set-up is still loading).
 awk -F, -v n="$frames" 'NR > 1 {
     if ($2 > peak) { peak = $2; at = $3 }
-    tenth = int($3 * 10 / n)
-    if (!(tenth in seen)) { seen[tenth] = 1; printf "frames %4d: %7.1f MiB\n", $3, $2 / 1024 }
+    if ($3 < 1) next
+    t = int(($3 - 1) * 10 / n)
+    if (!(t in lo) || $2 < lo[t]) lo[t] = $2
+    if ($2 > hi[t]) hi[t] = $2
   }
-  END { printf "peak %.1f MiB (at %d frames done)\n", peak / 1024, at }' "$out/rss.csv"
+  END {
+    for (t = 0; t < 10; ++t) if (t in lo)
+      printf "frames %3d-%3d: RSS %7.1f - %7.1f MiB\n", t * n / 10 + 1, (t + 1) * n / 10, lo[t] / 1024, hi[t] / 1024
+    printf "peak %.1f MiB (at %d frames done)\n", peak / 1024, at
+  }' "$out/rss.csv"
 grep -E '^(frames|per frame|meshes) ' "$out/run.log" || true
