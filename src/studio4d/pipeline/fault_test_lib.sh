@@ -20,7 +20,8 @@ check() {  # check NAME CONDITION...
 # report.json without what differs between an interrupted and a whole run
 # (timings, what was kept) or names the threads used.
 stable_report() {
-  sed -e '/"ms": {/,/}/d' -e '/"seconds":/d' -e '/"frames_reused":/d' \
+  sed -e '/"ms": {/,/}/d' -e '/"seconds":/d' -e '/"setup_seconds":/d' \
+    -e '/"frames_seconds":/d' -e '/"frames_reused":/d' \
     -e '/"calibration_reused":/d' -e '/"threads":/d' "$1/report.json"
 }
 
