@@ -323,7 +323,16 @@ Camera ReadOpenCvYaml(const fs::path& path, const std::string& camera_name) {
   } catch (const cv::Exception& e) {
     ThrowInputError("{}: not a valid OpenCV YAML/XML file: {}", source, e.err);
   }
-  if (!fs_in.isOpened()) ThrowInputError("{}: not a valid OpenCV YAML/XML file", source);
+  // OpenCV's parser lets a std::length_error out on some malformed lengths
+  // (found by fuzzing): the file is as invalid.
+  catch (const std::exception&) {
+    ThrowInputError("{}: not a valid OpenCV YAML/XML file", source);
+  }
+  // Every lookup below indexes the top level, which OpenCV asserts is a map
+  // (a fuzzed file whose top level was a scalar escaped as an exception).
+  if (!fs_in.isOpened() || !fs_in.root().isMap()) {
+    ThrowInputError("{}: not a valid OpenCV YAML/XML file", source);
+  }
   auto read_mat = [&](std::initializer_list<const char*> keys, bool required) -> cv::Mat {
     for (const char* key : keys) {
       cv::FileNode node;

@@ -106,7 +106,15 @@ class YamlSet {
       } catch (const cv::Exception& e) {
         ThrowInputError("{}: not a valid OpenCV YAML/XML file: {}", path.string(), e.err);
       }
-      if (!storage->isOpened()) {
+      // OpenCV's parser lets a std::length_error out on some malformed
+      // lengths (found by fuzzing): the file is as invalid.
+      catch (const std::exception&) {
+        ThrowInputError("{}: not a valid OpenCV YAML/XML file", path.string());
+      }
+      // Every lookup below indexes the top level, which OpenCV asserts is a
+      // map (a fuzzed file whose top level was a scalar escaped as an
+      // exception): check it once here.
+      if (!storage->isOpened() || !storage->root().isMap()) {
         ThrowInputError("{}: not a valid OpenCV YAML/XML file", path.string());
       }
       files_.push_back({path.string(), std::move(storage)});
