@@ -17,45 +17,13 @@ set -u
 bin=${STUDIO4D:?set STUDIO4D to the studio4d binary}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-failures=0
-passes=0
-export STUDIO4D_LOG_LEVEL=warn
-
-check() {  # check NAME CONDITION...
-  local name=$1
-  shift
-  if "$@"; then
-    passes=$((passes + 1))
-  else
-    echo "FAIL: $name" >&2
-    failures=$((failures + 1))
-  fi
-}
-
-# report.json without what differs between an interrupted and a whole run
-# (timings, what was kept) or names the threads used.
-stable_report() {
-  sed -e '/"ms": {/,/}/d' -e '/"seconds":/d' -e '/"setup_seconds":/d' \
-    -e '/"frames_seconds":/d' -e '/"frames_reused":/d' \
-    -e '/"calibration_reused":/d' -e '/"threads":/d' "$1/report.json"
-}
-
-same_outputs() {  # same_outputs A B: every output equal, temporaries gone
-  diff -r -x report.json -x report.html -x records "$1" "$2" >&2 &&
-    diff <(ls "$1/records") <(ls "$2/records") >&2 &&
-    diff <(stable_report "$1") <(stable_report "$2") >&2 &&
-    [ -z "$(find "$2" -name '.*tmp*')" ]
-}
+. "$(dirname "$0")/fault_test_lib.sh"  # check, same_outputs, reused
 
 killed_run() {  # killed_run N ARGS...: the run, killed at its N-th write; exit code
   local n=$1
   shift
   STUDIO4D_TEST_KILL_AT_WRITE=$n "$bin" "$@" >/dev/null 2>&1
   echo $?
-}
-
-reused() {  # reused DIR: frames_reused of its report.json
-  sed -n 's/^ *"frames_reused": \([0-9]*\),*$/\1/p' "$1/report.json"
 }
 
 "$bin" synth --out "$tmp/take" --preset tiny --frames 4 --calibration-frames 4 \
