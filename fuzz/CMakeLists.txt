@@ -1,4 +1,5 @@
-# Fuzz targets of every reader and parser (docs/robustness.md). Two builds of
+# Fuzz targets of every reader and parser (docs/robustness.md), each as
+# name:module[,helper modules]. Two builds of
 # the same sources:
 #  - with STUDIO4D_FUZZ (clang, the "fuzz" preset): libFuzzer binaries
 #    fuzz/<name> that `make fuzz` runs for a short while on a copy of
@@ -14,14 +15,21 @@ set(STUDIO4D_FUZZ_TARGETS
   capture_json_fuzz:capture
   mesh_fuzz:mesh
   image_fuzz:core
+  raw_recording_fuzz:acquire
+  recording_json_fuzz:acquire
+  scene_json_fuzz:view,mesh
+  sequence_json_fuzz:view,mesh
 )
 foreach(entry IN LISTS STUDIO4D_FUZZ_TARGETS)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 name)
-  list(GET parts 1 module)
+  list(GET parts 1 modules)
+  string(REPLACE "," ";" modules ${modules})  # the reader's module, then helpers
+  list(GET modules 0 module)
   if(NOT TARGET studio4d::${module})
     continue()  # a prefix build (STUDIO4D_ONLY_MODULES) without the module
   endif()
+  list(TRANSFORM modules PREPEND studio4d::)
   if(STUDIO4D_FUZZ)
     add_executable(${name} ${name}.cc)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
@@ -37,5 +45,5 @@ foreach(entry IN LISTS STUDIO4D_FUZZ_TARGETS)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
   target_compile_options(${name} PRIVATE ${STUDIO4D_WARNINGS})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE studio4d::${module} opencv_core)
+  target_link_libraries(${name} PRIVATE ${modules} studio4d::core opencv_core)
 endforeach()

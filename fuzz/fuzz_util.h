@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -21,14 +22,22 @@ namespace studio4d::fuzz {
 // A folder of this process's own, made once (libFuzzer runs inputs one after
 // another in one process).
 inline const std::filesystem::path& WorkDir() {
-  static const std::filesystem::path dir = [] {
+  // Never destroyed: the exit handler below still needs it.
+  static const std::filesystem::path* const dir = [] {
     spdlog::set_level(spdlog::level::off);  // warnings about repaired files
-    const auto base = std::filesystem::temp_directory_path() /
-                      ("studio4d-fuzz-" + std::to_string(getpid()));
-    std::filesystem::create_directories(base);
+    const auto* base =
+        new std::filesystem::path(std::filesystem::temp_directory_path() /
+                                  ("studio4d-fuzz-" + std::to_string(getpid())));
+    std::filesystem::create_directories(*base);
+    // Gone when the process ends normally (libFuzzer's time limit, a replay);
+    // a crash leaves it for a look.
+    std::atexit([] {
+      std::error_code ignored;
+      std::filesystem::remove_all(WorkDir(), ignored);
+    });
     return base;
   }();
-  return dir;
+  return *dir;
 }
 
 inline std::filesystem::path WriteInput(const std::string& name, const uint8_t* data,

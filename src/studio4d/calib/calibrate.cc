@@ -621,10 +621,7 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
   }
   summary.bundle_seconds = Seconds(t0);
   summary.bundle_report = bundle.report;
-  if (!bundle.converged) {
-    spdlog::warn("the rig adjustment stopped before converging ({} iterations)",
-                 bundle.iterations);
-  }
+  summary.converged = bundle.converged;
 
   // 6. Results and per-camera figures.
   const std::vector<double> rms = ObservationRms(problem);
@@ -638,6 +635,12 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
   }
   summary.rms_px = rms.empty() ? 0.0 : std::sqrt(total_sq / rms.size());
   result.rig.rms_px = summary.rms_px;
+  if (!summary.converged) {
+    spdlog::warn(
+        "the rig adjustment stopped before converging ({} iterations, RMS {:.3f} px); "
+        "the calibration is used as it is",
+        bundle.iterations, summary.rms_px);
+  }
   for (int c = 0; c < nc; ++c) {
     CameraSummary& s = summary.cameras[c];
     core::Camera cam = problem.cameras[c];
@@ -711,11 +714,12 @@ std::string CalibrationSummary::FullReport() const {
                        c.intrinsics_rms_px, c.rms_px);
   }
   out += fmt::format(
-      "bundle adjustment: RMS {:.4f} -> {:.4f} px in {} iterations\ntimes: detection "
+      "bundle adjustment: RMS {:.4f} -> {:.4f} px in {} iterations{}\ntimes: detection "
       "{:.2f} s, "
       "intrinsics {:.2f} s, bundle adjustment {:.2f} s\n\n{}",
-      bundle_initial_rms_px, rms_px, bundle_iterations, detect_seconds,
-      intrinsics_seconds, bundle_seconds, bundle_report);
+      bundle_initial_rms_px, rms_px, bundle_iterations,
+      converged ? "" : " (stopped before converging)", detect_seconds, intrinsics_seconds,
+      bundle_seconds, bundle_report);
   return out;
 }
 

@@ -113,6 +113,10 @@ struct CalibrationSummary {
   std::string world_frame;  // how the world frame was fixed, for a person
   double detect_seconds = 0, intrinsics_seconds = 0, bundle_seconds = 0;
   int bundle_iterations = 0;
+  // False when the last adjustment stopped at BundleOptions::max_iterations
+  // (or another limit) before Ceres' tolerances were met: the rig may still
+  // be usable (see rms_px), and CalibrateRig warns.
+  bool converged = true;
   double bundle_initial_rms_px = 0;
   std::string bundle_report;  // Ceres' full report of the last adjustment
   // One row per camera: name, views used/detected, RMS, fx, fy, k1.

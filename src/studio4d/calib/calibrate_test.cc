@@ -2,8 +2,6 @@
 // bars of issue 4), and of its errors on bad input.
 #include "studio4d/calib/calibrate.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -134,6 +132,23 @@ TEST(Calibrate, WorldFrameFromACamera) {
   EXPECT_LT(core::RotationAngleDeg(r.rig.cameras[2].R, Eigen::Matrix3d::Identity()),
             1e-9);
   ExpectBars(s, r, noise);
+}
+
+// An adjustment cut short is said, not hidden: the rig (its RMS near the
+// noise: the per-camera start is close) with `converged` false, in the
+// report and as a warning.
+TEST(Calibrate, AnAdjustmentThatDoesNotConvergeIsSaid) {
+  const double noise = 0.08;
+  Scene s = MakeScene(6, false, 40, noise, 21);
+  CalibrateOptions options;
+  const CalibrationResult full = CalibrateRig(s.detections, options);
+  EXPECT_TRUE(full.summary.converged);
+  options.bundle.max_iterations = 1;
+  const CalibrationResult cut = CalibrateRig(s.detections, options);
+  EXPECT_FALSE(cut.summary.converged);
+  EXPECT_NE(cut.summary.FullReport().find("stopped before converging"),
+            std::string::npos);
+  EXPECT_LT(cut.summary.rms_px, 2 * full.summary.rms_px);
 }
 
 TEST(Calibrate, SingleCameraIsPlainIntrinsics) {

@@ -85,8 +85,8 @@ int RunRun(int argc, char** argv) {
   std::printf("%s\nwrote %s (sequence.json, meshes/*.glb, report.html)\n",
               report.ToString().c_str(), out.c_str());
   if (strict) {
-    int warnings = 0;
-    std::string first;
+    int warnings = static_cast<int>(report.warnings.size());
+    std::string first = report.warnings.empty() ? "" : report.warnings.front();
     for (const pipeline::RunFrame& f : report.frames) {
       warnings += static_cast<int>(f.warnings.size());
       if (first.empty() && !f.ok) first = f.error;

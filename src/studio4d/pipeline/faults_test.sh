@@ -106,6 +106,7 @@ check "an unsolvable calibration fails (exit $code)" [ "$code" -eq 1 ]
 check "in one line naming the camera" one_line "camera cam03: the 11x8 board was found in 0 of 10 images"
 check "no calib.json" test ! -e "$tmp/out_calib/calib.json"
 check "no mesh" bash -c "[ -z \"\$(find '$tmp/out_calib' -name '*.glb' 2>/dev/null)\" ]"
+check "and no result folder (it held nothing)" test ! -e "$tmp/out_calib"
 
 echo "faults_test: $passes passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -137,6 +137,7 @@ json ReportJson(const core::Rig& rig, const RunOptions& options, const RunReport
             {"frames_done", report.frames_done},
             {"frames_skipped", report.frames_skipped},
             {"frames_empty", report.frames_empty},
+            {"warnings", report.warnings},
             {"threads", report.threads},
             {"seconds", report.seconds},
             {"setup_seconds", report.setup_seconds},

@@ -229,6 +229,31 @@ bool OutputsPresent(const Workspace& workspace, const RunFrame& f, const core::R
   return true;
 }
 
+// A result folder this run made that still holds no file when the run ends
+// (it failed before its first output: the calibration, say) is removed, so
+// that a failed run leaves nothing behind; a folder that held anything is
+// left as it was.
+class RemoveIfLeftEmpty {
+ public:
+  explicit RemoveIfLeftEmpty(fs::path root)
+      : root_(std::move(root)), made_here_(!fs::exists(root_)) {}
+  ~RemoveIfLeftEmpty() {
+    if (!made_here_) return;
+    std::error_code ec;
+    for (auto it = fs::recursive_directory_iterator(root_, ec);
+         !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+      if (!it->is_directory(ec)) return;
+    }
+    if (!ec) fs::remove_all(root_, ec);
+  }
+  RemoveIfLeftEmpty(const RemoveIfLeftEmpty&) = delete;
+  RemoveIfLeftEmpty& operator=(const RemoveIfLeftEmpty&) = delete;
+
+ private:
+  fs::path root_;
+  bool made_here_;
+};
+
 }  // namespace
 
 RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
@@ -253,6 +278,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
       capture::OpenFrameSource(capture, capture::FrameKind::kTake);
 
   // 0. The result folder: this take's only, resumed where a run stopped.
+  const RemoveIfLeftEmpty cleanup(options.out_dir);
   const Workspace workspace(options.out_dir);
   RunFingerprint& fingerprint = report.fingerprint;
   fingerprint.take = TakeFingerprint(capture, *source);
@@ -274,6 +300,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     report.calibration_reused = true;
     report.calibration = previous->calibration_summary;
     report.calibration_rms_px = previous->calibration_rms_px;
+    report.warnings = previous->calibration_warnings;
     fingerprint.studio_frame = previous->studio_frame;
     spdlog::info("run: calibration reused from {}", workspace.CalibPath().string());
   } else if (!options.calib_path.empty()) {
@@ -325,9 +352,17 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
           "frame instead (Z is not up: give --calib for a studio frame)",
           floor_error.what(), fallback.world.camera);
       fingerprint.studio_frame = false;
+      report.warnings.push_back(
+          fmt::format("no usable floor-board view ({}); the world is camera {}'s frame",
+                      floor_error.what(), fallback.world.camera));
       result.summary.world_frame =
           fmt::format("camera {}'s frame (no usable floor-board view: {})",
                       fallback.world.camera, floor_error.what());
+    }
+    if (!result.summary.converged) {
+      report.warnings.push_back(fmt::format(
+          "the calibration's adjustment stopped before converging (RMS {:.3f} px)",
+          result.summary.rms_px));
     }
     core::Rig rig;
     rig.rms_px = result.rig.rms_px;
@@ -342,6 +377,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   fingerprint.calibration = calibration_key;
   fingerprint.calibration_summary = report.calibration;
   fingerprint.calibration_rms_px = report.calibration_rms_px;
+  fingerprint.calibration_warnings = report.warnings;
   workspace.WriteFingerprint(fingerprint);
   // The rig as calib.json holds it, whether just written or reused: a
   // resumed run computes from the very same numbers.

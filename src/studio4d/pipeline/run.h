@@ -88,6 +88,9 @@ struct RunReport {
   int frames_done = 0, frames_skipped = 0, frames_empty = 0;
   int frames_reused = 0;  // of frames_done + frames_skipped
   bool calibration_reused = false;
+  // Of the set-up, not of a frame: the world frame fell back to a camera's,
+  // the calibration's adjustment stopped before converging.
+  std::vector<std::string> warnings;
   RunFingerprint fingerprint;  // as written to run.json
   double seconds = 0;
   // Of `seconds`: before the first frame (calibration, background models,

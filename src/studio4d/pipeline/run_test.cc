@@ -173,6 +173,13 @@ TEST(RunTest, WithoutAFloorViewTheWorldFallsBackToACameraFrame) {
       << report.calibration;
   EXPECT_EQ(report.frames_done, 1);
   EXPECT_FALSE(report.frames[0].empty);
+  // A set-up warning (--strict fails on it), said again when a rerun reuses
+  // the calibration.
+  ASSERT_EQ(report.warnings.size(), 1u);
+  EXPECT_NE(report.warnings[0].find("floor-board"), std::string::npos);
+  const RunReport rerun = RunPipeline(run);
+  EXPECT_TRUE(rerun.calibration_reused);
+  EXPECT_EQ(rerun.warnings, report.warnings);
 }
 
 }  // namespace

@@ -96,6 +96,7 @@ std::optional<RunFingerprint> Workspace::ReadFingerprint() const {
     f.calibration = j.value("calibration", "");
     f.calibration_summary = j.value("calibration_summary", "");
     f.calibration_rms_px = j.value("calibration_rms_px", 0.0);
+    f.calibration_warnings = j.value("calibration_warnings", std::vector<std::string>{});
     f.setup = j.value("setup", "");
     f.studio_frame = j.value("world", "studio") == "studio";
     return f;
@@ -114,6 +115,7 @@ void Workspace::WriteFingerprint(const RunFingerprint& f) const {
                             {"calibration", f.calibration},
                             {"calibration_summary", f.calibration_summary},
                             {"calibration_rms_px", f.calibration_rms_px},
+                            {"calibration_warnings", f.calibration_warnings},
                             {"world", f.studio_frame ? "studio" : "camera"},
                             {"setup", f.setup}};
   core::WriteFileAtomic(RunPath(), j.dump(1) + "\n");

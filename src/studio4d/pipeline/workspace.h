@@ -38,6 +38,9 @@ struct RunFingerprint {
   std::string calibration;
   std::string calibration_summary;
   double calibration_rms_px = 0;
+  // What the calibration warned of (RunReport::warnings), said again when
+  // it is reused.
+  std::vector<std::string> calibration_warnings;
   // False when the world is a camera's frame (no floor-board view).
   bool studio_frame = true;
   // Everything every frame depends on: software version, options that

@@ -55,97 +55,145 @@ json ParseJsonFile(const fs::path& path, const char* what) {
   return j;
 }
 
+// A number field within [lo, hi] (finite: scene times and placements are cast
+// to frame indices and written to glTF, which has no infinities).
 double Number(const json& object, const char* key, double fallback, const fs::path& file,
-              const std::string& where) {
-  if (!object.contains(key)) return fallback;
+              const std::string& where, double lo = -1e6, double hi = 1e6) {
+  if (!object.is_object() || !object.contains(key)) return fallback;
   if (!object[key].is_number()) {
     ThrowInputError("{}: {} \"{}\" must be a number", file.string(), where, key);
   }
-  return object[key].get<double>();
+  const double value = object[key].get<double>();
+  if (!(value >= lo && value <= hi)) {
+    ThrowInputError("{}: {} \"{}\" is {}; it must be in [{}, {}]", file.string(), where,
+                    key, value, lo, hi);
+  }
+  return value;
 }
+
+// What a field must be, for a file whose JSON has a field of another type
+// (nlohmann's own exception names no file).
+template <typename Read>
+auto ReadingFields(const fs::path& file, Read&& read) {
+  try {
+    return read();
+  } catch (const json::exception& e) {
+    ThrowInputError(
+        "{}: a field has the wrong type ({}); docs/viewer.md shows the format",
+        file.string(), e.what());
+  }
+}
+
+// The longest scene `compose --animated` writes: an hour of 25 fps steps.
+constexpr double kMaxSceneSeconds = 3600;
 
 Sequence ReadSequence(const fs::path& dir) {
   const fs::path path = dir / "sequence.json";
   const json j = ParseJsonFile(path, "sequence.json");
-  if (j.value("format", "") != "studio4d-sequence") {
-    ThrowInputError("{}: not a studio4d-sequence file", path.string());
-  }
-  Sequence sequence;
-  sequence.dir = dir;
-  sequence.fps = Number(j, "fps", 25, path, "the sequence's");
-  if (!(sequence.fps > 0)) ThrowInputError("{}: fps must be positive", path.string());
-  std::vector<std::pair<int, fs::path>> frames;
-  for (const auto& frame : j.value("frames", json::array())) {
-    if (!frame.contains("file") || !frame["file"].is_string()) {
-      ThrowInputError("{}: a frame has no \"file\"", path.string());
+  return ReadingFields(path, [&] {
+    if (j.value("format", "") != "studio4d-sequence") {
+      ThrowInputError("{}: not a studio4d-sequence file", path.string());
     }
-    frames.emplace_back(frame.value("index", 0), dir / frame["file"].get<std::string>());
-  }
-  if (frames.empty()) ThrowInputError("{}: no frames; nothing to compose", path.string());
-  std::sort(frames.begin(), frames.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (auto& frame : frames) sequence.files.push_back(std::move(frame.second));
-  return sequence;
+    Sequence sequence;
+    sequence.dir = dir;
+    sequence.fps = Number(j, "fps", 25, path, "the sequence's", 1e-3, 1000);
+    const json frames_json = j.value("frames", json::array());
+    if (!frames_json.is_array()) {
+      ThrowInputError("{}: \"frames\" must be a list", path.string());
+    }
+    std::vector<std::pair<int, fs::path>> frames;
+    for (const auto& frame : frames_json) {
+      if (!frame.is_object() || !frame.contains("file") || !frame["file"].is_string()) {
+        ThrowInputError("{}: a frame has no \"file\"", path.string());
+      }
+      const double index = Number(frame, "index", 0, path, "a frame's", 0, 1e9);
+      frames.emplace_back(static_cast<int>(index),
+                          dir / frame["file"].get<std::string>());
+    }
+    if (frames.empty())
+      ThrowInputError("{}: no frames; nothing to compose", path.string());
+    std::sort(frames.begin(), frames.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (auto& frame : frames) sequence.files.push_back(std::move(frame.second));
+    return sequence;
+  });
 }
 
 Scene ReadScene(const fs::path& path) {
   const json j = ParseJsonFile(path, "scene file");
-  if (j.value("format", "") != "studio4d-scene" || j.value("version", 0) != 1) {
-    ThrowInputError("{}: not a studio4d-scene version 1 file (\"format\", \"version\")",
-                    path.string());
-  }
-  Scene scene;
-  const json environment = j.value("environment", json::object());
-  scene.floor = environment.value("floor", true);
-  scene.floor_radius = Number(environment, "floor_radius", 15, path, "environment");
-  std::map<std::string, int> sequence_index;
-  const json instances = j.value("instances", json::array());
-  if (!instances.is_array() || instances.empty()) {
-    ThrowInputError("{}: no \"instances\"; add at least one", path.string());
-  }
-  for (size_t k = 0; k < instances.size(); ++k) {
-    const json& spec = instances[k];
-    const std::string where = "instance " + std::to_string(k);
-    if (!spec.contains("sequence") || !spec["sequence"].is_string()) {
-      ThrowInputError(
-          "{}: {} has no \"sequence\" (a result folder, relative to the scene)",
-          path.string(), where);
+  return ReadingFields(path, [&] {
+    if (j.value("format", "") != "studio4d-scene" || j.value("version", 0) != 1) {
+      ThrowInputError("{}: not a studio4d-scene version 1 file (\"format\", \"version\")",
+                      path.string());
     }
-    const fs::path dir =
-        (path.parent_path() / spec["sequence"].get<std::string>()).lexically_normal();
-    const auto [it, added] =
-        sequence_index.emplace(dir.string(), static_cast<int>(scene.sequences.size()));
-    if (added) scene.sequences.push_back(ReadSequence(dir));
-    Instance instance;
-    instance.name = spec.value("name", where);
-    instance.sequence = it->second;
-    Eigen::Vector3d position = Eigen::Vector3d::Zero();
-    if (spec.contains("position")) {
-      const json& p = spec["position"];
-      if (!p.is_array() || p.size() != 3 || !p[0].is_number() || !p[1].is_number() ||
-          !p[2].is_number()) {
-        ThrowInputError("{}: {} \"position\" must be [x, y, z] in metres", path.string(),
-                        where);
+    Scene scene;
+    const json environment = j.value("environment", json::object());
+    if (!environment.is_object()) {
+      ThrowInputError("{}: \"environment\" must be an object", path.string());
+    }
+    scene.floor = environment.value("floor", true);
+    scene.floor_radius =
+        Number(environment, "floor_radius", 15, path, "environment", 1e-3, 1e4);
+    std::map<std::string, int> sequence_index;
+    const json instances = j.value("instances", json::array());
+    if (!instances.is_array() || instances.empty()) {
+      ThrowInputError("{}: no \"instances\"; add at least one", path.string());
+    }
+    for (size_t k = 0; k < instances.size(); ++k) {
+      const json& spec = instances[k];
+      const std::string where = "instance " + std::to_string(k);
+      if (!spec.is_object() || !spec.contains("sequence") ||
+          !spec["sequence"].is_string()) {
+        ThrowInputError(
+            "{}: {} has no \"sequence\" (a result folder, relative to the scene)",
+            path.string(), where);
       }
-      position = {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+      const fs::path dir =
+          (path.parent_path() / spec["sequence"].get<std::string>()).lexically_normal();
+      const auto [it, added] =
+          sequence_index.emplace(dir.string(), static_cast<int>(scene.sequences.size()));
+      if (added) scene.sequences.push_back(ReadSequence(dir));
+      Instance instance;
+      instance.name = spec.value("name", where);
+      instance.sequence = it->second;
+      Eigen::Vector3d position = Eigen::Vector3d::Zero();
+      if (spec.contains("position")) {
+        const json& p = spec["position"];
+        const auto metres = [](const json& x) {
+          return x.is_number() && std::abs(x.get<double>()) <= 1e6;
+        };
+        if (!p.is_array() || p.size() != 3 || !metres(p[0]) || !metres(p[1]) ||
+            !metres(p[2])) {
+          ThrowInputError(
+              "{}: {} \"position\" must be [x, y, z] in metres (within 1000 km)",
+              path.string(), where);
+        }
+        position = {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+      }
+      const double rotation =
+          Number(spec, "rotation_deg", 0, path, where) * std::numbers::pi / 180;
+      const double scale = Number(spec, "scale", 1, path, where, 1e-6, 1e6);
+      instance.transform = Eigen::Translation3d(position) *
+                           Eigen::AngleAxisd(rotation, Eigen::Vector3d::UnitZ()) *
+                           Eigen::Scaling(scale);
+      instance.offset = Number(spec, "time_offset", 0, path, where);
+      instance.speed = Number(spec, "speed", 1, path, where, -1e3, 1e3);
+      const Sequence& sequence = scene.sequences[instance.sequence];
+      if (instance.speed != 0) {  // a still instance (speed 0) never ends
+        const double plays =
+            sequence.files.size() / sequence.fps / std::abs(instance.speed);
+        if (plays > kMaxSceneSeconds) {
+          ThrowInputError(
+              "{}: {} plays for {:.0f} s at speed {}; an animated scene may last at most "
+              "{:.0f} s",
+              path.string(), where, plays, instance.speed, kMaxSceneSeconds);
+        }
+        scene.duration = std::max(scene.duration, plays);
+      }
+      scene.instances.push_back(std::move(instance));
     }
-    const double rotation =
-        Number(spec, "rotation_deg", 0, path, where) * std::numbers::pi / 180;
-    const double scale = Number(spec, "scale", 1, path, where);
-    if (!(scale > 0))
-      ThrowInputError("{}: {} \"scale\" must be positive", path.string(), where);
-    instance.transform = Eigen::Translation3d(position) *
-                         Eigen::AngleAxisd(rotation, Eigen::Vector3d::UnitZ()) *
-                         Eigen::Scaling(scale);
-    instance.offset = Number(spec, "time_offset", 0, path, where);
-    instance.speed = Number(spec, "speed", 1, path, where);
-    const Sequence& sequence = scene.sequences[instance.sequence];
-    const double plays =
-        sequence.files.size() / sequence.fps / std::max(1e-6, std::abs(instance.speed));
-    scene.duration = std::max(scene.duration, plays);
-    scene.instances.push_back(std::move(instance));
-  }
-  return scene;
+    return scene;
+  });
 }
 
 // The frame of an instance at scene time t; sequences loop (as in the viewer).
@@ -183,6 +231,17 @@ class GlbAssembler {
   // Copies the meshes of a GLB (`bytes`, read from `name`); returns the
   // index the first of them gets here.
   int AddMeshesOf(const std::string& bytes, const std::string& name) {
+    return ReadingFields(name, [&] { return AddMeshesOfUnchecked(bytes, name); });
+  }
+
+  int AddNode(json node) {
+    doc_["nodes"].push_back(std::move(node));
+    return static_cast<int>(doc_["nodes"].size()) - 1;
+  }
+  json& node(int index) { return doc_["nodes"][index]; }
+
+ private:
+  int AddMeshesOfUnchecked(const std::string& bytes, const std::string& name) {
     if (bytes.size() < 20 || ReadU32(bytes, 0) != 0x46546C67u || ReadU32(bytes, 4) != 2) {
       ThrowInputError("{}: not a GLB (glTF 2.0 binary) file", name);
     }
@@ -264,12 +323,7 @@ class GlbAssembler {
     return first_mesh;
   }
 
-  int AddNode(json node) {
-    doc_["nodes"].push_back(std::move(node));
-    return static_cast<int>(doc_["nodes"].size()) - 1;
-  }
-  json& node(int index) { return doc_["nodes"][index]; }
-
+ public:
   // An accessor over floats appended to the binary chunk (animation keys).
   int AddFloats(const std::vector<float>& values, const char* type, bool with_bounds) {
     while (bin_.size() % 4) bin_.push_back('\0');

@@ -119,5 +119,42 @@ TEST_F(ComposeTest, BadScenesAreOneLineErrors) {
   EXPECT_FALSE(fs::exists(tmp_.path() / "out.glb"));
 }
 
+// Fields of the wrong type or out of range were nlohmann exceptions, casts of
+// infinities to frame indices, or an animation of millions of steps; each is
+// now an error naming the file (found by fuzz/scene_json_fuzz).
+TEST_F(ComposeTest, WrongTypesAndRangesNameTheFile) {
+  auto scene = [&](const std::string& instance, const std::string& extra = "") {
+    std::ofstream(tmp_.path() / "s.json")
+        << R"({"format": "studio4d-scene", "version": 1, "environment": {"floor": false})"
+        << extra << R"(, "instances": [)" << instance << "]}";
+    options_.scene_path = tmp_.path() / "s.json";
+  };
+  scene(R"({"sequence": "take"})", R"(, "format": 7)");  // a duplicate key, not a string
+  core::ExpectInputError([&] { Compose(options_); }, "s.json");
+  scene(R"({"sequence": "take"})", R"(, "environment": {"floor": "yes"})");
+  core::ExpectInputError([&] { Compose(options_); }, "wrong type");
+  scene(R"({"sequence": "take", "time_offset": 1e300})");
+  core::ExpectInputError([&] { Compose(options_); }, "\"time_offset\" is 1e+300");
+  scene(R"({"sequence": "take", "position": [0, 1e12, 0]})");
+  core::ExpectInputError([&] { Compose(options_); }, "\"position\"");
+  scene("7");
+  core::ExpectInputError([&] { Compose(options_); }, "has no \"sequence\"");
+  options_.animated = true;
+  scene(R"({"sequence": "take", "speed": 1e-5})");
+  core::ExpectInputError([&] { Compose(options_); }, "at most 3600 s");
+  // A still instance (speed 0) is a pose, not an endless animation.
+  scene(R"({"sequence": "take", "speed": 0, "time_offset": 0.04})");
+  const ComposeReport report = Compose(options_);
+  EXPECT_EQ(report.steps, 1);
+  EXPECT_EQ(report.meshes, 1);
+
+  std::ofstream(tmp_.path() / "take" / "sequence.json")
+      << R"({"format": "studio4d-sequence", "fps": 25, "frames": [{"index": "one",
+            "file": "meshes/000000.glb"}]})";
+  options_.animated = false;
+  scene(R"({"sequence": "take"})");
+  core::ExpectInputError([&] { Compose(options_); }, "sequence.json");
+}
+
 }  // namespace
 }  // namespace studio4d::view
