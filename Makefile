@@ -55,9 +55,9 @@ asan: deps
 	@ctest --preset asan -j $(JOBS) $(ASAN_CTEST_ARGS)
 
 # The tests that run threads (TBB) over frames, cameras and charts.
-TSAN_TARGETS := pipeline_run_test texture_texturer_test texture_temporal_test \
+TSAN_TARGETS := pipeline_run_test pipeline_live_test texture_texturer_test texture_temporal_test \
   hull_reconstruct_test hull_visual_hull_test
-TSAN_TESTS := ^(pipeline/run_test|texture/texturer_test|texture/temporal_test|hull/reconstruct_test|hull/visual_hull_test)$$
+TSAN_TESTS := ^(pipeline/run_test|pipeline/live_test|texture/texturer_test|texture/temporal_test|hull/reconstruct_test|hull/visual_hull_test)$$
 tsan: deps
 	@cmake --preset tsan >/dev/null
 	@nice -n 15 cmake --build --preset tsan -j $(JOBS) --target $(TSAN_TARGETS)

@@ -4,7 +4,7 @@
 // exposes while a ring it sees is lit.
 #include "studio4d/acquire/led_schedule.h"
 
-#include <regex>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -41,14 +41,20 @@ TEST(LedSchedule, RingCamerasSeeTheRingsOppositeNotTheirNeighbours) {
   }
 }
 
-// Decodes the C header's event table into (time, triggers, rings) rows.
+// Decodes the C header's event table into (time, triggers, rings) rows: every
+// "{T u, 0xXXXXXXXX u, 0xXXXXXXXX u}" (without std::regex, whose libstdc++
+// code trips GCC 12's -Wmaybe-uninitialized under the sanitizer builds).
 std::vector<std::array<uint64_t, 3>> Events(const std::string& header) {
   std::vector<std::array<uint64_t, 3>> out;
-  const std::regex row(R"(\{\s*(\d+)u, 0x([0-9a-f]{8})u, 0x([0-9a-f]{8})u\})");
-  for (auto it = std::sregex_iterator(header.begin(), header.end(), row);
-       it != std::sregex_iterator(); ++it) {
-    out.push_back({std::stoull((*it)[1]), std::stoull((*it)[2], nullptr, 16),
-                   std::stoull((*it)[3], nullptr, 16)});
+  for (size_t at = header.find('{'); at != std::string::npos;
+       at = header.find('{', at + 1)) {
+    unsigned long long time = 0, triggers = 0, rings = 0;
+    char close = 0;
+    if (std::sscanf(header.c_str() + at, "{%lluu, 0x%8llxu, 0x%8llxu%c", &time, &triggers,
+                    &rings, &close) == 4 &&
+        close == '}') {
+      out.push_back({time, triggers, rings});
+    }
   }
   return out;
 }

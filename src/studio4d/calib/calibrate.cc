@@ -310,87 +310,114 @@ std::vector<int> FoldedCameras(const std::vector<core::Camera>& cameras) {
   return folded;
 }
 
-CalibrationResult CalibrateRig(const RigDetections& detections,
-                               const CalibrateOptions& options) {
-  options.Check();
-  const Board& board = detections.board;
+namespace {
+
+// What the steps of CalibrateRig hand each other: the detections and options,
+// the per-camera solutions, and the rig as it takes shape in the frame of
+// the root camera (the graph's best-connected one, or the world camera).
+struct RigState {
+  RigState(const RigDetections& d, const CalibrateOptions& o)
+      : detections(d),
+        options(o),
+        nc(static_cast<int>(d.cameras.size())),
+        nv(static_cast<int>(d.view_names.size())) {}
+  const RigDetections& detections;
+  const CalibrateOptions& options;
+  int nc = 0, nv = 0;
+  int world_camera = -1;  // WorldFrameOptions::Kind::kCamera's index
+  std::vector<IntrinsicsResult> intr;
+  int root = -1;
+  std::vector<Pose> cam_from_root;
+  std::vector<Pose> root_from_board;
+  std::vector<int> seen_by;  // cameras whose pose estimate of each view counted
+  Pose root_from_world;
+  int floor_view = -1;  // the view whose board fixes the world frame, if any
+  CalibrationSummary summary;
+
+  const std::string& camera(int c) const { return detections.cameras[c].name; }
+  // The scale that makes a pose's translation comparable with degrees.
+  double pose_scale() const {
+    const Board& b = detections.board;
+    return b.square * std::max(b.cols, b.rows);
+  }
+};
+
+// Refusals before any work: a board whose corner order is ambiguous to a
+// rig, a world camera or floor view that does not exist.
+void CheckRigInput(RigState& st) {
+  const Board& board = st.detections.board;
   board.Check();
-  const int nc = static_cast<int>(detections.cameras.size());
-  const int nv = static_cast<int>(detections.view_names.size());
-  S4D_CHECK(nc > 0, "no cameras to calibrate");
-  if (nc > 1 && !board.Unambiguous()) {
+  S4D_CHECK(st.nc > 0, "no cameras to calibrate");
+  if (st.nc > 1 && !board.Unambiguous()) {
     ThrowInputError(
         "a {}x{} board looks the same turned by 180 degrees, so cameras cannot agree on "
-        "its "
-        "corner order; use a board with one odd and one even count of inner corners "
+        "its corner order; use a board with one odd and one even count of inner corners "
         "(e.g. 9x6)",
         board.cols, board.rows);
   }
-  int world_camera = -1;
-  if (options.world.kind == WorldFrameOptions::Kind::kCamera) {
-    for (int c = 0; c < nc; ++c) {
-      if (detections.cameras[c].name == options.world.camera) world_camera = c;
+  const WorldFrameOptions& world = st.options.world;
+  if (world.kind == WorldFrameOptions::Kind::kCamera) {
+    for (int c = 0; c < st.nc; ++c) {
+      if (st.camera(c) == world.camera) st.world_camera = c;
     }
-    if (world_camera < 0) {
-      ThrowInputError("world frame camera '{}' is not one of the cameras",
-                      options.world.camera);
+    if (st.world_camera < 0) {
+      ThrowInputError("world frame camera '{}' is not one of the cameras", world.camera);
     }
   }
-  if (options.world.floor_view >= nv) {
-    ThrowInputError("floor view {} does not exist ({} views)", options.world.floor_view,
-                    nv);
+  if (world.floor_view >= st.nv) {
+    ThrowInputError("floor view {} does not exist ({} views)", world.floor_view, st.nv);
   }
-  CalibrationResult result;
-  CalibrationSummary& summary = result.summary;
-  summary.num_views = nv;
-  summary.cameras.resize(nc);
+}
 
-  // 1. Intrinsics of each camera on its own (Zhang 2000).
-  auto t0 = Clock::now();
-  std::vector<IntrinsicsResult> intr(nc);
-  InArena(options.num_threads, [&] {
-    tbb::parallel_for(0, nc, [&](int c) {
-      const CameraDetections& d = detections.cameras[c];
-      IntrinsicsInput input{d.name, d.width, d.height, detections.view_names, d.views};
-      intr[c] = CalibrateIntrinsics(board, input, options.intrinsics);
+// 1. Intrinsics of each camera on its own (Zhang 2000), in parallel.
+void CalibrateEachCamera(RigState& st) {
+  const auto t0 = Clock::now();
+  st.intr.resize(st.nc);
+  InArena(st.options.num_threads, [&] {
+    tbb::parallel_for(0, st.nc, [&](int c) {
+      const CameraDetections& d = st.detections.cameras[c];
+      IntrinsicsInput input{d.name, d.width, d.height, st.detections.view_names, d.views};
+      st.intr[c] = CalibrateIntrinsics(st.detections.board, input, st.options.intrinsics);
     });
   });
-  summary.intrinsics_seconds = Seconds(t0);
-  for (int c = 0; c < nc; ++c) {
-    spdlog::debug("{}", intr[c].report);
-    CameraSummary& s = summary.cameras[c];
-    s.name = detections.cameras[c].name;
-    s.views_detected = intr[c].views_detected;
-    s.intrinsics_rms_px = intr[c].rms_px;
-    s.dropped = intr[c].dropped;
+  st.summary.intrinsics_seconds = Seconds(t0);
+  for (int c = 0; c < st.nc; ++c) {
+    spdlog::debug("{}", st.intr[c].report);
+    CameraSummary& s = st.summary.cameras[c];
+    s.name = st.camera(c);
+    s.views_detected = st.intr[c].views_detected;
+    s.intrinsics_rms_px = st.intr[c].rms_px;
+    s.dropped = st.intr[c].dropped;
   }
+}
 
-  // 2. Camera graph: maximum spanning tree over shared views (Prim), so that
-  // each camera is reached through its strongest link; a camera that shares
-  // nothing with the root (the top camera and some of the ring) is reached
-  // through others.
+// 2. Camera graph: maximum spanning tree over shared views (Prim), so that
+// each camera is reached through its strongest link; a camera that shares
+// nothing with the root (the top camera and some of the ring) is reached
+// through others. Gives every camera's pose in the root's frame.
+void LinkCameras(RigState& st) {
+  const int nc = st.nc, nv = st.nv;
   std::vector<std::vector<int>> shared(nc, std::vector<int>(nc, 0));
   for (int a = 0; a < nc; ++a) {
     for (int b = a + 1; b < nc; ++b) {
-      for (int v = 0; v < nv; ++v) shared[a][b] += intr[a].used[v] && intr[b].used[v];
+      for (int v = 0; v < nv; ++v)
+        shared[a][b] += st.intr[a].used[v] && st.intr[b].used[v];
       shared[b][a] = shared[a][b];
     }
   }
-  int root = world_camera;
-  if (root < 0) {
+  st.root = st.world_camera;
+  if (st.root < 0) {
     int best = -1;
     for (int c = 0; c < nc; ++c) {
       const int total = std::accumulate(shared[c].begin(), shared[c].end(), 0);
-      if (total > best) best = total, root = c;
+      if (total > best) best = total, st.root = c;
     }
   }
-  std::vector<int> parent(nc, -1);
   std::vector<char> in_tree(nc, 0);
-  in_tree[root] = 1;
-  std::vector<Pose> cam_from_root(nc);
-  const double scale = board.square * std::max(board.cols, board.rows);
+  in_tree[st.root] = 1;
+  st.cam_from_root.assign(nc, Pose{});
   for (int added = 1; added < nc; ++added) {
-    int best_a = -1, best_b = -1, best_w = options.min_shared_views - 1;
+    int best_a = -1, best_b = -1, best_w = st.options.min_shared_views - 1;
     for (int a = 0; a < nc; ++a) {
       if (!in_tree[a]) continue;
       for (int b = 0; b < nc; ++b) {
@@ -401,154 +428,158 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
     if (best_b < 0) {
       std::vector<std::string> missing;
       for (int c = 0; c < nc; ++c) {
-        if (!in_tree[c]) missing.push_back(detections.cameras[c].name);
+        if (!in_tree[c]) missing.push_back(st.camera(c));
       }
       ThrowInputError(
           "camera {} is not connected to the others: it shares no board view (at least "
-          "{}) with "
-          "camera {} or any camera linked to it; show the board to it together with at "
-          "least "
-          "one other camera",
-          fmt::join(missing, ", "), options.min_shared_views,
-          detections.cameras[root].name);
+          "{}) with camera {} or any camera linked to it; show the board to it together "
+          "with at least one other camera",
+          fmt::join(missing, ", "), st.options.min_shared_views, st.camera(st.root));
     }
     std::vector<Pose> estimates;
     for (int v = 0; v < nv; ++v) {
-      if (intr[best_a].used[v] && intr[best_b].used[v]) {
-        estimates.push_back(intr[best_b].cam_from_board[v] *
-                            intr[best_a].cam_from_board[v].Inverse());
+      if (st.intr[best_a].used[v] && st.intr[best_b].used[v]) {
+        estimates.push_back(st.intr[best_b].cam_from_board[v] *
+                            st.intr[best_a].cam_from_board[v].Inverse());
       }
     }
-    cam_from_root[best_b] = RobustMeanPose(estimates, scale) * cam_from_root[best_a];
-    parent[best_b] = best_a;
+    st.cam_from_root[best_b] =
+        RobustMeanPose(estimates, st.pose_scale()) * st.cam_from_root[best_a];
     in_tree[best_b] = 1;
-    summary.cameras[best_b].parent = detections.cameras[best_a].name;
-    summary.cameras[best_b].shared_with_parent = best_w;
+    st.summary.cameras[best_b].parent = st.camera(best_a);
+    st.summary.cameras[best_b].shared_with_parent = best_w;
   }
+}
 
-  // 3. Board poses in the root frame: robust mean over the cameras that saw it.
-  std::vector<Pose> root_from_board(nv);
-  std::vector<int> seen_by(nv, 0);
-  for (int v = 0; v < nv; ++v) {
+// 3. Board poses in the root frame: robust mean over the cameras that saw it.
+void PlaceBoards(RigState& st) {
+  st.root_from_board.assign(st.nv, Pose{});
+  st.seen_by.assign(st.nv, 0);
+  for (int v = 0; v < st.nv; ++v) {
     std::vector<Pose> estimates;
-    for (int c = 0; c < nc; ++c) {
-      if (intr[c].used[v])
-        estimates.push_back(cam_from_root[c].Inverse() * intr[c].cam_from_board[v]);
+    for (int c = 0; c < st.nc; ++c) {
+      if (st.intr[c].used[v])
+        estimates.push_back(st.cam_from_root[c].Inverse() * st.intr[c].cam_from_board[v]);
     }
-    seen_by[v] = static_cast<int>(estimates.size());
-    if (!estimates.empty()) root_from_board[v] = RobustMeanPose(estimates, scale);
+    st.seen_by[v] = static_cast<int>(estimates.size());
+    if (!estimates.empty())
+      st.root_from_board[v] = RobustMeanPose(estimates, st.pose_scale());
   }
+}
 
-  // 4. World frame.
-  Pose root_from_world;
-  int floor_view = -1;
-  if (options.world.kind == WorldFrameOptions::Kind::kFloorBoard &&
-      (nc > 1 || options.world.floor_view >= 0)) {
-    floor_view = options.world.floor_view;
-    if (floor_view < 0) {
-      // The floor: every camera and every other board on its front side.
-      int best_score = -1;
-      for (int v = 0; v < nv; ++v) {
-        if (seen_by[v] == 0) continue;
-        const Eigen::Vector3d n = root_from_board[v].R.col(2);  // into the board
-        const Eigen::Vector3d p0 = root_from_board[v] * board.Centre();
-        int score = 0;
-        for (int c = 0; c < nc; ++c) {
-          score += -n.dot(cam_from_root[c].Inverse().t - p0) > 0.5 * board.square;
-        }
-        for (int w = 0; w < nv; ++w) {
-          if (w != v && seen_by[w] > 0) {
-            score +=
-                -n.dot(root_from_board[w] * board.Centre() - p0) > 0.5 * board.square;
-          }
-        }
-        spdlog::debug("floor candidate {}: {} cameras and boards in front, seen by {}",
-                      detections.view_names[v], score, seen_by[v]);
-        score = score * (nc + 1) + seen_by[v];
-        if (score >= best_score) best_score = score, floor_view = v;
-      }
-      // A floor has every camera and (nearly) every other board above it;
-      // anything else means the floor view is missing, and guessing would
-      // give a silently wrong world frame.
-      if (floor_view >= 0) {
-        const Eigen::Vector3d n = root_from_board[floor_view].R.col(2);
-        const Eigen::Vector3d p0 = root_from_board[floor_view] * board.Centre();
-        int cameras_above = 0, boards_above = 0, boards = 0;
-        for (int c = 0; c < nc; ++c) {
-          cameras_above += -n.dot(cam_from_root[c].Inverse().t - p0) > 0.5 * board.square;
-        }
-        for (int w = 0; w < nv; ++w) {
-          if (w == floor_view || seen_by[w] == 0) continue;
-          ++boards;
-          boards_above +=
-              -n.dot(root_from_board[w] * board.Centre() - p0) > 0.5 * board.square;
-        }
-        if (cameras_above < nc || boards_above < 0.8 * boards) {
-          ThrowInputError(
-              "no view shows the board lying on the floor (the best candidate, view {}, "
-              "has {} of "
-              "{} cameras and {} of {} other boards above it); take one view with the "
-              "board flat "
-              "on the floor at the centre, seen by several cameras, or give --floor-view "
-              "or "
-              "--world-camera",
-              detections.view_names[floor_view], cameras_above, nc, boards_above, boards);
-        }
-      }
+// Cameras and other boards in front of view v's board (on the side its
+// printed face looks at), by more than half a square.
+struct InFront {
+  int cameras = 0, boards = 0, other_boards = 0;
+};
+InFront InFrontOfBoard(const RigState& st, int v) {
+  const Board& board = st.detections.board;
+  const Eigen::Vector3d n = st.root_from_board[v].R.col(2);  // into the board
+  const Eigen::Vector3d p0 = st.root_from_board[v] * board.Centre();
+  InFront in_front;
+  for (int c = 0; c < st.nc; ++c) {
+    in_front.cameras += -n.dot(st.cam_from_root[c].Inverse().t - p0) > 0.5 * board.square;
+  }
+  for (int w = 0; w < st.nv; ++w) {
+    if (w == v || st.seen_by[w] == 0) continue;
+    ++in_front.other_boards;
+    in_front.boards +=
+        -n.dot(st.root_from_board[w] * board.Centre() - p0) > 0.5 * board.square;
+  }
+  return in_front;
+}
+
+// The view of the board lying on the floor: every camera and (nearly) every
+// other board above it. Anything else means the floor view is missing, and
+// guessing would give a silently wrong world frame: an InputError.
+int FindFloorView(const RigState& st) {
+  int floor_view = -1, best_score = -1;
+  for (int v = 0; v < st.nv; ++v) {
+    if (st.seen_by[v] == 0) continue;
+    const InFront in_front = InFrontOfBoard(st, v);
+    spdlog::debug("floor candidate {}: {} cameras and boards in front, seen by {}",
+                  st.detections.view_names[v], in_front.cameras + in_front.boards,
+                  st.seen_by[v]);
+    const int score = (in_front.cameras + in_front.boards) * (st.nc + 1) + st.seen_by[v];
+    if (score >= best_score) best_score = score, floor_view = v;
+  }
+  if (floor_view >= 0) {
+    const InFront in_front = InFrontOfBoard(st, floor_view);
+    if (in_front.cameras < st.nc || in_front.boards < 0.8 * in_front.other_boards) {
+      ThrowInputError(
+          "no view shows the board lying on the floor (the best candidate, view {}, has "
+          "{} of {} cameras and {} of {} other boards above it); take one view with the "
+          "board flat on the floor at the centre, seen by several cameras, or give "
+          "--floor-view or --world-camera",
+          st.detections.view_names[floor_view], in_front.cameras, st.nc, in_front.boards,
+          in_front.other_boards);
     }
-    if (floor_view < 0 || seen_by[floor_view] == 0) {
+  }
+  return floor_view;
+}
+
+// 4. World frame: the floor board's (Z up, origin at its centre), or a
+// camera's.
+void FixWorldFrame(RigState& st) {
+  const WorldFrameOptions& world = st.options.world;
+  if (world.kind == WorldFrameOptions::Kind::kFloorBoard &&
+      (st.nc > 1 || world.floor_view >= 0)) {
+    st.floor_view = world.floor_view >= 0 ? world.floor_view : FindFloorView(st);
+    if (st.floor_view < 0 || st.seen_by[st.floor_view] == 0) {
       ThrowInputError(
           "the world-frame board (view {}) was not detected by any camera; lay the board "
-          "flat on "
-          "the floor at the centre and take one view that several cameras see",
-          floor_view < 0 ? std::string("none") : detections.view_names[floor_view]);
+          "flat on the floor at the centre and take one view that several cameras see",
+          st.floor_view < 0 ? std::string("none")
+                            : st.detections.view_names[st.floor_view]);
     }
     // Board frame (Z into the board, down) to world (Z up): X kept, Y and Z
     // negated, origin at the grid centre.
+    const Board& board = st.detections.board;
     Pose world_from_board;
     world_from_board.R = Eigen::Vector3d(1, -1, -1).asDiagonal();
     world_from_board.t = -(world_from_board.R * board.Centre()) +
-                         Eigen::Vector3d(0, 0, options.world.board_height_m);
-    root_from_world = root_from_board[floor_view] * world_from_board.Inverse();
-    summary.world_frame = fmt::format(
+                         Eigen::Vector3d(0, 0, world.board_height_m);
+    st.root_from_world = st.root_from_board[st.floor_view] * world_from_board.Inverse();
+    st.summary.world_frame = fmt::format(
         "board on the floor in view {} (seen by {} cameras): origin at its centre, X "
-        "along its "
-        "columns, Z up",
-        detections.view_names[floor_view], seen_by[floor_view]);
-  } else if (world_camera >= 0) {
-    root_from_world = Pose{};  // root is the world camera
-    summary.world_frame =
-        fmt::format("frame of camera {}", detections.cameras[world_camera].name);
+        "along its columns, Z up",
+        st.detections.view_names[st.floor_view], st.seen_by[st.floor_view]);
   } else {
-    summary.world_frame =
-        fmt::format("frame of camera {}", detections.cameras[root].name);
+    // The root is the world camera when there is one.
+    st.root_from_world = Pose{};
+    st.summary.world_frame =
+        fmt::format("frame of camera {}",
+                    st.camera(st.world_camera >= 0 ? st.world_camera : st.root));
   }
+}
 
-  // 5. Bundle adjustment of everything, the gauge held by the world frame.
+// The rig and boards in the world frame, as the adjustment starts from; the
+// gauge is held by the floor board, or by the world (root) camera.
+BundleProblem InitialProblem(const RigState& st) {
   BundleProblem problem;
-  problem.board = board;
-  problem.cameras.resize(nc);
-  for (int c = 0; c < nc; ++c) {
-    core::Camera cam = intr[c].camera;
-    const Pose cw = cam_from_root[c] * root_from_world;
+  problem.board = st.detections.board;
+  problem.cameras.resize(st.nc);
+  for (int c = 0; c < st.nc; ++c) {
+    core::Camera cam = st.intr[c].camera;
+    const Pose cw = st.cam_from_root[c] * st.root_from_world;
     cam.R = cw.R;
     cam.t = cw.t;
     problem.cameras[c] = cam;
   }
-  problem.boards.resize(nv);
-  for (int v = 0; v < nv; ++v)
-    problem.boards[v] = root_from_world.Inverse() * root_from_board[v];
-  problem.camera_pose_fixed.assign(nc, 0);
-  problem.board_fixed.assign(nv, 0);
-  if (floor_view >= 0) {
-    problem.board_fixed[floor_view] = 1;
+  problem.boards.resize(st.nv);
+  for (int v = 0; v < st.nv; ++v)
+    problem.boards[v] = st.root_from_world.Inverse() * st.root_from_board[v];
+  problem.camera_pose_fixed.assign(st.nc, 0);
+  problem.board_fixed.assign(st.nv, 0);
+  if (st.floor_view >= 0) {
+    problem.board_fixed[st.floor_view] = 1;
   } else {
-    problem.camera_pose_fixed[world_camera >= 0 ? world_camera : root] = 1;
+    problem.camera_pose_fixed[st.world_camera >= 0 ? st.world_camera : st.root] = 1;
   }
-  std::vector<std::vector<char>> active(nc, std::vector<char>(nv, 0));
-  for (int c = 0; c < nc; ++c) {
-    for (int v = 0; v < nv; ++v) active[c][v] = intr[c].used[v];
-  }
+  return problem;
+}
+
+BundleOptions RigBundleOptions(const CalibrateOptions& options) {
   BundleOptions bundle_options = options.bundle;
   // One thread: with more, Ceres adds residuals and Schur blocks in the order
   // its threads finish, and every run gives another rig in the last digits
@@ -556,76 +587,92 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
   // adjustment is a small share of a calibration (0.2 s of 39 s on the tiny
   // studio, detection being the rest).
   bundle_options.num_threads = 1;
-  t0 = Clock::now();
+  return bundle_options;
+}
+
+// 5. Bundle adjustment of everything; an observation (one camera, one view)
+// far above the median is dropped and the rig adjusted again, up to three
+// rounds. The floor view holds the gauge and is never dropped.
+BundleSummary AdjustRig(RigState& st, BundleProblem* problem) {
+  const BundleOptions bundle_options = RigBundleOptions(st.options);
+  std::vector<std::vector<char>> active(st.nc, std::vector<char>(st.nv, 0));
+  for (int c = 0; c < st.nc; ++c) {
+    for (int v = 0; v < st.nv; ++v) active[c][v] = st.intr[c].used[v];
+  }
   BundleSummary bundle;
   for (int round = 0; round < 3; ++round) {
-    problem.observations.clear();
-    for (int c = 0; c < nc; ++c) {
-      for (int v = 0; v < nv; ++v) {
+    problem->observations.clear();
+    for (int c = 0; c < st.nc; ++c) {
+      for (int v = 0; v < st.nv; ++v) {
         if (active[c][v])
-          problem.observations.push_back({c, v, detections.cameras[c].views[v]});
+          problem->observations.push_back({c, v, st.detections.cameras[c].views[v]});
       }
     }
-    bundle = SolveBundle(bundle_options, &problem);
-    if (round == 0) summary.bundle_initial_rms_px = bundle.initial_rms_px;
-    summary.bundle_iterations += bundle.iterations;
-    const std::vector<double> rms = ObservationRms(problem);
+    bundle = SolveBundle(bundle_options, problem);
+    if (round == 0) st.summary.bundle_initial_rms_px = bundle.initial_rms_px;
+    st.summary.bundle_iterations += bundle.iterations;
+    const std::vector<double> rms = ObservationRms(*problem);
     const double threshold =
-        std::max(options.outlier_factor * Median(rms), options.outlier_floor_px);
+        std::max(st.options.outlier_factor * Median(rms), st.options.outlier_floor_px);
     std::map<int, std::vector<std::string>> dropped;
     for (size_t i = 0; i < rms.size(); ++i) {
-      const auto& o = problem.observations[i];
-      // The floor view holds the gauge: never dropped.
-      if (rms[i] <= threshold || o.view == floor_view) continue;
+      const auto& o = problem->observations[i];
+      if (rms[i] <= threshold || o.view == st.floor_view) continue;
       active[o.camera][o.view] = 0;
       dropped[o.camera].push_back(
-          fmt::format("{} ({:.2f} px)", detections.view_names[o.view], rms[i]));
-      summary.cameras[o.camera].dropped.push_back(detections.view_names[o.view]);
+          fmt::format("{} ({:.2f} px)", st.detections.view_names[o.view], rms[i]));
+      st.summary.cameras[o.camera].dropped.push_back(st.detections.view_names[o.view]);
     }
     if (dropped.empty()) break;
     for (const auto& [c, names] : dropped) {
       spdlog::warn(
           "camera {}: dropped outlier views {} after the rig adjustment (threshold "
           "{:.2f} px)",
-          detections.cameras[c].name, fmt::join(names, ", "), threshold);
+          st.camera(c), fmt::join(names, ", "), threshold);
     }
   }
-  // A distortion polynomial is only checked by the board corners it saw; k3
-  // in particular extrapolates wildly towards image corners no board reached,
-  // and can fold the lens model inside the image (no undistortion exists
-  // there, which breaks every later stage). Such cameras get k3 = 0 and the
-  // rig is adjusted once more with k3 held; a fold that remains is an error.
-  std::vector<int> folded = FoldedCameras(problem.cameras);
+  return bundle;
+}
+
+// A distortion polynomial is only checked by the board corners it saw; k3
+// in particular extrapolates wildly towards image corners no board reached,
+// and can fold the lens model inside the image (no undistortion exists
+// there, which breaks every later stage). Such cameras get k3 = 0 and the
+// rig is adjusted once more with k3 held; a fold that remains is an error.
+void RefitFoldedCameras(RigState& st, BundleProblem* problem, BundleSummary* bundle) {
+  std::vector<int> folded = FoldedCameras(problem->cameras);
+  if (folded.empty()) return;
+  std::vector<std::string> names;
+  for (int c : folded) {
+    names.push_back(problem->cameras[c].name);
+    problem->cameras[c].dist[4] = 0.0;
+  }
+  spdlog::warn(
+      "camera(s) {}: the fitted k3 folds the lens model inside the image (the board "
+      "never reached the image corners); refitting the rig with k3 = 0 for them",
+      fmt::join(names, ", "));
+  problem->fix_k3 = true;
+  *bundle = SolveBundle(RigBundleOptions(st.options), problem);
+  st.summary.bundle_iterations += bundle->iterations;
+  folded = FoldedCameras(problem->cameras);
   if (!folded.empty()) {
-    std::vector<std::string> names;
-    for (int c : folded) {
-      names.push_back(problem.cameras[c].name);
-      problem.cameras[c].dist[4] = 0.0;
-    }
-    spdlog::warn(
-        "camera(s) {}: the fitted k3 folds the lens model inside the image (the board "
-        "never "
-        "reached the image corners); refitting the rig with k3 = 0 for them",
-        fmt::join(names, ", "));
-    problem.fix_k3 = true;
-    bundle = SolveBundle(bundle_options, &problem);
-    summary.bundle_iterations += bundle.iterations;
-    folded = FoldedCameras(problem.cameras);
-    if (!folded.empty()) {
-      ThrowInputError(
-          "camera {}: the calibrated lens model folds inside the image even with k3 = 0; "
-          "show "
-          "the board near the image corners of this camera in more views",
-          problem.cameras[folded[0]].name);
-    }
+    ThrowInputError(
+        "camera {}: the calibrated lens model folds inside the image even with k3 = 0; "
+        "show the board near the image corners of this camera in more views",
+        problem->cameras[folded[0]].name);
   }
-  summary.bundle_seconds = Seconds(t0);
+}
+
+// 6. The rig and its figures: RMS overall and per camera over the views the
+// adjustment kept.
+CalibrationResult Results(RigState& st, const BundleProblem& problem,
+                          const BundleSummary& bundle) {
+  CalibrationResult result;
+  CalibrationSummary& summary = st.summary;
   summary.bundle_report = bundle.report;
   summary.converged = bundle.converged;
-
-  // 6. Results and per-camera figures.
   const std::vector<double> rms = ObservationRms(problem);
-  std::vector<double> sum_sq(nc, 0.0);
+  std::vector<double> sum_sq(st.nc, 0.0);
   double total_sq = 0;
   for (size_t i = 0; i < rms.size(); ++i) {
     const int c = problem.observations[i].camera;
@@ -641,7 +688,7 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
         "the calibration is used as it is",
         bundle.iterations, summary.rms_px);
   }
-  for (int c = 0; c < nc; ++c) {
+  for (int c = 0; c < st.nc; ++c) {
     CameraSummary& s = summary.cameras[c];
     core::Camera cam = problem.cameras[c];
     if (s.views_used == 0) {
@@ -661,7 +708,29 @@ CalibrationResult CalibrateRig(const RigDetections& detections,
   } catch (const CheckError& e) {
     ThrowInputError("the calibration produced an invalid rig: {}", e.message());
   }
+  result.summary = std::move(summary);
   return result;
+}
+
+}  // namespace
+
+CalibrationResult CalibrateRig(const RigDetections& detections,
+                               const CalibrateOptions& options) {
+  options.Check();
+  RigState st(detections, options);
+  CheckRigInput(st);
+  st.summary.num_views = st.nv;
+  st.summary.cameras.resize(st.nc);
+  CalibrateEachCamera(st);
+  LinkCameras(st);
+  PlaceBoards(st);
+  FixWorldFrame(st);
+  BundleProblem problem = InitialProblem(st);
+  const auto t0 = Clock::now();
+  BundleSummary bundle = AdjustRig(st, &problem);
+  RefitFoldedCameras(st, &problem, &bundle);
+  st.summary.bundle_seconds = Seconds(t0);
+  return Results(st, problem, bundle);
 }
 
 CalibrationResult Calibrate(const CalibrationImages& images,

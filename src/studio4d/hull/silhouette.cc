@@ -10,6 +10,7 @@
 #endif
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/vector_clones.h"
 
 namespace studio4d::hull {
 namespace {
@@ -19,15 +20,6 @@ constexpr float kNearZ = 1e-4f;
 // Slack for float rounding between the lattice and the point projections (px).
 constexpr float kRoundingSlackPx = 1e-3f;
 
-// The hot loops are plain loops that GCC vectorises, compiled for baseline
-// x86-64 (SSE2) and for AVX2; the loader picks one (no -march flag needed).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define S4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
-#define S4D_WIDE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define S4D_VECTOR_CLONES
-#define S4D_WIDE_CLONES
-#endif
 
 }  // namespace
 

@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/vector_clones.h"
 
 namespace studio4d::segment {
 
@@ -59,14 +60,8 @@ bool PlausibleCameraGains(const ChannelGains& gains) {
 
 namespace {
 
-// Compiled for baseline x86-64 and for AVX2, the loader picking one, as the
-// spherical kernels are (spherical.cc); float multiply-add without
-// contraction rounds alike in both.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define S4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define S4D_VECTOR_CLONES
-#endif
+// The S4D_VECTOR_CLONES loops (core/vector_clones.h): float multiply-add
+// without contraction rounds alike in every clone.
 
 S4D_VECTOR_CLONES
 void CompensateRow(const uint8_t* __restrict f, const uint8_t* __restrict b,

@@ -25,6 +25,7 @@
 #include <opencv2/core.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/vector_clones.h"
 
 namespace studio4d::segment {
 
@@ -235,15 +236,9 @@ int DarkConfidence(int min_rho_level, const SphericalOptions& options) {
 
 namespace {
 
-// The hot row loops are plain loops that GCC vectorises; they are compiled
-// twice, for baseline x86-64 (SSE2) and for AVX2, and the loader picks one
-// for the machine (no -march flag needed). Both give identical results: the
-// arithmetic is exact integer or exactly representable float arithmetic.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define S4D_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define S4D_VECTOR_CLONES
-#endif
+// The S4D_VECTOR_CLONES loops (core/vector_clones.h) give identical results
+// in every clone: the arithmetic is exact integer or exactly representable
+// float arithmetic.
 
 // Arithmetic of the conversion (no tables, no branches; separate loops
 // because GCC 12 vectorises none of them when they are one). These are the
