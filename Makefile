@@ -54,10 +54,14 @@ asan: deps
 	@nice -n 15 cmake --build --preset asan -j $(JOBS)
 	@ctest --preset asan -j $(JOBS) $(ASAN_CTEST_ARGS)
 
-# The tests that run threads (TBB) over frames, cameras and charts.
-TSAN_TARGETS := pipeline_run_test pipeline_live_test texture_texturer_test texture_temporal_test \
-  hull_reconstruct_test hull_visual_hull_test
-TSAN_TESTS := ^(pipeline/run_test|pipeline/live_test|texture/texturer_test|texture/temporal_test|hull/reconstruct_test|hull/visual_hull_test)$$
+# The tests whose threads are std::threads (the recorder's receive and write
+# threads, the view server's and live feed's, the live camera source's).
+# Not the TBB-parallel tests: Debian's libtbb is not built with TSan, so the
+# hand-over of every task is invisible to it and each parallel_for reports
+# races that are not there (docs/robustness.md, "ThreadSanitizer").
+TSAN_TARGETS := acquire_recorder_test view_live_feed_test view_server_test \
+  pipeline_live_cameras_test
+TSAN_TESTS := ^(acquire/recorder_test|view/live_feed_test|view/server_test|pipeline/live_cameras_test)$$
 tsan: deps
 	@cmake --preset tsan >/dev/null
 	@nice -n 15 cmake --build --preset tsan -j $(JOBS) --target $(TSAN_TARGETS)

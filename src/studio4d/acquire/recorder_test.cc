@@ -164,7 +164,10 @@ TEST(Recorder, ALostCameraLeavesTheOthersRecording) {
   EXPECT_EQ(report.info.status, "complete");
   const auto& cams = report.info.cameras;
   EXPECT_FALSE(cams[0].lost);
-  EXPECT_GE(cams[0].frames, 70);
+  // Still recording well past the frame where the last other camera fell
+  // silent (the count itself is the machine's speed: 80 in 0.8 s at full
+  // speed, ~55 under ThreadSanitizer).
+  EXPECT_GT(cams[0].frames, 30 + 15);
   EXPECT_TRUE(cams[1].lost);
   EXPECT_EQ(cams[1].frames, 20);
   EXPECT_EQ(cams[1].lost_reason, "synthetic camera unplugged");
