@@ -8,7 +8,10 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
+#include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -334,6 +337,42 @@ void WriteRecordingJson(const fs::path& dir, const RecordingInfo& info) {
   core::WriteFileAtomic(RecordingJsonPath(dir), j.dump(2) + "\n");
 }
 
+namespace {
+
+// recording.json's numbers, read only when they are what the field holds:
+// nlohmann converts any number to any type, and a float out of the target's
+// range (1e300 frames) is undefined behaviour.
+template <typename Int>
+Int IntegerField(const json& j, const char* key, const fs::path& path,
+                 std::optional<Int> fallback = std::nullopt) {
+  if (!j.contains(key)) {
+    if (fallback) return *fallback;
+    ThrowInputError("{}: \"{}\" is missing", path.string(), key);
+  }
+  const json& v = j[key];
+  const uint64_t max = static_cast<uint64_t>(std::numeric_limits<Int>::max());
+  const bool fits =
+      v.is_number_unsigned() ? v.get<uint64_t>() <= max
+      : v.is_number_integer()
+          ? v.get<int64_t>() >= 0 && static_cast<uint64_t>(v.get<int64_t>()) <= max
+          : false;
+  if (!fits) {
+    ThrowInputError("{}: \"{}\" must be a whole number in [0, {}], got {}", path.string(),
+                    key, max, v.dump());
+  }
+  return v.get<Int>();
+}
+
+double RealField(const json& j, const char* key, const fs::path& path) {
+  const json& v = j.at(key);
+  if (!v.is_number() || !std::isfinite(v.get<double>())) {
+    ThrowInputError("{}: \"{}\" must be a number, got {}", path.string(), key, v.dump());
+  }
+  return v.get<double>();
+}
+
+}  // namespace
+
 RecordingInfo ReadRecordingJson(const fs::path& dir) {
   const fs::path path = RecordingJsonPath(dir);
   std::error_code ec;
@@ -349,16 +388,18 @@ RecordingInfo ReadRecordingJson(const fs::path& dir) {
       ThrowInputError("{}: not a studio4d raw recording (format is not \"studio4d-raw\")",
                       path.string());
     }
-    info.version = j.at("version").get<int>();
+    info.version = IntegerField<int>(j, "version", path);
     if (info.version != 1) {
       ThrowInputError("{}: version {} is newer than this studio4d reads (1)",
                       path.string(), info.version);
     }
-    info.fps = j.at("fps").get<double>();
+    info.fps = RealField(j, "fps", path);
+    if (!(info.fps > 0 && info.fps <= 10000))
+      ThrowInputError("{}: fps must be in (0, 10000], got {}", path.string(), info.fps);
     info.trigger = j.value("trigger", "off");
     info.host = j.value("host", "");
-    info.start_host_time_ns = j.value("start_host_time_ns", uint64_t{0});
-    info.stop_host_time_ns = j.value("stop_host_time_ns", uint64_t{0});
+    info.start_host_time_ns = IntegerField<uint64_t>(j, "start_host_time_ns", path, 0);
+    info.stop_host_time_ns = IntegerField<uint64_t>(j, "stop_host_time_ns", path, 0);
     info.status = j.value("status", "");
     for (const json& cj : j.at("cameras")) {
       RecordedCamera c;
@@ -372,23 +413,23 @@ RecordingInfo ReadRecordingJson(const fs::path& dir) {
       c.format.pixel_format = ParsePixelFormat(cj.at("pixel_format").get<std::string>(),
                                                path.string() + ": pixel_format");
       c.config.pixel_format = c.format.pixel_format;
-      c.format.width = cj.at("width").get<int>();
-      c.format.height = cj.at("height").get<int>();
+      c.format.width = IntegerField<int>(cj, "width", path);
+      c.format.height = IntegerField<int>(cj, "height", path);
       if (cj.contains("exposure_us"))
-        c.config.exposure_us = cj["exposure_us"].get<double>();
-      if (cj.contains("gain")) c.config.gain = cj["gain"].get<double>();
+        c.config.exposure_us = RealField(cj, "exposure_us", path);
+      if (cj.contains("gain")) c.config.gain = RealField(cj, "gain", path);
       if (cj.contains("white_balance")) {
         c.config.white_balance = cj["white_balance"].get<std::array<double, 3>>();
       }
-      c.frames = cj.value("frames", int64_t{0});
-      c.incomplete = cj.value("incomplete", int64_t{0});
-      c.dropped = cj.value("dropped", int64_t{0});
-      c.ring_drops = cj.value("ring_drops", int64_t{0});
+      c.frames = IntegerField<int64_t>(cj, "frames", path, 0);
+      c.incomplete = IntegerField<int64_t>(cj, "incomplete", path, 0);
+      c.dropped = IntegerField<int64_t>(cj, "dropped", path, 0);
+      c.ring_drops = IntegerField<int64_t>(cj, "ring_drops", path, 0);
       c.lost = cj.value("lost", false);
       c.lost_reason = cj.value("lost_reason", "");
-      c.lost_host_time_ns = cj.value("lost_host_time_ns", uint64_t{0});
-      c.first_host_time_ns = cj.value("first_host_time_ns", uint64_t{0});
-      c.last_host_time_ns = cj.value("last_host_time_ns", uint64_t{0});
+      c.lost_host_time_ns = IntegerField<uint64_t>(cj, "lost_host_time_ns", path, 0);
+      c.first_host_time_ns = IntegerField<uint64_t>(cj, "first_host_time_ns", path, 0);
+      c.last_host_time_ns = IntegerField<uint64_t>(cj, "last_host_time_ns", path, 0);
       info.cameras.push_back(std::move(c));
     }
   } catch (const json::exception& e) {
