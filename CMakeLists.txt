@@ -16,6 +16,9 @@ option(STUDIO4D_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 # libFuzzer targets (clang): the "fuzz" preset; see fuzz/CMakeLists.txt.
 option(STUDIO4D_FUZZ "Build fuzz/ as libFuzzer binaries instead of ctest replays" OFF)
 option(STUDIO4D_BUILD_VIEWER "Build and test the web viewer (viewer/)" ON)
+# Seconds a test may run (ctest TIMEOUT). The sanitizer presets raise it:
+# under AddressSanitizer at -O1 the pipeline tests run 5-20x slower.
+set(STUDIO4D_TEST_TIMEOUT 600 CACHE STRING "Timeout of each test in seconds")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -48,6 +48,8 @@ format-check:
 # .ci/run runs all three after `make test`. Low priority: they are long.
 # ASAN_MODULES: a prefix of the module graph (src/studio4d/CMakeLists.txt)
 # to build and test, e.g. "core;mesh;capture"; empty: the whole suite.
+# ASAN_CTEST_ARGS: more ctest arguments (.ci/run leaves the scale tests out
+# with -E).
 ASAN_MODULES ?=
 asan: deps
 	@cmake --preset asan -DSTUDIO4D_ONLY_MODULES="$(ASAN_MODULES)" >/dev/null

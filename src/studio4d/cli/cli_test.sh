@@ -215,11 +215,16 @@ PY
 check "reconstruct with a corrupt PNG mask: our one line only" one_error_after_progress \
   "cam02/000000.png: corrupt PNG" rec --masks "$tmp/badmasks" --out "$tmp/rec"
 check "a failed reconstruct leaves no folder" test ! -e "$tmp/rec"
-check "reconstruct out of memory is refused with the figure" bash -c "ulimit -v 1500000; \
-  '$bin' reconstruct --capture '$tmp/cap' --calib '$tmp/cap/truth/calib.json' \
-  --masks '$tmp/cap/truth/masks' --out '$tmp/rec' --voxel 0.0012 --threads 1 2>&1 | \
-  grep -q 'needs about .* but only .* is available'"
-check "and leaves no folder" test ! -e "$tmp/rec"
+# Not under AddressSanitizer (STUDIO4D_SANITIZER, set by the asan test
+# preset): its shadow memory needs terabytes of address space, which the
+# ulimit that stands for a small machine here refuses.
+if [ -z "${STUDIO4D_SANITIZER:-}" ]; then
+  check "reconstruct out of memory is refused with the figure" bash -c "ulimit -v 1500000; \
+    '$bin' reconstruct --capture '$tmp/cap' --calib '$tmp/cap/truth/calib.json' \
+    --masks '$tmp/cap/truth/masks' --out '$tmp/rec' --voxel 0.0012 --threads 1 2>&1 | \
+    grep -q 'needs about .* but only .* is available'"
+  check "and leaves no folder" test ! -e "$tmp/rec"
+fi
 
 # run, texture, eval: one-line errors, and the one-command run on the tiny
 # capture written above (its truth calibration given).

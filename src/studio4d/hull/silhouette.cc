@@ -20,7 +20,6 @@ constexpr float kNearZ = 1e-4f;
 // Slack for float rounding between the lattice and the point projections (px).
 constexpr float kRoundingSlackPx = 1e-3f;
 
-
 }  // namespace
 
 CameraSilhouette::CameraSilhouette(const core::Camera& camera) : camera_(camera) {

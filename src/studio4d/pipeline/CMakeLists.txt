@@ -9,6 +9,13 @@ studio4d_add_library(NAME pipeline
               studio4d::acquire
   PRIVATE_DEPS studio4d::calib nlohmann_json::nlohmann_json TBB::tbb
 )
+# oneTBB 2021.8's flow graph frees a task by casting `this` to the derived
+# type after running its destructor (graph_task::destruct_and_deallocate),
+# which UBSan's vptr check reports in TBB's own header; live.cc is the one
+# file that instantiates it. The rest of UBSan stays on there.
+if(CMAKE_CXX_FLAGS_RELWITHDEBINFO MATCHES "undefined" OR CMAKE_CXX_FLAGS MATCHES "undefined")
+  set_source_files_properties(live.cc PROPERTIES COMPILE_OPTIONS -fno-sanitize=vptr)
+endif()
 studio4d_add_test(pipeline run_test DEPS studio4d::pipeline studio4d::synth nlohmann_json::nlohmann_json)
 if(STUDIO4D_BUILD_TESTS)
   add_test(NAME pipeline/resume_test
@@ -21,7 +28,7 @@ if(STUDIO4D_BUILD_TESTS)
     add_test(NAME pipeline/${name}
       COMMAND ${CMAKE_COMMAND} -E env STUDIO4D=$<TARGET_FILE:studio4d>
               bash ${CMAKE_CURRENT_SOURCE_DIR}/${name}.sh)
-    set_tests_properties(pipeline/${name} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+    set_tests_properties(pipeline/${name} PROPERTIES TIMEOUT ${STUDIO4D_TEST_TIMEOUT} SKIP_RETURN_CODE 77)
   endforeach()
 endif()
 studio4d_add_test(pipeline live_test DEPS studio4d::pipeline studio4d::synth)

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 #include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
@@ -296,10 +297,20 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
     result.times.texture_ms = MsSince(phase);
     if (impl_->options.keep_masks) result.masks = std::move(masks);
   };
+  // The stages run in a cancellation group of their own. When the driver's
+  // pipeline or flow graph is cancelled (another frame's error, a full disk),
+  // TBB would otherwise cancel the parallel loops nested in this frame
+  // midway: they return with part of their work undone, and the stages after
+  // them read it (AddressSanitizer caught the labelling reading a triangle
+  // that no loop had filled). This frame finishes whole instead, and the
+  // driver drops it.
+  tbb::task_group_context own(tbb::task_group_context::isolated);
+  tbb::task_group group(own);
+  const auto whole = [&] { group.run_and_wait(stages); };
   if (state->arena) {
-    state->arena->execute(stages);
+    state->arena->execute(whole);
   } else {
-    stages();
+    whole();
   }
   result.times.total_ms = MsSince(start);
   return result;

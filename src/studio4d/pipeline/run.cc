@@ -481,12 +481,19 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     }
     return item;
   };
-  auto process = [&](const Item& in) {
-    Item item = in;
-    if (item.kept) return item;
-    const capture::FrameSet set = item.set ? *item.set : source->Read(frames[item.slot]);
-    item.set.reset();
-    item.result = std::make_shared<FrameResult>(processor.Process(
+  // The items between the filters are owned here, one slot per frame, and
+  // TBB passes pointers: oneTBB 2021.8 does not destroy the items it holds
+  // when the pipeline is cancelled (a write failing on a full disk), so
+  // items passed by value leaked with their images (LeakSanitizer). Each is
+  // freed once written; whatever is in flight when an error stops the run
+  // goes with this vector.
+  std::vector<std::unique_ptr<Item>> in_flight(frames.size());
+  auto process = [&](Item* item) {
+    if (item->kept) return item;
+    const capture::FrameSet set =
+        item->set ? *item->set : source->Read(frames[item->slot]);
+    item->set.reset();
+    item->result = std::make_shared<FrameResult>(processor.Process(
         set, temporal && !previous_state.empty() ? &previous_state : nullptr));
     return item;
   };
@@ -555,18 +562,25 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
         temporal ? 1 : static_cast<size_t>(threads * options.frames_per_thread);
     tbb::parallel_pipeline(
         tokens,
-        tbb::make_filter<void, Item>(tbb::filter_mode::serial_in_order,
-                                     [&](tbb::flow_control& fc) -> Item {
-                                       if (next >= frames.size()) {
-                                         fc.stop();
-                                         return {};
-                                       }
-                                       return find(next++);
-                                     }) &
-            tbb::make_filter<Item, Item>(
+        tbb::make_filter<void, Item*>(tbb::filter_mode::serial_in_order,
+                                      [&](tbb::flow_control& fc) -> Item* {
+                                        if (next >= frames.size()) {
+                                          fc.stop();
+                                          return nullptr;
+                                        }
+                                        const size_t slot = next++;
+                                        in_flight[slot] =
+                                            std::make_unique<Item>(find(slot));
+                                        return in_flight[slot].get();
+                                      }) &
+            tbb::make_filter<Item*, Item*>(
                 temporal ? tbb::filter_mode::serial_in_order : tbb::filter_mode::parallel,
                 process) &
-            tbb::make_filter<Item, void>(tbb::filter_mode::serial_in_order, write));
+            tbb::make_filter<Item*, void>(tbb::filter_mode::serial_in_order,
+                                          [&](Item* item) {
+                                            write(*item);
+                                            in_flight[item->slot].reset();
+                                          }));
   });
   report.frames_seconds = SecondsSince(frames_start);
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f),

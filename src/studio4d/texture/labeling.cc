@@ -105,6 +105,9 @@ int64_t LabelingEnergy(const LabelingProblem& problem, const std::vector<int>& l
             "LabelingEnergy: {} labels for {} nodes", labels.size(), problem.num_nodes);
   int64_t energy = 0;
   for (int p = 0; p < problem.num_nodes; ++p) {
+    // No label at all (CheapestLabels' -1 for a node where every label is
+    // infeasible) is infeasible too, not an index.
+    if (labels[p] < 0 || labels[p] >= problem.num_labels) return kInfiniteEnergy;
     const int32_t d = problem.Data(p, labels[p]);
     if (d == kInfeasible) return kInfiniteEnergy;
     energy += d;

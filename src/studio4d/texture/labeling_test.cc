@@ -1,6 +1,7 @@
 // Alpha-expansion against exhaustive search on tiny random problems.
 #include "studio4d/texture/labeling.h"
 
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -127,6 +128,21 @@ TEST(AlphaExpansionTest, EnergyNeverIncreasesAndInfeasibleLabelsAreNeverUsed) {
     EXPECT_EQ(LabelingEnergy(p, labels), s.energies.back());
     for (int n = 0; n < p.num_nodes; ++n) EXPECT_NE(p.Data(n, labels[n]), kInfeasible);
   }
+}
+
+// A node left without any label (CheapestLabels where every label of a node
+// is infeasible) makes the labelling infeasible; it was read as label -1,
+// before the node's costs (AddressSanitizer: heap-buffer-overflow).
+TEST(AlphaExpansionTest, ANodeWithoutALabelIsInfeasibleNotAnIndex) {
+  LabelingProblem p;
+  p.num_nodes = 2;
+  p.num_labels = 2;
+  p.data = {kInfeasible, kInfeasible, 3, 1};
+  const std::vector<int> labels = CheapestLabels(p);
+  EXPECT_EQ(labels, (std::vector<int>{-1, 1}));
+  constexpr int64_t kInfinite = std::numeric_limits<int64_t>::max();
+  EXPECT_EQ(LabelingEnergy(p, labels), kInfinite);
+  EXPECT_EQ(LabelingEnergy(p, {0, 7}), kInfinite);
 }
 
 TEST(AlphaExpansionTest, SmoothnessMergesAChain) {
