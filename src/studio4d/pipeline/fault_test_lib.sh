@@ -37,6 +37,8 @@ same_outputs() {  # same_outputs A B: every output equal, temporaries gone
 # CLEAN's (a record's timings differ, so records are only named).
 intact_part_of() {  # intact_part_of CLEAN PARTIAL
   local f
+  # A run that failed before its first output leaves no folder at all.
+  [ -e "$2" ] || return 0
   [ -z "$(find "$2" -name '.*tmp*')" ] || {
     echo "  temporaries left in $2" >&2
     return 1
