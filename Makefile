@@ -10,6 +10,10 @@ JOBS ?= $(shell nproc)
 # ccache keys on absolute paths unless told the tree's root: with it, a fresh
 # clone elsewhere (CI) reuses the objects compiled here.
 export CCACHE_BASEDIR ?= $(CURDIR)
+# ...and not the build folder either: the sanitizer builds compile with -g,
+# for which ccache hashes the working directory by default, so that a clone
+# elsewhere missed every object they had compiled here.
+export CCACHE_NOHASHDIR ?= 1
 
 .PHONY: all deps configure build test demo bench format format-check clean asan tsan fuzz
 
@@ -61,11 +65,14 @@ asan: deps
 # Not the TBB-parallel tests: Debian's libtbb is not built with TSan, so the
 # hand-over of every task is invisible to it and each parallel_for reports
 # races that are not there (docs/robustness.md, "ThreadSanitizer").
-TSAN_TARGETS := acquire_recorder_test view_live_feed_test view_server_test \
+# TSAN_MODULES: as ASAN_MODULES (.ci/run leaves out pipeline, whose cold
+# build under TSan does not fit CI's time, with its one test).
+TSAN_MODULES ?=
+TSAN_TARGETS ?= acquire_recorder_test view_live_feed_test view_server_test \
   pipeline_live_cameras_test
 TSAN_TESTS := ^(acquire/recorder_test|view/live_feed_test|view/server_test|pipeline/live_cameras_test)$$
 tsan: deps
-	@cmake --preset tsan >/dev/null
+	@cmake --preset tsan -DSTUDIO4D_ONLY_MODULES="$(TSAN_MODULES)" >/dev/null
 	@nice -n 15 cmake --build --preset tsan -j $(JOBS) --target $(TSAN_TARGETS)
 	@ctest --preset tsan -R '$(TSAN_TESTS)'
 
