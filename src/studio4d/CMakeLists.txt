@@ -19,6 +19,7 @@ set(STUDIO4D_MODULES
 # A developer may build a prefix of the graph, e.g. -DSTUDIO4D_ONLY_MODULES="core;mesh",
 # while another module is half-written in the same tree. Empty: all.
 set(STUDIO4D_ONLY_MODULES "" CACHE STRING "Build only these modules (default: all)")
+set(STUDIO4D_ALL_MODULES ${STUDIO4D_MODULES})
 if(STUDIO4D_ONLY_MODULES)
   set(STUDIO4D_MODULES ${STUDIO4D_ONLY_MODULES})
 endif()

@@ -19,7 +19,10 @@ studio4d_add_test(acquire extract_test DEPS studio4d::acquire studio4d::capture 
 studio4d_add_test(acquire led_schedule_test DEPS studio4d::acquire studio4d::synth)
 # Real GigE Vision: arv-fake-gv-camera-0.8 simulators in a network namespace
 # (needs root; fails, never skips, without it). RUN_SERIAL: it times frames.
-studio4d_add_test(acquire gige_test DEPS studio4d::acquire opencv_core)
+# It runs the studio4d binary: not in a build of some modules without cli.
+if("cli" IN_LIST STUDIO4D_MODULES)
+  studio4d_add_test(acquire gige_test DEPS studio4d::acquire opencv_core)
+endif()
 if(TARGET acquire_gige_test)
   target_compile_definitions(acquire_gige_test PRIVATE
     STUDIO4D_BINARY="$<TARGET_FILE:studio4d>")
