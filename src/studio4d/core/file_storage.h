@@ -3,6 +3,7 @@
 // rig_formats.cc.
 #pragma once
 
+#include <algorithm>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -10,6 +11,20 @@
 #include "studio4d/core/error.h"
 
 namespace studio4d::core {
+
+// Refuses what OpenCV 4.6's YAML parser never returns from: a second %YAML
+// directive after the first (one glued to a "---" marker loops forever,
+// found by fuzzing). OpenCV writes one document with the directive on the
+// first line.
+inline void CheckStorageText(const std::string& text, const std::string& source) {
+  const size_t second = text.find("%YAML", 1);
+  if (second != std::string::npos) {
+    const size_t line = 1 + std::count(text.begin(), text.begin() + second, '\n');
+    ThrowInputError(
+        "{}: a second %YAML header at line {}; an OpenCV YAML file holds one document",
+        source, line);
+  }
+}
 
 // The matrix at `node` (a `!!opencv-matrix` map or a plain sequence), as
 // OpenCV reads it; InputError naming `source` and `key` if it is not one.

@@ -315,6 +315,7 @@ Camera ReadOpenCvYaml(const fs::path& path, const std::string& camera_name) {
   // error names our file.
   const std::string text = ReadTextFile(path);
   const std::string source = path.string();
+  CheckStorageText(text, source);
   cv::FileStorage fs_in;
   try {
     fs_in.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY |
@@ -449,7 +450,14 @@ Camera CameraFromProjectionMatrix(const Eigen::Matrix<double, 3, 4>& P_in, int w
   c.R = R;
   // K/scale with t unchanged: P/scale = (K/scale)[R|t]; only the overall scale of
   // P changed, which keeps pixels and the sign of w (scale > 0).
-  S4D_CHECK(c.R.determinant() > 0, "RQ decomposition of '{}' gave det(R) < 0", name);
+  // Numerically degenerate matrices (entries of 1e74, found by fuzzing)
+  // decompose into a reflection: not a camera.
+  if (!(c.R.determinant() > 0)) {
+    ThrowInputError(
+        "camera '{}': its P matrix does not decompose into a camera (det R <= 0); is it "
+        "a projection matrix?",
+        name);
+  }
   return c;
 }
 

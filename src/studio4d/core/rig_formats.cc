@@ -97,6 +97,7 @@ class YamlSet {
   explicit YamlSet(const std::vector<fs::path>& paths) {
     for (const fs::path& path : paths) {
       const std::string text = ReadTextFile(path);
+      CheckStorageText(text, path.string());
       auto storage = std::make_unique<cv::FileStorage>();
       try {
         storage->open(text,
