@@ -1,6 +1,7 @@
 // A Bayer capture (raw RGGB mosaics, capture.json "bayer": "RGGB")
-// calibrates as well as the same capture in colour: its calibration images
-// are debayered before the corners are searched, not read as a grey mosaic.
+// calibrates as well as the same capture in colour: the corners are searched
+// in the debayered images and refined in the levelled mosaics
+// (DetectChessboardInMosaic), not read off a mosaic as if it were grey.
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -18,23 +19,21 @@ struct Outcome {
   double rms_px = 0;
 };
 
-// The tiny studio's board sequence in `format`, calibrated from its files;
-// `as_grey_mosaic` reads a Bayer capture's files as they are (the mosaic).
-Outcome CalibrateTiny(synth::ImageFormat format, bool as_grey_mosaic = false) {
+// The small studio's board sequence (the 13-camera rig at 406x309) in
+// `format`, calibrated from its files.
+Outcome CalibrateSmall(synth::ImageFormat format) {
   synth::SynthOptions options;
-  options.preset = synth::Preset::kTiny;
+  options.preset = synth::Preset::kSmall;
   options.frames = 1;
   options.background_frames = 1;
-  // The preset's own board sequence (57 poses): fewer leave the tiny rig's
-  // camera graph unconnected for one format or the other.
+  // The preset's own board sequence (183 poses).
   options.format = format;
   const synth::SyntheticStudio studio(options);
   core::TempDir dir;
   studio.WriteCapture(dir.path() / "capture");
   const capture::CaptureInfo info = capture::OpenCapture(dir.path() / "capture");
   CalibrationImages images = ImagesFromCapture(info);
-  EXPECT_EQ(static_cast<bool>(images.read), format == synth::ImageFormat::kBayerPng);
-  if (as_grey_mosaic) images.read = nullptr;
+  EXPECT_EQ(images.read_gives_rggb_mosaics, format == synth::ImageFormat::kBayerPng);
   CalibrateOptions calibrate;
   calibrate.num_threads = 2;
   const CalibrationResult result = Calibrate(images, calibrate);
@@ -49,29 +48,28 @@ void Print(const char* name, const Outcome& o) {
       o.error.worst.centre_m * 1e3, o.error.worst.rotation_deg);
 }
 
-// Not met yet, so not run by ctest (run it with --gtest_also_run_disabled_tests):
-// on the tiny preset (2026-12-15) colour gave RMS 0.093 px, focal 0.067%,
-// principal point 0.30 px, centre 6.8 mm, rotation 0.129 deg; debayered
-// (bilinear) RMS 0.133 px, focal 0.161%, 0.69 px, 24.0 mm, 0.382 deg.
-// Tried later the same day, against colour at RMS 0.093 px, focal 0.039%,
-// 0.36 px, 9.7 mm, 0.189 deg: corners in the mosaic's luminance ([1 2 1]^2
-// / 16, no interpolation) RMS 0.077 px but focal 0.308%, 0.91 px, 14.8 mm,
-// 0.201 deg; VNG debayering focal 0.082%, 4.3 mm, 0.115 deg but principal
-// point 2.12 px; edge-aware debayering lost boards (a camera unconnected).
-// On the tiny preset's 320x240 boards the worst camera moves a lot with
-// the method; none is better than colour on every figure.
-TEST(BayerCalibration, DISABLED_CalibratesAsWellAsTheColourCapture) {
-  const Outcome colour = CalibrateTiny(synth::ImageFormat::kPng);
-  const Outcome bayer = CalibrateTiny(synth::ImageFormat::kBayerPng);
+// Measured 2026-12-15 (small preset): colour RMS 0.064 px, worst camera
+// focal 0.020%, principal point 0.09 px, centre 2.8 mm, rotation 0.027 deg;
+// Bayer refined in the mosaic RMS 0.069 px, 0.039%, 0.07 px, 3.1 mm,
+// 0.031 deg. Refined in the (bilinear) debayered image instead: RMS
+// 0.102 px, 0.027%, 0.19 px, 12.2 mm, 0.229 deg, which fails the centre and
+// rotation bounds below by 2x and 4x.
+// On the tiny preset (320x240, boards of 6 px squares) the debayered search
+// finds about half of colour's boards, and no method tried (bilinear, VNG,
+// edge-aware, the mosaic's luminance) matched colour there.
+TEST(BayerCalibration, CalibratesAsWellAsTheColourCapture) {
+  const Outcome colour = CalibrateSmall(synth::ImageFormat::kPng);
+  const Outcome bayer = CalibrateSmall(synth::ImageFormat::kBayerPng);
   Print("colour", colour);
-  Print("bayer, debayered", bayer);
-  // Debayering loses some sharpness: within 1.5 times the colour capture's
-  // error plus a floor of what the colour run itself scatters by.
-  EXPECT_LT(bayer.error.worst.focal_rel, 1.5 * colour.error.worst.focal_rel + 5e-4);
-  EXPECT_LT(bayer.error.worst.principal_px, 1.5 * colour.error.worst.principal_px + 0.3);
-  EXPECT_LT(bayer.error.worst.centre_m, 1.5 * colour.error.worst.centre_m + 2e-3);
-  EXPECT_LT(bayer.error.worst.rotation_deg, 1.5 * colour.error.worst.rotation_deg + 0.02);
-  EXPECT_LT(bayer.rms_px, 1.5 * colour.rms_px + 0.05);
+  Print("bayer", bayer);
+  // A mosaic has a third of the samples, each with one channel's noise:
+  // within 1.5 times the colour capture's error plus a small floor (the
+  // worst camera of 13 moves by about that between board sequences).
+  EXPECT_LT(bayer.error.worst.focal_rel, 1.5 * colour.error.worst.focal_rel + 2e-4);
+  EXPECT_LT(bayer.error.worst.principal_px, 1.5 * colour.error.worst.principal_px + 0.1);
+  EXPECT_LT(bayer.error.worst.centre_m, 1.5 * colour.error.worst.centre_m + 1e-3);
+  EXPECT_LT(bayer.error.worst.rotation_deg, 1.5 * colour.error.worst.rotation_deg + 0.01);
+  EXPECT_LT(bayer.rms_px, 1.5 * colour.rms_px + 0.02);
 }
 
 }  // namespace

@@ -135,11 +135,12 @@ CalibrationImages ImagesFromCapture(const capture::CaptureInfo& capture) {
     }
     out.cameras.push_back(std::move(camera));
   }
-  if (capture.bayer != capture::Bayer::kNone) {
+  if (capture.bayer == capture::Bayer::kRGGB) {
     out.read = [capture](int camera, int view) {
-      return capture::ReadCalibrationImage(capture, camera,
-                                           capture.calibration_indices.at(view));
+      return core::ReadGrayImage(
+          capture.CalibrationPath(camera, capture.calibration_indices.at(view)));
     };
+    out.read_gives_rggb_mosaics = true;
   }
   return out;
 }
@@ -206,7 +207,7 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
     cv::Mat gray;
     try {
       if (images.read) {
-        // The capture's own decoding (debayered where capture.json says so).
+        // The capture's own decoding (raw mosaics where capture.json says so).
         const cv::Mat image = images.read(c, v);
         if (image.empty()) {
           ThrowInputError("cannot read image {} (missing, not an image, or truncated)",
@@ -224,7 +225,9 @@ RigDetections DetectRig(const CalibrationImages& images, const DetectorOptions& 
       ThrowInputError("camera {}: {}", images.cameras[c].name, e.what());
     }
     sizes[job] = gray.size();
-    Detection d = DetectChessboard(gray, images.board, detector);
+    Detection d = images.read_gives_rggb_mosaics
+                      ? DetectChessboardInMosaic(gray, images.board, detector)
+                      : DetectChessboard(gray, images.board, detector);
     out.cameras[c].rejections[v] = d.found ? "" : d.reason;
     out.cameras[c].views[v] = std::move(d.corners);
   };

@@ -42,9 +42,13 @@ struct CalibrationImages {
   std::vector<CameraImages> cameras;
   // How to decode view v of camera c (BGR or grey 8-bit; InputError naming
   // the file if bad). Unset (default): cameras[c].images[v] is read as grey.
-  // A capture of raw Bayer mosaics sets it to debayer first, so the corners
-  // are found in the image the camera saw, not in its mosaic.
+  // A capture of raw Bayer mosaics sets it with read_gives_rggb_mosaics, so
+  // that the corners are not searched in the mosaic as if it were grey.
   std::function<cv::Mat(int camera, int view)> read;
+  // `read` gives raw RGGB mosaics (8-bit, one channel): the corners are
+  // searched in the debayered image and refined in the mosaic
+  // (DetectChessboardInMosaic).
+  bool read_gives_rggb_mosaics = false;
 };
 
 // Board corners found in each image (an empty list: no board accepted).

@@ -189,19 +189,41 @@ bool CanonicalizeCorners(const cv::Mat& gray, const Board& board,
   return true;
 }
 
-Detection DetectChessboard(const cv::Mat& image, const Board& board,
-                           const DetectorOptions& options) {
-  board.Check();
-  options.Check();
-  S4D_CHECK(!image.empty() && image.depth() == CV_8U &&
-                (image.channels() == 1 || image.channels() == 3),
-            "DetectChessboard needs an 8-bit grey or BGR image");
-  cv::Mat gray;
-  if (image.channels() == 3) {
-    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-  } else {
-    gray = image;
+namespace {
+
+// `mosaic` (RGGB) with the gain of each of a quad's four sites levelled to
+// `gray` (the debayered luminance) over the pixels where `region` is set.
+cv::Mat LevelledMosaic(const cv::Mat& mosaic, const cv::Mat& gray,
+                       const cv::Mat& region) {
+  double raw[4] = {0, 0, 0, 0}, luma[4] = {0, 0, 0, 0};
+  for (int y = 0; y < mosaic.rows; ++y) {
+    const uint8_t* m = mosaic.ptr<uint8_t>(y);
+    const uint8_t* g = gray.ptr<uint8_t>(y);
+    const uint8_t* inside = region.ptr<uint8_t>(y);
+    for (int x = 0; x < mosaic.cols; ++x) {
+      if (!inside[x]) continue;
+      const int site = 2 * (y & 1) + (x & 1);
+      raw[site] += m[x];
+      luma[site] += g[x];
+    }
   }
+  float gain[4];
+  for (int k = 0; k < 4; ++k)
+    gain[k] = raw[k] > 0 ? static_cast<float>(luma[k] / raw[k]) : 1.0f;
+  cv::Mat out(mosaic.size(), CV_8UC1);
+  for (int y = 0; y < mosaic.rows; ++y) {
+    const uint8_t* m = mosaic.ptr<uint8_t>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    const float* row_gain = gain + 2 * (y & 1);
+    for (int x = 0; x < mosaic.cols; ++x) {
+      o[x] = cv::saturate_cast<uint8_t>(m[x] * row_gain[x & 1]);
+    }
+  }
+  return out;
+}
+
+Detection Detect(const cv::Mat& gray, const cv::Mat* mosaic, const Board& board,
+                 const DetectorOptions& options) {
   Detection result;
   const int longer = std::max(gray.cols, gray.rows);
   double scale = 1.0;
@@ -233,7 +255,26 @@ Detection DetectChessboard(const cv::Mat& image, const Board& board,
   }
   // Refinement at full resolution, or in the upscaled copy (refine_upscaled).
   const bool upscaled = scale > 1.0 && options.refine_upscaled;
-  const cv::Mat& refine_image = upscaled ? search : gray;
+  cv::Mat refine_image = upscaled ? search : gray;
+  if (mosaic) {
+    // The quadrilateral of the board's outer inner corners, at full size.
+    const int last = board.num_corners() - 1;
+    cv::Point outline[4];
+    const int ends[4] = {0, board.cols - 1, last, last - board.cols + 1};
+    for (int k = 0; k < 4; ++k) {
+      const cv::Point2f& p = found[ends[k]];
+      outline[k] = cv::Point(static_cast<int>(std::lround((p.x + 0.5) / scale - 0.5)),
+                             static_cast<int>(std::lround((p.y + 0.5) / scale - 0.5)));
+    }
+    cv::Mat region = cv::Mat::zeros(gray.size(), CV_8UC1);
+    cv::fillConvexPoly(region, outline, 4, cv::Scalar(255));
+    refine_image = LevelledMosaic(*mosaic, gray, region);
+    if (upscaled) {
+      cv::Mat larger;
+      cv::resize(refine_image, larger, search.size(), 0, 0, cv::INTER_CUBIC);
+      refine_image = larger;
+    }
+  }
   const double to_refine = upscaled ? 1.0 : 1.0 / scale;
   const double back = upscaled ? 1.0 / scale : 1.0;
   // Pixel centres at integers in both images: x_b = (x_a + 0.5) * f - 0.5.
@@ -300,6 +341,39 @@ Detection DetectChessboard(const cv::Mat& image, const Board& board,
   result.found = true;
   result.corners = std::move(corners);
   return result;
+}
+
+}  // namespace
+
+Detection DetectChessboard(const cv::Mat& image, const Board& board,
+                           const DetectorOptions& options) {
+  board.Check();
+  options.Check();
+  S4D_CHECK(!image.empty() && image.depth() == CV_8U &&
+                (image.channels() == 1 || image.channels() == 3),
+            "DetectChessboard needs an 8-bit grey or BGR image");
+  cv::Mat gray;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  } else {
+    gray = image;
+  }
+  return Detect(gray, nullptr, board, options);
+}
+
+Detection DetectChessboardInMosaic(const cv::Mat& mosaic_rggb, const Board& board,
+                                   const DetectorOptions& options) {
+  board.Check();
+  options.Check();
+  S4D_CHECK(!mosaic_rggb.empty() && mosaic_rggb.type() == CV_8UC1,
+            "DetectChessboardInMosaic needs an 8-bit one-channel mosaic");
+  cv::Mat bgr, gray;
+  // OpenCV's "BG" pattern is an RGGB sensor (capture::DebayerRggb). VNG
+  // found more boards on 320x240 mosaics but moved their corners (which the
+  // mosaic now refines); bilinear is what the rest of the project uses.
+  cv::cvtColor(mosaic_rggb, bgr, cv::COLOR_BayerBG2BGR);
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  return Detect(gray, &mosaic_rggb, board, options);
 }
 
 }  // namespace studio4d::calib

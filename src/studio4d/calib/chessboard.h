@@ -121,6 +121,18 @@ struct Detection {
 Detection DetectChessboard(const cv::Mat& image, const Board& board,
                            const DetectorOptions& options = {});
 
+// Detects the board in a raw RGGB mosaic (8-bit, one channel): searched in
+// the debayered image, refined in the mosaic itself. Debayering interpolates
+// two of every three samples, which blurs and zips the board's edges and
+// moved the corners by twice the colour image's error (calib/bayer_test);
+// a black-and-white board has one reflectance behind all four sites of a
+// Bayer quad, so the mosaic with each site's gain levelled is a full-resolution
+// grey image of the board with no interpolation at all. The gains are
+// measured on the board (inside its corners' box) against the debayered grey,
+// since the rest of a green room is far from grey.
+Detection DetectChessboardInMosaic(const cv::Mat& mosaic_rggb, const Board& board,
+                                   const DetectorOptions& options = {});
+
 // Puts `corners` (cols * rows, row-major in some of the four orders OpenCV may
 // return: either start corner, either traversal direction) into the canonical
 // order using the image for the colour test. Returns false with `reason` set
