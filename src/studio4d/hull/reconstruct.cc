@@ -12,8 +12,8 @@
 
 #include <spdlog/spdlog.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
@@ -350,90 +350,94 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   report.frames.resize(frames.size());
   tbb::enumerable_thread_specific<std::unique_ptr<VisualHull>> hulls;
   core::Progress progress("reconstruct", static_cast<int>(frames.size()));
-  std::unique_ptr<tbb::global_control> limit;
-  if (options.threads > 0) {
-    limit = std::make_unique<tbb::global_control>(
-        tbb::global_control::max_allowed_parallelism, options.threads);
-  }
-  tbb::parallel_for(size_t{0}, frames.size(), [&](size_t f) {
-    auto& hull = hulls.local();
-    if (!hull) hull = std::make_unique<VisualHull>(rig, hull_options);
-    const int index = frames[f];
-    FrameReport& fr = report.frames[f];
-    fr.index = index;
-    std::vector<cv::Mat> masks;
-    std::vector<std::string> empty_masks;
-    for (const auto& name : capture.cameras) {
-      std::string warning;
-      masks.push_back(ReadMask(
-          options.masks_dir / name / fmt::format("{:06d}.png", index), &warning));
-      if (!warning.empty()) fr.warnings.push_back(warning);
-      if (cv::countNonZero(masks.back() > 127) == 0) empty_masks.push_back(name);
-    }
-    HullResult result;
-    try {
-      result = hull->Compute(masks);
-    } catch (const InputError& e) {
-      ThrowInputError("frame {}: {}", index, e.what());
-    } catch (const std::bad_alloc&) {
-      ThrowInputError(
-          "frame {}: out of memory for the hull at {:.3g} m voxels; use a larger "
-          "--voxel, "
-          "a smaller --bbox or fewer --threads",
-          index, hull_options.voxel_size);
-    }
-    fr.hull = result.summary;
-    mesh::Mesh& mesh = result.mesh;
-    const auto cleanup_start = Clock::now();
-    const mesh::CleanMeshStats cleaned =
-        mesh::CleanMesh(&mesh, {options.min_component_area_fraction,
-                                options.smooth_iterations, options.target_triangles});
-    if (cleaned.decimate.stopped_for_topology) {
-      fr.warnings.push_back(fmt::format(
-          "--decimate {}: stopped at {} triangles, the fewest that keep the mesh closed "
-          "and in {} piece(s)",
-          options.target_triangles, cleaned.decimate.triangles_after,
-          mesh::AnalyzeTopology(mesh).components));
-    }
-    fr.components_removed = cleaned.components.components_removed;
-    fr.triangles_removed = cleaned.components.triangles_removed;
-    fr.triangles_after_decimation = mesh.num_triangles();
-    fr.topology = mesh::AnalyzeTopology(mesh);
-    fr.cleanup_ms = MsSince(cleanup_start);
-    fr.empty = mesh.num_triangles() == 0;
-    const auto write_start = Clock::now();
-    if (!fr.empty && unmirror) {
-      for (auto& p : mesh.positions) p.x() = -p.x();
-      for (auto& n : mesh.normals) n.x() = -n.x();
-      // A reflection turns the winding inside out; swapping two corners
-      // turns it back.
-      for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-    }
-    if (!fr.empty) {
-      const std::string stem = fmt::format("{:06d}", index);
-      mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
-      if (options.write_glb) mesh::WriteGlb(mesh_dir / (stem + ".glb"), mesh);
-    } else {
-      std::string cause = "no camera agreement";
-      if (!empty_masks.empty()) {
-        cause = fmt::format("{} of the {} masks are empty, e.g. camera '{}'",
-                            empty_masks.size(), masks.size(), empty_masks.front());
+  // The frames run in an arena of their own, so --threads limits this call
+  // only (a process-wide tbb::global_control would limit every caller's
+  // loops, the tests' included, until it is destroyed).
+  tbb::task_arena arena(options.threads > 0 ? options.threads
+                                            : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(size_t{0}, frames.size(), [&](size_t f) {
+      auto& hull = hulls.local();
+      if (!hull) hull = std::make_unique<VisualHull>(rig, hull_options);
+      const int index = frames[f];
+      FrameReport& fr = report.frames[f];
+      fr.index = index;
+      std::vector<cv::Mat> masks;
+      std::vector<std::string> empty_masks;
+      for (const auto& name : capture.cameras) {
+        std::string warning;
+        masks.push_back(ReadMask(
+            options.masks_dir / name / fmt::format("{:06d}.png", index), &warning));
+        if (!warning.empty()) fr.warnings.push_back(warning);
+        if (cv::countNonZero(masks.back() > 127) == 0) empty_masks.push_back(name);
       }
-      spdlog::warn("frame {}: empty visual hull ({}); no mesh written", index, cause);
-    }
-    if (fr.hull.CutAboveTheFloor() && !fr.empty) {
-      fr.warnings.push_back(
-          "the hull reaches the box's faces, so the mesh is cut there; widen --bbox (or "
-          "capture.json's \"volume\")");
-    }
-    for (const std::string& w : fr.warnings) spdlog::warn("frame {}: {}", index, w);
-    fr.write_ms = MsSince(write_start);
-    spdlog::debug(
-        "frame {}: {}; removed {} components ({} triangles); {} triangles written, {}",
-        index, fr.hull.ToString(), fr.components_removed, fr.triangles_removed,
-        fr.triangles_after_decimation,
-        fr.topology.IsClosedManifold() ? "watertight" : fr.topology.ToString());
-    progress.Tick();
+      HullResult result;
+      try {
+        result = hull->Compute(masks);
+      } catch (const InputError& e) {
+        ThrowInputError("frame {}: {}", index, e.what());
+      } catch (const std::bad_alloc&) {
+        ThrowInputError(
+            "frame {}: out of memory for the hull at {:.3g} m voxels; use a larger "
+            "--voxel, "
+            "a smaller --bbox or fewer --threads",
+            index, hull_options.voxel_size);
+      }
+      fr.hull = result.summary;
+      mesh::Mesh& mesh = result.mesh;
+      const auto cleanup_start = Clock::now();
+      const mesh::CleanMeshStats cleaned =
+          mesh::CleanMesh(&mesh, {options.min_component_area_fraction,
+                                  options.smooth_iterations, options.target_triangles});
+      if (cleaned.decimate.stopped_for_topology) {
+        fr.warnings.push_back(
+            fmt::format("--decimate {}: stopped at {} triangles, the fewest that keep "
+                        "the mesh closed "
+                        "and in {} piece(s)",
+                        options.target_triangles, cleaned.decimate.triangles_after,
+                        mesh::AnalyzeTopology(mesh).components));
+      }
+      fr.components_removed = cleaned.components.components_removed;
+      fr.triangles_removed = cleaned.components.triangles_removed;
+      fr.triangles_after_decimation = mesh.num_triangles();
+      fr.topology = mesh::AnalyzeTopology(mesh);
+      fr.cleanup_ms = MsSince(cleanup_start);
+      fr.empty = mesh.num_triangles() == 0;
+      const auto write_start = Clock::now();
+      if (!fr.empty && unmirror) {
+        for (auto& p : mesh.positions) p.x() = -p.x();
+        for (auto& n : mesh.normals) n.x() = -n.x();
+        // A reflection turns the winding inside out; swapping two corners
+        // turns it back.
+        for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+      }
+      if (!fr.empty) {
+        const std::string stem = fmt::format("{:06d}", index);
+        mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
+        if (options.write_glb) mesh::WriteGlb(mesh_dir / (stem + ".glb"), mesh);
+      } else {
+        std::string cause = "no camera agreement";
+        if (!empty_masks.empty()) {
+          cause = fmt::format("{} of the {} masks are empty, e.g. camera '{}'",
+                              empty_masks.size(), masks.size(), empty_masks.front());
+        }
+        spdlog::warn("frame {}: empty visual hull ({}); no mesh written", index, cause);
+      }
+      if (fr.hull.CutAboveTheFloor() && !fr.empty) {
+        fr.warnings.push_back(
+            "the hull reaches the box's faces, so the mesh is cut there; widen --bbox "
+            "(or "
+            "capture.json's \"volume\")");
+      }
+      for (const std::string& w : fr.warnings) spdlog::warn("frame {}: {}", index, w);
+      fr.write_ms = MsSince(write_start);
+      spdlog::debug(
+          "frame {}: {}; removed {} components ({} triangles); {} triangles written, {}",
+          index, fr.hull.ToString(), fr.components_removed, fr.triangles_removed,
+          fr.triangles_after_decimation,
+          fr.topology.IsClosedManifold() ? "watertight" : fr.topology.ToString());
+      progress.Tick();
+    });
   });
   progress.Finish();
 
