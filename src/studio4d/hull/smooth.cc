@@ -1,8 +1,11 @@
-// Taubin smoothing held inside the visual hull (see smooth.h).
+// Taubin smoothing and normal-guided vertex fitting, held inside the visual
+// hull (see smooth.h).
 #include "studio4d/hull/smooth.h"
 
 #include <atomic>
 #include <chrono>
+#include <functional>
+#include <vector>
 
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
@@ -29,6 +32,16 @@ void HullSmoothingOptions::Check() const {
   }
   if (check_every < 1)
     ThrowInputError("smoothing check_every must be >= 1, got {}", check_every);
+  if (normal_rounds < 0 || normal_rounds > 100) {
+    ThrowInputError("smoothing normal_rounds must be in [0, 100], got {}", normal_rounds);
+  }
+  if (normal_passes < 1 || normal_passes > 100) {
+    ThrowInputError("smoothing normal_passes must be in [1, 100], got {}", normal_passes);
+  }
+  if (vertex_updates < 1 || vertex_updates > 100) {
+    ThrowInputError("smoothing vertex_updates must be in [1, 100], got {}",
+                    vertex_updates);
+  }
   if (bisection_steps < 0 || bisection_steps > 30) {
     ThrowInputError("smoothing bisection steps must be in [0, 30], got {}",
                     bisection_steps);
@@ -40,6 +53,93 @@ std::string HullSmoothingStats::ToString() const {
       "smoothed {} vertices inside the hull ({} moves held back, {:.0f} ms)", vertices,
       held_back, ms);
 }
+
+namespace {
+
+// The faces around each vertex, compressed rows.
+struct VertexFaces {
+  std::vector<int> start;  // num_vertices + 1
+  std::vector<int> faces;
+  explicit VertexFaces(const mesh::Mesh& mesh) : start(mesh.num_vertices() + 1, 0) {
+    for (const Eigen::Vector3i& t : mesh.triangles) {
+      for (int k = 0; k < 3; ++k) ++start[t[k] + 1];
+    }
+    for (size_t v = 1; v < start.size(); ++v) start[v] += start[v - 1];
+    faces.resize(start.back());
+    std::vector<int> next(start.begin(), start.end() - 1);
+    for (int f = 0; f < mesh.num_triangles(); ++f) {
+      for (int k = 0; k < 3; ++k) faces[next[mesh.triangles[f][k]]++] = f;
+    }
+  }
+};
+
+// The normal-guided rounds of HullSmoothingOptions; `constrain` holds the
+// moved vertices inside the hull.
+void FitToSmoothedNormals(
+    const HullSmoothingOptions& options,
+    const std::function<void(const std::vector<Eigen::Vector3d>&,
+                             std::vector<Eigen::Vector3d>*)>& constrain,
+    mesh::Mesh* mesh) {
+  const int nv = mesh->num_vertices(), nt = mesh->num_triangles();
+  const VertexFaces around(*mesh);
+  std::vector<Eigen::Vector3d> position(nv);
+  for (int v = 0; v < nv; ++v) position[v] = mesh->positions[v].cast<double>();
+  std::vector<Eigen::Vector3d> normal(nt), centroid(nt), averaged(nt), next(nt);
+  std::vector<double> area(nt);
+  const auto measure_faces = [&] {
+    tbb::parallel_for(0, nt, [&](int f) {
+      const Eigen::Vector3i& t = mesh->triangles[f];
+      const Eigen::Vector3d cross =
+          (position[t[1]] - position[t[0]]).cross(position[t[2]] - position[t[0]]);
+      const double twice = cross.norm();
+      area[f] = 0.5 * twice;
+      normal[f] = twice > 0 ? Eigen::Vector3d(cross / twice) : Eigen::Vector3d::Zero();
+      centroid[f] = (position[t[0]] + position[t[1]] + position[t[2]]) / 3.0;
+    });
+  };
+  measure_faces();
+  for (int round = 0; round < options.normal_rounds; ++round) {
+    averaged = normal;
+    for (int pass = 0; pass < options.normal_passes; ++pass) {
+      tbb::parallel_for(0, nt, [&](int f) {
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 3; ++k) {
+          const int v = mesh->triangles[f][k];
+          for (int i = around.start[v]; i < around.start[v + 1]; ++i) {
+            const int g = around.faces[i];
+            sum += area[g] * averaged[g];
+          }
+        }
+        const double length = sum.norm();
+        next[f] = length > 0 ? Eigen::Vector3d(sum / length) : averaged[f];
+      });
+      averaged.swap(next);
+    }
+    const std::vector<Eigen::Vector3d> before = position;
+    for (int update = 0; update < options.vertex_updates; ++update) {
+      std::vector<Eigen::Vector3d> moved(nv);
+      tbb::parallel_for(0, nv, [&](int v) {
+        const int begin = around.start[v], end = around.start[v + 1];
+        Eigen::Vector3d step = Eigen::Vector3d::Zero();
+        for (int i = begin; i < end; ++i) {
+          const int f = around.faces[i];
+          step += averaged[f] * averaged[f].dot(centroid[f] - position[v]);
+        }
+        moved[v] = end > begin ? Eigen::Vector3d(position[v] + step / (end - begin))
+                               : position[v];
+      });
+      position.swap(moved);
+      measure_faces();
+    }
+    std::vector<Eigen::Vector3d> held = position;
+    constrain(before, &held);
+    position.swap(held);
+    measure_faces();
+  }
+  for (int v = 0; v < nv; ++v) mesh->positions[v] = position[v].cast<float>();
+}
+
+}  // namespace
 
 HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
                                     const HullSmoothingOptions& options,
@@ -92,6 +192,10 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
     });
   };
   mesh::TaubinSmooth(mesh, taubin);
+  if (options.normal_rounds > 0) {
+    FitToSmoothedNormals(options, taubin.constrain, mesh);
+    if (mesh->has_normals()) mesh->ComputeNormals();
+  }
   stats.held_back = held.load();
   stats.ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)

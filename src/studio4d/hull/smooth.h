@@ -46,6 +46,23 @@ struct HullSmoothingOptions {
   // checking after every pair (7.5 degrees, IoU 0.9958) at half the time
   // (cleanup 0.45 s a frame instead of 0.9 s).
   int check_every = 5;
+  // Normal-guided rounds after the pairs (default 0: off), after Sun et
+  // al. 2007, "Fast and effective feature-preserving mesh denoising", without
+  // its feature threshold (a hull's creases are not the actor's features):
+  // the face normals are averaged over their neighbours `normal_passes`
+  // times (area-weighted, faces sharing a vertex), then every vertex is moved
+  // `vertex_updates` times towards the planes of its faces' averaged normals,
+  // and held inside the hull as above. Taubin's pairs flatten a crease only
+  // as fast as they move vertices, and more of them round off the
+  // silhouettes; fitting the faces to smoothed normals moves each vertex
+  // along its normal only. Measured on the studio preset (docs/BENCHMARKS.md,
+  // "Smoothing"): at 5 mm the median face-normal error falls from 7.6 degrees
+  // after the 30 pairs to 5.6 with 3 rounds, at IoU 0.9952 and 3.4 mm (0.9951
+  // and 3.5 mm unsmoothed). At 1 cm it costs outline instead (IoU 0.9933 ->
+  // 0.9911): arms a few voxels across are flattened. Hence off by default.
+  int normal_rounds = 0;
+  int normal_passes = 5;
+  int vertex_updates = 5;
   void Check() const;  // InputError naming the field
 };
 

@@ -69,12 +69,56 @@ TEST(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
   EXPECT_LT(outside, smoothed.num_vertices() / 100) << outside << " vertices outside";
 }
 
+// The normal-guided rounds after the pairs: flatter faces than the pairs
+// alone, still closed and inside the hull.
+TEST(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
+  synth::SynthOptions so;
+  so.preset = synth::Preset::kSmall;
+  so.frames = 1;
+  so.calibration_frames = 1;
+  so.background_frames = 1;
+  const synth::SyntheticStudio studio(so);
+  const synth::FrameImages images = studio.RenderFrame(0);
+  HullOptions options;
+  options.voxel_size = 0.01;
+  VisualHull hull(studio.rig(), options);
+  const HullResult raw = hull.Compute(images.masks);
+  ASSERT_FALSE(raw.summary.empty);
+  mesh::Mesh pairs = raw.mesh, fitted = raw.mesh;
+  HullSmoothingOptions smoothing;
+  SmoothInsideHull(hull, 0.01, smoothing, &pairs);
+  smoothing.normal_rounds = 3;
+  SmoothInsideHull(hull, 0.01, smoothing, &fitted);
+  EXPECT_TRUE(mesh::AnalyzeTopology(fitted).IsClosedManifold());
+  const eval::NormalErrorReport after_pairs = eval::NormalError(pairs, images.mesh);
+  const eval::NormalErrorReport after_fit = eval::NormalError(fitted, images.mesh);
+  const double d_pairs = eval::Chamfer(pairs, images.mesh).mean();
+  const double d_fit = eval::Chamfer(fitted, images.mesh).mean();
+  std::printf("pairs: %s, %.2f mm; with normal rounds: %s, %.2f mm\n",
+              after_pairs.ToString().c_str(), 1e3 * d_pairs, after_fit.ToString().c_str(),
+              1e3 * d_fit);
+  // Measured: median 10.6 -> 8.0 degrees, 4.30 -> 4.16 mm.
+  EXPECT_LT(after_fit.median_deg, 0.9 * after_pairs.median_deg);
+  EXPECT_LE(d_fit, 1.01 * d_pairs);
+  int outside = 0;
+  for (int v = 0; v < fitted.num_vertices(); ++v) {
+    const Eigen::Vector3f p =
+        fitted.positions[v] -
+        static_cast<float>(smoothing.tolerance_voxels * 0.01 * 1.5) * fitted.normals[v];
+    outside += !hull.IsInside(p);
+  }
+  EXPECT_LT(outside, fitted.num_vertices() / 100) << outside << " vertices outside";
+}
+
 TEST(SmoothInsideHullTest, BadOptionsAreUserErrors) {
   HullSmoothingOptions options;
   options.mu = -0.2;  // must be below -lambda
   EXPECT_THROW(options.Check(), InputError);
   options = HullSmoothingOptions();
   options.iterations = -1;
+  EXPECT_THROW(options.Check(), InputError);
+  options = HullSmoothingOptions();
+  options.normal_passes = 0;
   EXPECT_THROW(options.Check(), InputError);
 }
 

@@ -50,6 +50,8 @@ void CleanupOptions::Check() const {
   if (smooth_iterations < 0 || smooth_iterations > 1000) {
     ThrowInputError("--smooth must be in [0, 1000], got {}", smooth_iterations);
   }
+  if (normal_rounds < 0 || normal_rounds > 100)
+    ThrowInputError("--normal-rounds must be in [0, 100], got {}", normal_rounds);
   if (target_triangles < 0)
     ThrowInputError("--decimate must be >= 0, got {}", target_triangles);
 }
@@ -259,6 +261,7 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
       // Smoothed inside the hull (smooth.h), then decimated.
       hull::HullSmoothingOptions smoothing;
       smoothing.iterations = cleanup.smooth_iterations;
+      smoothing.normal_rounds = cleanup.normal_rounds;
       result.smoothing =
           hull::SmoothInsideHull(*state->hull, result.hull.voxel_size, smoothing, &mesh);
     }

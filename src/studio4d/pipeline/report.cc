@@ -53,6 +53,7 @@ json OptionsJson(const RunOptions& o) {
           {"min_views", p.hull.min_views},
           {"min_component", p.cleanup.min_component_area_fraction},
           {"smooth_iterations", p.cleanup.smooth_iterations},
+          {"normal_rounds", p.cleanup.normal_rounds},
           {"decimate", p.cleanup.target_triangles},
           {"texture", TextureChoiceName(p.texture)},
           {"atlas_max_size", p.texturing.atlas_max_size},

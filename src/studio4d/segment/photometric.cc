@@ -12,6 +12,31 @@
 
 namespace studio4d::segment {
 
+// A histogram finds the bin that holds the median, and only that bin's values
+// are selected. nth_element over all of them cost a fifth of the spherical
+// method's time at half size: its comparisons of noisy ratios mispredict
+// every other branch.
+float MedianOfRatios(const std::vector<float>& values) {
+  S4D_CHECK(!values.empty(), "MedianOfRatios of no values");
+  constexpr int kBinsPerUnit = 1024, kBins = 16 * kBinsPerUnit;  // ratios < 16
+  const auto bin = [](float v) {
+    return std::min(kBins - 1, static_cast<int>(v * kBinsPerUnit));
+  };
+  std::vector<uint32_t> counts(kBins, 0);
+  for (const float v : values) ++counts[bin(v)];
+  const size_t k = values.size() / 2;
+  size_t below = 0;
+  int median_bin = 0;
+  while (below + counts[median_bin] <= k) below += counts[median_bin++];
+  std::vector<float> in_bin;
+  in_bin.reserve(counts[median_bin]);
+  for (const float v : values) {
+    if (bin(v) == median_bin) in_bin.push_back(v);
+  }
+  std::nth_element(in_bin.begin(), in_bin.begin() + (k - below), in_bin.end());
+  return in_bin[k - below];
+}
+
 ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
                                   int max_samples) {
   // 8000 samples put the median's standard error near 0.1% for a background
@@ -41,11 +66,7 @@ ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& backgroun
   ChannelGains gains;
   gains.samples = static_cast<int>(ratios[0].size());
   if (gains.samples < 100) return ChannelGains{};
-  for (int c = 0; c < 3; ++c) {
-    auto& r = ratios[c];
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    gains.bgr[c] = r[r.size() / 2];
-  }
+  for (int c = 0; c < 3; ++c) gains.bgr[c] = MedianOfRatios(ratios[c]);
   return gains;
 }
 

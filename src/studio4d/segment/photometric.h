@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
@@ -25,6 +26,11 @@ struct ChannelGains {
 // when fewer than 100 pixels qualify.
 ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
                                   int max_samples = 8000);
+
+// The median EstimateChannelGains takes of each channel's ratios (all >= 0;
+// non-empty): the value std::nth_element puts at size / 2, found in linear
+// time. Exposed for tests.
+float MedianOfRatios(const std::vector<float>& ratios);
 
 // Whether gains look like a camera's exposure and white balance, not like a
 // different scene: their mean within [0.5, 2] and each channel within

@@ -3,6 +3,10 @@
 // clip, and an actor covering a fifth of the image.
 #include "studio4d/segment/photometric.h"
 
+#include <algorithm>
+#include <random>
+#include <vector>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
@@ -70,6 +74,23 @@ TEST(Photometric, UnchangedFramesAndTooFewPixelsGiveUnitGains) {
   const ChannelGains none = EstimateChannelGains(black, background);
   EXPECT_EQ(none.samples, 0);
   for (double g : none.bgr) EXPECT_DOUBLE_EQ(g, 1.0);
+}
+
+TEST(Photometric, MedianOfRatiosIsNthElementsMedian) {
+  std::mt19937 rng(7);
+  std::normal_distribution<float> near_one(1.0f, 0.03f);
+  std::uniform_real_distribution<float> anywhere(0.0f, 20.0f);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<float> values(1 + trial * 37);
+    for (size_t i = 0; i < values.size(); ++i) {
+      // Mostly a camera's gain, some foreground, some beyond the histogram.
+      values[i] = i % 5 == 0 ? anywhere(rng) : near_one(rng);
+      if (trial % 7 == 0) values[i] = 1.25f;  // all alike
+    }
+    std::vector<float> sorted = values;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    ASSERT_EQ(MedianOfRatios(values), sorted[sorted.size() / 2]) << "trial " << trial;
+  }
 }
 
 }  // namespace
