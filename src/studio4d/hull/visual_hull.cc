@@ -380,215 +380,245 @@ struct VisualHull::Impl {
     return current;  // border cells of block_size voxels
   }
 
+  // One border block's lattice corners (L^3, L = block_size + 1): their
+  // labels, and where each corner's state lives in the bricks.
+  struct BlockCorners {
+    uint8_t label[kMaxCorners];
+    Brick* brick[kMaxCorners];
+    int local[kMaxCorners];
+    int unknown[kMaxCorners];  // corners without a label yet
+    int num_unknown = 0;
+  };
+
+  // Surface extraction over the border blocks the octree left: each block's
+  // corners are labelled (from the bricks, else by point tests), then
+  // marching cubes runs over its voxels with every crossing edge's vertex
+  // placed where the hull ends along it (CrossingAlong).
   void Surface(const std::vector<CellRec>& blocks, mesh::Mesh* mesh) {
     ResetBricks();
-    const auto& table = mesh::McCaseTable();
-    const float lo = options.min_edge_fraction, hi = 1.0f - options.min_edge_fraction;
     summary->border_blocks = static_cast<int64_t>(blocks.size());
     block_lattice.resize(num_cameras);
-    const int B = options.block_size, L = B + 1;
-    const int axis_step[3] = {1, L, L * L};
     // A border block of 2^3 voxels makes about 3 vertices and 6 triangles,
     // one of 4^3 voxels about 11 and 22 (measured on the studio presets):
     // reserve so the arrays are not copied as they grow.
-    const size_t per_block = B == 2 ? 4 : 12;
+    const size_t per_block = options.block_size == 2 ? 4 : 12;
     mesh->positions.reserve(mesh->positions.size() + per_block * blocks.size());
     mesh->triangles.reserve(mesh->triangles.size() + 2 * per_block * blocks.size());
+    BlockCorners corners;
     for (const CellRec& block : blocks) {
       block_lattice_ready = 0;
-      // Labels of the block's L^3 lattice corners.
-      uint8_t label[kMaxCorners];
-      Brick* brick[kMaxCorners];
-      int local[kMaxCorners];
-      int unknown[kMaxCorners];
-      int num_unknown = 0;
-      // The block's corners lie in at most 2 x 2 x 2 bricks (usually one):
-      // look each up once instead of once per corner.
-      Brick* block_bricks[8] = {};
-      const int bx0 = block.x >> kBrickShift, by0 = block.y >> kBrickShift,
-                bz0 = block.z >> kBrickShift;
-      const auto brick_of = [&](int gi, int gj, int gk) {
-        Brick*& b =
-            block_bricks[((gk >> kBrickShift) - bz0) * 4 +
-                         ((gj >> kBrickShift) - by0) * 2 + ((gi >> kBrickShift) - bx0)];
-        if (b == nullptr) b = GetBrick(gi, gj, gk);
-        return b;
-      };
-      for (int k = 0; k < L; ++k) {
-        for (int j = 0; j < L; ++j) {
-          for (int i = 0; i < L; ++i) {
-            const int gi = block.x + i, gj = block.y + j, gk = block.z + k;
-            const int li = (k * L + j) * L + i;
-            if (gi <= 0 || gj <= 0 || gk <= 0 || gi >= n.x() || gj >= n.y() ||
-                gk >= n.z()) {
-              // The box's faces close the mesh. Corners beyond index n never
-              // end a crossing edge (both ends are outside), so need no brick.
-              label[li] = kOutside;
-              brick[li] = nullptr;
-              local[li] = 0;
-              if (gi <= n.x() && gj <= n.y() && gk <= n.z()) {
-                brick[li] = brick_of(gi, gj, gk);
-                local[li] = Local(gi, gj, gk);
-                brick[li]->background[local[li]] = 0;  // no camera ends it: the face does
-              }
-              continue;
+      LabelFromBricks(block, &corners);
+      if (corners.num_unknown > 0) TestUnknownCorners(block, &corners);
+      MarchBlock(block, &corners, mesh);
+    }
+  }
+
+  // The labels the bricks already hold (corners shared with blocks done
+  // before); the others go to corners->unknown. Corners on or beyond the
+  // box's faces are outside: the faces close the mesh.
+  void LabelFromBricks(const CellRec& block, BlockCorners* corners) {
+    const int L = options.block_size + 1;
+    corners->num_unknown = 0;
+    // The block's corners lie in at most 2 x 2 x 2 bricks (usually one):
+    // look each up once instead of once per corner.
+    Brick* block_bricks[8] = {};
+    const int bx0 = block.x >> kBrickShift, by0 = block.y >> kBrickShift,
+              bz0 = block.z >> kBrickShift;
+    const auto brick_of = [&](int gi, int gj, int gk) {
+      Brick*& b =
+          block_bricks[((gk >> kBrickShift) - bz0) * 4 + ((gj >> kBrickShift) - by0) * 2 +
+                       ((gi >> kBrickShift) - bx0)];
+      if (b == nullptr) b = GetBrick(gi, gj, gk);
+      return b;
+    };
+    for (int k = 0; k < L; ++k) {
+      for (int j = 0; j < L; ++j) {
+        for (int i = 0; i < L; ++i) {
+          const int gi = block.x + i, gj = block.y + j, gk = block.z + k;
+          const int li = (k * L + j) * L + i;
+          if (gi <= 0 || gj <= 0 || gk <= 0 || gi >= n.x() || gj >= n.y() ||
+              gk >= n.z()) {
+            // Corners beyond index n never end a crossing edge (both ends
+            // are outside), so need no brick.
+            corners->label[li] = kOutside;
+            corners->brick[li] = nullptr;
+            corners->local[li] = 0;
+            if (gi <= n.x() && gj <= n.y() && gk <= n.z()) {
+              corners->brick[li] = brick_of(gi, gj, gk);
+              corners->local[li] = Local(gi, gj, gk);
+              // No camera ends the hull there: the face does.
+              corners->brick[li]->background[corners->local[li]] = 0;
             }
-            brick[li] = brick_of(gi, gj, gk);
-            local[li] = Local(gi, gj, gk);
-            label[li] = brick[li]->state[local[li]] & kLabelMask;
-            if (label[li] == 0) unknown[num_unknown++] = li;
+            continue;
           }
+          corners->brick[li] = brick_of(gi, gj, gk);
+          corners->local[li] = Local(gi, gj, gk);
+          corners->label[li] = corners->brick[li]->state[corners->local[li]] & kLabelMask;
+          if (corners->label[li] == 0) corners->unknown[corners->num_unknown++] = li;
         }
       }
-      if (num_unknown > 0) {
-        // Point tests of the unknown corners, camera by camera over the
-        // block's lattice (projection and votes vectorise over all points;
-        // only the unknown ones are read).
-        alignas(64) int32_t background[Lattice::kMax], views[Lattice::kMax];
-        alignas(64) uint64_t carvers[Lattice::kMax];
-        std::fill_n(background, Lattice::kMax, block.carve);
-        std::fill_n(views, Lattice::kMax, block.seen);
-        std::fill_n(carvers, Lattice::kMax, uint64_t{0});
-        const Eigen::Vector3f base = Corner(block.x, block.y, block.z);
-        for (uint64_t m = block.undecided; m; m &= m - 1) {
-          const int c = std::countr_zero(m);
-          cameras[c].ProjectCorners(base, voxel, B, &block_lattice[c]);
-          cameras[c].AddVotes(block_lattice[c], L * L * L, c, views, background, carvers);
-          block_lattice_ready |= uint64_t{1} << c;
-        }
-        summary->point_tests += num_unknown * std::popcount(block.undecided);
-        summary->corner_labels += num_unknown;
-        for (int u = 0; u < num_unknown; ++u) {
-          const int li = unknown[u];
-          const bool inside =
-              background[li] <= options.max_missing && views[li] >= options.min_views;
-          label[li] = inside ? kInside : kOutside;
-          brick[li]->state[local[li]] |= label[li];
-          brick[li]->background[local[li]] = carvers[li];
-        }
-      }
-      // Marching cubes over the block's B^3 voxels.
-      for (int sz = 0; sz < B; ++sz) {
-        for (int sy = 0; sy < B; ++sy) {
-          for (int sx = 0; sx < B; ++sx) {
-            int index = 0;
-            for (int c = 0; c < 8; ++c) {
+    }
+  }
+
+  // Point tests of the unknown corners, camera by camera over the block's
+  // lattice (projection and votes vectorise over all points; only the
+  // unknown ones are read). The projections stay in block_lattice for the
+  // crossings.
+  void TestUnknownCorners(const CellRec& block, BlockCorners* corners) {
+    const int B = options.block_size, L = B + 1;
+    alignas(64) int32_t background[Lattice::kMax], views[Lattice::kMax];
+    alignas(64) uint64_t carvers[Lattice::kMax];
+    std::fill_n(background, Lattice::kMax, block.carve);
+    std::fill_n(views, Lattice::kMax, block.seen);
+    std::fill_n(carvers, Lattice::kMax, uint64_t{0});
+    const Eigen::Vector3f base = Corner(block.x, block.y, block.z);
+    for (uint64_t m = block.undecided; m; m &= m - 1) {
+      const int c = std::countr_zero(m);
+      cameras[c].ProjectCorners(base, voxel, B, &block_lattice[c]);
+      cameras[c].AddVotes(block_lattice[c], L * L * L, c, views, background, carvers);
+      block_lattice_ready |= uint64_t{1} << c;
+    }
+    summary->point_tests += corners->num_unknown * std::popcount(block.undecided);
+    summary->corner_labels += corners->num_unknown;
+    for (int u = 0; u < corners->num_unknown; ++u) {
+      const int li = corners->unknown[u];
+      const bool inside =
+          background[li] <= options.max_missing && views[li] >= options.min_views;
+      corners->label[li] = inside ? kInside : kOutside;
+      corners->brick[li]->state[corners->local[li]] |= corners->label[li];
+      corners->brick[li]->background[corners->local[li]] = carvers[li];
+    }
+  }
+
+  // Marching cubes over the block's B^3 voxels; a crossing edge's vertex is
+  // made once, by the first cell that needs it, and found in its brick after.
+  void MarchBlock(const CellRec& block, BlockCorners* corners, mesh::Mesh* mesh) {
+    const auto& table = mesh::McCaseTable();
+    const int B = options.block_size, L = B + 1;
+    for (int sz = 0; sz < B; ++sz) {
+      for (int sy = 0; sy < B; ++sy) {
+        for (int sx = 0; sx < B; ++sx) {
+          int index = 0;
+          for (int c = 0; c < 8; ++c) {
+            const int li = ((sz + (c >> 2)) * L + sy + ((c >> 1) & 1)) * L + sx + (c & 1);
+            if (corners->label[li] == kInside) index |= 1 << c;
+          }
+          if (index == 0 || index == 255) continue;
+          ++summary->surface_cells;
+          const mesh::McCase& cell = table[index];
+          int slot[16];
+          for (const auto& cycle : cell.cycles) {
+            for (uint8_t e : cycle) {
+              const int c0 = mesh::kMcEdgeCorners[e][0], axis = mesh::kMcEdgeAxis[e];
               const int li =
-                  ((sz + (c >> 2)) * L + sy + ((c >> 1) & 1)) * L + sx + (c & 1);
-              if (label[li] == kInside) index |= 1 << c;
-            }
-            if (index == 0 || index == 255) continue;
-            ++summary->surface_cells;
-            const mesh::McCase& cell = table[index];
-            int slot[16];
-            for (const auto& cycle : cell.cycles) {
-              for (uint8_t e : cycle) {
-                const int c0 = mesh::kMcEdgeCorners[e][0], axis = mesh::kMcEdgeAxis[e];
-                const int li =
-                    ((sz + (c0 >> 2)) * L + sy + ((c0 >> 1) & 1)) * L + sx + (c0 & 1);
-                Brick* b = brick[li];
-                S4D_CHECK(b != nullptr, "visual hull: crossing edge outside the grid");
-                uint8_t& state = b->state[local[li]];
-                int32_t& vid = b->vertex[3 * local[li] + axis];
-                if (!(state >> (2 + axis) & 1)) {
-                  const int gi = block.x + sx + (c0 & 1),
-                            gj = block.y + sy + ((c0 >> 1) & 1),
-                            gk = block.z + sz + (c0 >> 2);
-                  const Eigen::Vector3f p0 = Corner(gi, gj, gk);
-                  Eigen::Vector3f p1 = p0;
-                  p1[axis] += voxel;
-                  // Bisect from the inside end towards the outside one, against
-                  // the cameras that carve the outside end (all undecided
-                  // ones when it is outside for lack of views or on the
-                  // box's faces).
-                  const bool lower_inside = label[li] == kInside;
-                  const int out_li = lower_inside ? li + axis_step[axis] : li;
-                  const Brick* out_brick = brick[out_li];
-                  const uint64_t carvers =
-                      out_brick ? out_brick->background[local[out_li]] : uint64_t{0};
-                  const bool by_carvers =
-                      block.carve + std::popcount(carvers) > options.max_missing;
-                  const Eigen::Vector3f a = lower_inside ? p0 : p1,
-                                        d = (lower_inside ? p1 : p0) - a;
-                  float t = -1;
-                  if (by_carvers && options.refine_steps > 0) {
-                    // Walk each carving camera's pixels: the hull ends where
-                    // the (max_missing + 1 - carve)-th of them starts to carve.
-                    float first[64];
-                    int count = 0;
-                    const int a_li = lower_inside ? li : li + axis_step[axis];
-                    const int b_li = lower_inside ? li + axis_step[axis] : li;
-                    for (uint64_t m = carvers; m; m &= m - 1) {
-                      const int c = std::countr_zero(m);
-                      const Lattice& l = block_lattice[c];
-                      if ((block_lattice_ready >> c & 1) && l.region[a_li] &&
-                          l.region[b_li]) {
-                        first[count++] =
-                            cameras[c].FirstBackground(l.u[a_li], l.v[a_li], l.z[a_li],
-                                                       l.u[b_li], l.v[b_li], l.z[b_li]);
-                        continue;
-                      }
-                      if (!cameras[c].FirstBackground(a, a + d, &first[count])) {
-                        count = -1;
-                        break;
-                      }
-                      ++count;
-                    }
-                    if (count > 0) {
-                      summary->point_tests += 2 * count;
-                      const int k = options.max_missing + 1 - block.carve;
-                      std::nth_element(first, first + (k - 1), first + count);
-                      t = first[k - 1];
-                    }
-                  }
-                  float in_t = 0, out_t = 1;
-                  for (int s = 0; s < options.refine_steps && t < 0; ++s) {
-                    const float mid = 0.5f * (in_t + out_t);
-                    const Eigen::Vector3f q = a + mid * d;
-                    bool inside;
-                    if (by_carvers) {
-                      summary->point_tests += std::popcount(carvers);
-                      inside = InsideAgainst(q, carvers, block.carve);
-                    } else {
-                      summary->point_tests += std::popcount(block.undecided);
-                      inside = PointInside(q, block.undecided, block.carve, block.seen);
-                    }
-                    if (inside) {
-                      in_t = mid;
-                    } else {
-                      out_t = mid;
-                    }
-                  }
-                  if (t < 0) t = 0.5f * (in_t + out_t);
-                  if (!lower_inside) t = 1.0f - t;
-                  t = std::clamp(t, lo, hi);
-                  Eigen::Vector3f p = p0;
-                  p[axis] += t * voxel;
-                  vid = mesh->num_vertices();
-                  mesh->positions.push_back(p);
-                  state |= static_cast<uint8_t>(1 << (2 + axis));
-                  ++summary->crossing_edges;
-                }
-                slot[e] = vid;
+                  ((sz + (c0 >> 2)) * L + sy + ((c0 >> 1) & 1)) * L + sx + (c0 & 1);
+              Brick* b = corners->brick[li];
+              S4D_CHECK(b != nullptr, "visual hull: crossing edge outside the grid");
+              uint8_t& state = b->state[corners->local[li]];
+              int32_t& vid = b->vertex[3 * corners->local[li] + axis];
+              if (!(state >> (2 + axis) & 1)) {
+                const int gi = block.x + sx + (c0 & 1),
+                          gj = block.y + sy + ((c0 >> 1) & 1),
+                          gk = block.z + sz + (c0 >> 2);
+                Eigen::Vector3f p = Corner(gi, gj, gk);
+                p[axis] += CrossingAlong(block, *corners, li, axis, p) * voxel;
+                vid = mesh->num_vertices();
+                mesh->positions.push_back(p);
+                state |= static_cast<uint8_t>(1 << (2 + axis));
+                ++summary->crossing_edges;
               }
+              slot[e] = vid;
             }
-            if (cell.uses_centroids) {
-              for (size_t p = 0; p < cell.cycles.size(); ++p) {
-                if (!cell.cycle_uses_centroid[p]) continue;
-                Eigen::Vector3f centre = Eigen::Vector3f::Zero();
-                for (uint8_t e : cell.cycles[p]) centre += mesh->positions[slot[e]];
-                slot[12 + p] = mesh->num_vertices();
-                mesh->positions.push_back(centre /
-                                          static_cast<float>(cell.cycles[p].size()));
-              }
+          }
+          if (cell.uses_centroids) {
+            for (size_t p = 0; p < cell.cycles.size(); ++p) {
+              if (!cell.cycle_uses_centroid[p]) continue;
+              Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+              for (uint8_t e : cell.cycles[p]) centre += mesh->positions[slot[e]];
+              slot[12 + p] = mesh->num_vertices();
+              mesh->positions.push_back(centre /
+                                        static_cast<float>(cell.cycles[p].size()));
             }
-            for (const auto& t : cell.triangles) {
-              mesh->triangles.emplace_back(slot[t[0]], slot[t[1]], slot[t[2]]);
-            }
+          }
+          for (const auto& t : cell.triangles) {
+            mesh->triangles.emplace_back(slot[t[0]], slot[t[1]], slot[t[2]]);
           }
         }
       }
     }
+  }
+
+  // Where the hull ends along the edge from lattice corner `li` (at `p0`) one
+  // voxel along `axis`, as a fraction of the edge from `li` (clamped to
+  // [min_edge_fraction, 1 - min_edge_fraction]). Searched from the inside
+  // end towards the outside one, against the cameras that carve the outside
+  // end (all undecided ones when it is outside for lack of views or on the
+  // box's faces): each carving camera's pixels are walked where the block's
+  // projections allow, else the edge is bisected.
+  float CrossingAlong(const CellRec& block, const BlockCorners& corners, int li, int axis,
+                      const Eigen::Vector3f& p0) {
+    const int L = options.block_size + 1;
+    const int axis_step[3] = {1, L, L * L};
+    Eigen::Vector3f p1 = p0;
+    p1[axis] += voxel;
+    const bool lower_inside = corners.label[li] == kInside;
+    const int out_li = lower_inside ? li + axis_step[axis] : li;
+    const Brick* out_brick = corners.brick[out_li];
+    const uint64_t carvers =
+        out_brick ? out_brick->background[corners.local[out_li]] : uint64_t{0};
+    const bool by_carvers = block.carve + std::popcount(carvers) > options.max_missing;
+    const Eigen::Vector3f a = lower_inside ? p0 : p1, d = (lower_inside ? p1 : p0) - a;
+    float t = -1;
+    if (by_carvers && options.refine_steps > 0) {
+      // The hull ends where the (max_missing + 1 - carve)-th carving camera
+      // starts to carve.
+      float first[64];
+      int count = 0;
+      const int a_li = lower_inside ? li : li + axis_step[axis];
+      const int b_li = lower_inside ? li + axis_step[axis] : li;
+      for (uint64_t m = carvers; m; m &= m - 1) {
+        const int c = std::countr_zero(m);
+        const Lattice& l = block_lattice[c];
+        if ((block_lattice_ready >> c & 1) && l.region[a_li] && l.region[b_li]) {
+          first[count++] = cameras[c].FirstBackground(l.u[a_li], l.v[a_li], l.z[a_li],
+                                                      l.u[b_li], l.v[b_li], l.z[b_li]);
+          continue;
+        }
+        if (!cameras[c].FirstBackground(a, a + d, &first[count])) {
+          count = -1;
+          break;
+        }
+        ++count;
+      }
+      if (count > 0) {
+        summary->point_tests += 2 * count;
+        const int k = options.max_missing + 1 - block.carve;
+        std::nth_element(first, first + (k - 1), first + count);
+        t = first[k - 1];
+      }
+    }
+    float in_t = 0, out_t = 1;
+    for (int s = 0; s < options.refine_steps && t < 0; ++s) {
+      const float mid = 0.5f * (in_t + out_t);
+      const Eigen::Vector3f q = a + mid * d;
+      bool inside;
+      if (by_carvers) {
+        summary->point_tests += std::popcount(carvers);
+        inside = InsideAgainst(q, carvers, block.carve);
+      } else {
+        summary->point_tests += std::popcount(block.undecided);
+        inside = PointInside(q, block.undecided, block.carve, block.seen);
+      }
+      if (inside) {
+        in_t = mid;
+      } else {
+        out_t = mid;
+      }
+    }
+    if (t < 0) t = 0.5f * (in_t + out_t);
+    if (!lower_inside) t = 1.0f - t;
+    const float lo = options.min_edge_fraction, hi = 1.0f - options.min_edge_fraction;
+    return std::clamp(t, lo, hi);
   }
 
   void SetMasks(const std::vector<cv::Mat>& masks) {
