@@ -37,6 +37,7 @@
 #include "studio4d/acquire/recorder.h"
 #include "studio4d/acquire/test_streams.h"
 #include "studio4d/core/file_io.h"
+#include "studio4d/core/rig.h"
 #include "studio4d/core/test_util.h"
 
 extern char** environ;
@@ -219,6 +220,13 @@ void ExpectSimulatorBayerRamp(const CameraFrames& f) {
   kept.reserve(f.entries.size());
   int checked = 0;
   for (size_t i = 0; i < f.entries.size(); ++i) {
+    if (f.entries[i].status != static_cast<uint32_t>(FrameStatus::kComplete)) {
+      // An incomplete frame is indexed with no payload (a camera killed
+      // while sending one).
+      EXPECT_EQ(f.entries[i].payload_size, 0u) << f.camera;
+      kept.emplace_back();
+      continue;
+    }
     kept.push_back(ReadPayload(f, f.entries[i]));
     const std::vector<uint8_t>& p = kept.back();
     bool diagonal = true, varies = false;
@@ -230,7 +238,8 @@ void ExpectSimulatorBayerRamp(const CameraFrames& f) {
     }
     EXPECT_TRUE(diagonal && varies) << f.camera << " frame id " << f.entries[i].frame_id;
     previous2 = i >= 2 ? &kept[i - 2] : nullptr;
-    if (previous2 && f.entries[i].frame_id == f.entries[i - 2].frame_id + 2) {
+    if (previous2 && !previous2->empty() &&
+        f.entries[i].frame_id == f.entries[i - 2].frame_id + 2) {
       bool shifted = true;
       for (int y = 0; y < h && shifted; ++y) {
         for (int x = 0; x + 2 < w; ++x)
@@ -420,7 +429,10 @@ TEST_F(GigE, AKilledCameraLeavesTheOthersRecordingAndTheGapRecorded) {
   EXPECT_TRUE(info.cameras[1].lost);
   for (const auto& c : cams) {
     const CameraFrames f = ReadCameraFrames(options.out_dir, c.config.name);
-    EXPECT_EQ(static_cast<int64_t>(f.entries.size()), c.frames) << c.config.name;
+    // The index holds the complete frames and the incomplete ones (killed
+    // in the middle of one: cam01's last may be; seen once in CI).
+    EXPECT_EQ(static_cast<int64_t>(f.entries.size()), c.frames + c.incomplete)
+        << c.config.name;
     ExpectSimulatorBayerRamp(f);
   }
   ExtractOptions extract;
@@ -473,6 +485,55 @@ TEST_F(GigE, AFullDiskStopsTheRecordingCleanly) {
   }
   // 6 MiB less the 1 MiB reserve holds 20 frames of 256 KiB.
   EXPECT_GE(total, 15);
+}
+
+// `studio4d live --cameras`: instants assembled from three simulators'
+// streams go through the frame path (debayer, segment, hull, colours) and
+// live.json counts them. The simulators film a colour ramp, not an actor, so
+// the models are not the point here: that every instant offered is done,
+// dropped or reported without a model, and that the run ends by itself.
+TEST_F(GigE, LiveReconstructsFromTheSimulatorsStreams) {
+  const fs::path tiny = tmp_.path() / "tiny";
+  Result r =
+      Studio4d("synth --preset tiny --frames 1 --out " + tiny.string(), tmp_.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  // The tiny rig's first three cameras (cam00..cam02, the simulators' names
+  // in RigJson), their background frames and the take's volume.
+  core::Rig rig = core::ReadCalibJson(tiny / "truth" / "calib.json");
+  rig.cameras.resize(kCameras);
+  const fs::path calib = tmp_.path() / "calib3.json";
+  core::WriteCalibJson(rig, calib);
+  const fs::path cap = tmp_.path() / "cap3";
+  nlohmann::json doc = nlohmann::json::parse(core::ReadTextFile(tiny / "capture.json"));
+  doc["cameras"] = nlohmann::json::array();
+  for (int i = 0; i < kCameras; ++i) {
+    const std::string name = fmt::format("cam{:02d}", i);
+    doc["cameras"].push_back(name);
+    fs::create_directories(cap / "background");
+    fs::create_directory_symlink(tiny / "background" / name, cap / "background" / name);
+  }
+  std::ofstream(cap / "capture.json") << doc.dump(2);
+  WriteRig(RigJson("BayerRG8", 320, 240, "", 10));
+  const fs::path report = tmp_.path() / "live.json";
+  r = Studio4d(
+      fmt::format("live --cameras {} --capture {} --calib {} --seconds 3 --report {}",
+                  Rig().string(), cap.string(), calib.string(), report.string()),
+      tmp_.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json live = nlohmann::json::parse(core::ReadTextFile(report));
+  const int offered = live["frames_offered"];
+  std::printf(
+      "live from the simulators: %d offered, %d done, %d dropped, %d without a model\n",
+      offered, live["frames_done"].get<int>(), live["frames_dropped"].get<int>(),
+      live["frames_failed"].get<int>());
+  // 3 s at 10 fps: the instants whose three frames were taken within half a
+  // period of one another (a free-running rig misses a few).
+  EXPECT_GE(offered, 15) << live.dump();
+  EXPECT_EQ(live["frames_done"].get<int>() + live["frames_dropped"].get<int>() +
+                live["frames_failed"].get<int>(),
+            offered)
+      << live.dump();
+  EXPECT_EQ(live["options"]["cameras"], Rig().string());
 }
 
 TEST_F(GigE, BadRigJsonAndUnknownCamerasAreOneLineErrors) {
