@@ -15,23 +15,69 @@
 namespace studio4d::hull {
 namespace {
 
-TEST(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
-  synth::SynthOptions so;
-  so.preset = synth::Preset::kSmall;
-  so.frames = 1;
-  so.calibration_frames = 1;
-  so.background_frames = 1;
-  const synth::SyntheticStudio studio(so);
-  const synth::FrameImages images = studio.RenderFrame(0);
-  HullOptions options;
-  options.voxel_size = 0.01;
-  VisualHull hull(studio.rig(), options);
-  const HullResult raw = hull.Compute(images.masks);
+// The small preset's frame 0 and its 1 cm hull, rendered once for the
+// tests that smooth it (the hull keeps the frame's masks set).
+class SmoothInsideHullTest : public ::testing::Test {
+ protected:
+  struct Scene {
+    synth::SyntheticStudio studio;
+    synth::FrameImages images;
+    VisualHull hull;
+    HullResult raw;
+    static synth::SynthOptions Options() {
+      synth::SynthOptions so;
+      so.preset = synth::Preset::kSmall;
+      so.frames = 1;
+      so.calibration_frames = 1;
+      so.background_frames = 1;
+      return so;
+    }
+    static HullOptions Hull() {
+      HullOptions options;
+      options.voxel_size = kVoxel;
+      return options;
+    }
+    Scene()
+        : studio(Options()),
+          images(studio.RenderFrame(0)),
+          hull(studio.rig(), Hull()),
+          raw(hull.Compute(images.masks)) {}
+  };
+  static constexpr double kVoxel = 0.01;
+  static void SetUpTestSuite() { scene_ = new Scene(); }
+  static void TearDownTestSuite() {
+    delete scene_;
+    scene_ = nullptr;
+  }
+  static Scene* scene_;
+};
+SmoothInsideHullTest::Scene* SmoothInsideHullTest::scene_ = nullptr;
+
+// Vertices of `smoothed` whose point 1.5 tolerances in along its (smoothed)
+// normal fails the hull's point test.
+int VerticesOutside(const VisualHull& hull, const mesh::Mesh& smoothed,
+                    const HullSmoothingOptions& smoothing, double voxel) {
+  int outside = 0;
+  for (int v = 0; v < smoothed.num_vertices(); ++v) {
+    const Eigen::Vector3f p =
+        smoothed.positions[v] -
+        static_cast<float>(smoothing.tolerance_voxels * voxel * 1.5) *
+            smoothed.normals[v];
+    outside += !hull.IsInside(p);
+  }
+  return outside;
+}
+
+TEST_F(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
+  const synth::SyntheticStudio& studio = scene_->studio;
+  const synth::FrameImages& images = scene_->images;
+  const VisualHull& hull = scene_->hull;
+  const HullResult& raw = scene_->raw;
   ASSERT_FALSE(raw.summary.empty);
 
   mesh::Mesh smoothed = raw.mesh;
   const HullSmoothingOptions smoothing;
-  const HullSmoothingStats stats = SmoothInsideHull(hull, 0.01, smoothing, &smoothed);
+  const HullSmoothingStats stats = SmoothInsideHull(hull, kVoxel, smoothing, &smoothed);
   EXPECT_EQ(stats.vertices, raw.mesh.num_vertices());
   EXPECT_GT(stats.held_back, 0);  // the constraint did something
   EXPECT_TRUE(mesh::AnalyzeTopology(smoothed).IsClosedManifold());
@@ -59,36 +105,22 @@ TEST(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
   // Inside the hull up to the tolerance: each vertex's point half a voxel in
   // along the smoothed surface's normal passes the hull's point test, for
   // all but a few (the normal here is the smoothed one, not the original).
-  int outside = 0;
-  for (int v = 0; v < smoothed.num_vertices(); ++v) {
-    const Eigen::Vector3f p =
-        smoothed.positions[v] -
-        static_cast<float>(smoothing.tolerance_voxels * 0.01 * 1.5) * smoothed.normals[v];
-    outside += !hull.IsInside(p);
-  }
+  const int outside = VerticesOutside(hull, smoothed, smoothing, kVoxel);
   EXPECT_LT(outside, smoothed.num_vertices() / 100) << outside << " vertices outside";
 }
 
 // The normal-guided rounds after the pairs: flatter faces than the pairs
 // alone, still closed and inside the hull.
-TEST(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
-  synth::SynthOptions so;
-  so.preset = synth::Preset::kSmall;
-  so.frames = 1;
-  so.calibration_frames = 1;
-  so.background_frames = 1;
-  const synth::SyntheticStudio studio(so);
-  const synth::FrameImages images = studio.RenderFrame(0);
-  HullOptions options;
-  options.voxel_size = 0.01;
-  VisualHull hull(studio.rig(), options);
-  const HullResult raw = hull.Compute(images.masks);
+TEST_F(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
+  const synth::FrameImages& images = scene_->images;
+  const VisualHull& hull = scene_->hull;
+  const HullResult& raw = scene_->raw;
   ASSERT_FALSE(raw.summary.empty);
   mesh::Mesh pairs = raw.mesh, fitted = raw.mesh;
   HullSmoothingOptions smoothing;
-  SmoothInsideHull(hull, 0.01, smoothing, &pairs);
+  SmoothInsideHull(hull, kVoxel, smoothing, &pairs);
   smoothing.normal_rounds = 3;
-  SmoothInsideHull(hull, 0.01, smoothing, &fitted);
+  SmoothInsideHull(hull, kVoxel, smoothing, &fitted);
   EXPECT_TRUE(mesh::AnalyzeTopology(fitted).IsClosedManifold());
   const eval::NormalErrorReport after_pairs = eval::NormalError(pairs, images.mesh);
   const eval::NormalErrorReport after_fit = eval::NormalError(fitted, images.mesh);
@@ -100,17 +132,11 @@ TEST(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
   // Measured: median 10.6 -> 8.0 degrees, 4.30 -> 4.16 mm.
   EXPECT_LT(after_fit.median_deg, 0.9 * after_pairs.median_deg);
   EXPECT_LE(d_fit, 1.01 * d_pairs);
-  int outside = 0;
-  for (int v = 0; v < fitted.num_vertices(); ++v) {
-    const Eigen::Vector3f p =
-        fitted.positions[v] -
-        static_cast<float>(smoothing.tolerance_voxels * 0.01 * 1.5) * fitted.normals[v];
-    outside += !hull.IsInside(p);
-  }
+  const int outside = VerticesOutside(hull, fitted, smoothing, kVoxel);
   EXPECT_LT(outside, fitted.num_vertices() / 100) << outside << " vertices outside";
 }
 
-TEST(SmoothInsideHullTest, BadOptionsAreUserErrors) {
+TEST(SmoothInsideHullOptions, BadOptionsAreUserErrors) {
   HullSmoothingOptions options;
   options.mu = -0.2;  // must be below -lambda
   EXPECT_THROW(options.Check(), InputError);
