@@ -78,9 +78,12 @@ int RunLive(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--texture", texture, "vertex (colours per vertex) or off")
       ->capture_default_str();
+  SegmentFlagText segment_text;
+  AddSegmentFlags(app, &processor.segment, &segment_text);
   AddHullFlags(app, &processor.hull, &bbox);
   AddCleanupFlags(app, &processor.cleanup);
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
+  ApplySegmentFlags(segment_text, &processor.segment);
   ApplyHullFlags(bbox, &processor.hull);
   processor.texture = pipeline::ParseTextureChoice(texture);
   if (processor.texture == pipeline::TextureChoice::kAtlas) {
@@ -111,16 +114,14 @@ int RunLive(int argc, char** argv) {
   for (const std::string& name : capture.cameras)
     rig.cameras.push_back(calibration.Get(name));
   if (!processor.hull.bbox && capture.volume) {
-    hull::Box box;
-    for (int a = 0; a < 3; ++a) {
-      box.min[a] = capture.volume->min[a];
-      box.max[a] = capture.volume->max[a];
-    }
-    processor.hull.bbox = box;
+    processor.hull.bbox = pipeline::VolumeBox(*capture.volume);
   }
-  if (capture.background_indices.empty()) {
-    ThrowInputError("{}: no background frames (background/<camera>/NNNNNN.png)",
-                    capture.root.string());
+  if (capture.background_indices.empty() &&
+      segment::MethodNeedsBackground(processor.segment.method)) {
+    ThrowInputError(
+        "{}: no background frames (background/<camera>/NNNNNN.png); without them use "
+        "--method chroma or dark",
+        capture.root.string());
   }
   const capture::ImageFolderSource background_source(capture,
                                                      capture::FrameKind::kBackground);

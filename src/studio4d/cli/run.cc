@@ -24,7 +24,8 @@ int RunRun(int argc, char** argv) {
       "OUT/meshes/NNNNNN.glb; writes OUT/sequence.json, report.json and report.html.",
       "run");
   pipeline::RunOptions options;
-  std::string capture, out, calib, bbox, texture = "atlas", method = "spherical";
+  std::string capture, out, calib, bbox, texture = "atlas";
+  SegmentFlagText segment_text;
   app.add_option("--capture", capture,
                  "capture folder (capture.json, background/, frames/)")
       ->required();
@@ -34,8 +35,6 @@ int RunRun(int argc, char** argv) {
                  "calibration/ images)");
   app.add_option("--frames", options.frames, "frame range A:B (B exclusive), A: or all");
   app.add_option("--texture", texture, "atlas (graph-cut view selection), vertex or off")
-      ->capture_default_str();
-  app.add_option("--method", method, "segmentation: spherical (the paper's), rgb or mog2")
       ->capture_default_str();
   app.add_flag("--save-masks", options.save_masks,
                "also write OUT/masks/<camera>/NNNNNN.png");
@@ -51,16 +50,17 @@ int RunRun(int argc, char** argv) {
   app.add_flag("--strict", strict,
                "fail (exit 1) when a frame is skipped or empty or warns, not only when "
                "no frame is done");
+  AddSegmentFlags(app, &options.processor.segment, &segment_text);
   AddHullFlags(app, &options.processor.hull, &bbox);
   AddCleanupFlags(app, &options.processor.cleanup);
   AddTextureFlags(app, &options.processor.texturing);
   if (const int code = ParseCommandLine(app, argc, argv); code >= 0) return code;
+  ApplySegmentFlags(segment_text, &options.processor.segment);
   ApplyHullFlags(bbox, &options.processor.hull);
   options.capture_dir = capture;
   options.out_dir = out;
   options.calib_path = calib;
   options.processor.texture = pipeline::ParseTextureChoice(texture);
-  options.processor.segment.method = segment::ParseMethod(method);
   CheckUserOptions(options);
 
   const bool tty = isatty(fileno(stderr));

@@ -4,13 +4,73 @@
 #include <CLI/CLI.hpp>
 
 #include "studio4d/core/error.h"
-#include "studio4d/hull/reconstruct.h"
+#include "studio4d/hull/visual_hull.h"
+#include "studio4d/segment/segmenter.h"
 
 namespace studio4d::cli {
 
-void AddHullFlags(CLI::App& app, hull::HullOptions* options, std::string* bbox) {
-  app.add_option("--voxel", options->voxel_size, "voxel edge in metres")
+void AddSegmentFlags(CLI::App& app, segment::SegmentOptions* options,
+                     SegmentFlagText* text) {
+  segment::SphericalOptions& sph = options->spherical;
+  segment::CleanOptions& clean = options->clean;
+  app.add_option("--method", text->method,
+                 "segmentation: spherical (the paper's), rgb or mog2 (these need "
+                 "background/ plates); chroma (green/blue screen) or dark (black "
+                 "background)")
       ->capture_default_str();
+  app.add_option("--key", text->key, "chroma: the screen's colour, green or blue")
+      ->capture_default_str();
+  app.add_option("--key-ratio", options->chroma.ratio,
+                 "chroma: screen where the key channel is this many times the others")
+      ->capture_default_str();
+  app.add_option("--dark-threshold", options->dark.threshold,
+                 "dark: foreground above this brightest-channel level (0: chosen per "
+                 "image)")
+      ->capture_default_str();
+  app.add_option("--k", sph.k, "spherical: threshold mu_D + k * s")
+      ->capture_default_str();
+  app.add_option("--rho-weight", sph.rho_weight,
+                 "spherical: weight of the rho difference")
+      ->capture_default_str();
+  app.add_option("--theta-weight", sph.theta_weight, "spherical: weight of theta")
+      ->capture_default_str();
+  app.add_option("--phi-weight", sph.phi_weight, "spherical: weight of phi")
+      ->capture_default_str();
+  app.add_option("--dark-rho", sph.dark_rho,
+                 "spherical: brightness below which the angles fade out (0 = off)")
+      ->capture_default_str();
+  app.add_option("--rgb-threshold", options->rgb.threshold,
+                 "rgb: largest channel difference (grey levels)")
+      ->capture_default_str();
+  app.add_option("--mog2-var-threshold", options->mog2.var_threshold,
+                 "mog2: squared Mahalanobis distance threshold")
+      ->capture_default_str();
+  app.add_option("--open-radius", clean.open_radius, "disc opening radius (px)")
+      ->capture_default_str();
+  app.add_option("--close-radius", clean.close_radius, "disc closing radius (px)")
+      ->capture_default_str();
+}
+
+void ApplySegmentFlags(const SegmentFlagText& text, segment::SegmentOptions* options) {
+  options->method = segment::ParseMethod(text.method);
+  if (text.key != "green" && text.key != "blue")
+    ThrowInputError("--key must be green or blue, got '{}'", text.key);
+  options->chroma.key =
+      text.key == "green" ? segment::KeyColour::kGreen : segment::KeyColour::kBlue;
+  CheckUserOptions(*options);
+}
+
+HullFlags AddHullFlags(CLI::App& app, hull::HullOptions* options, std::string* bbox,
+                       bool chosen_from_rig) {
+  HullFlags flags;
+  if (chosen_from_rig) {
+    flags.voxel = app.add_option("--voxel", options->voxel_size,
+                                 "voxel edge in metres (default: from the box and the "
+                                 "cameras' resolution, at most 0.01)");
+  } else {
+    flags.voxel = app.add_option("--voxel", options->voxel_size, "voxel edge in metres")
+                      ->capture_default_str();
+  }
   app.add_option("--bbox", *bbox,
                  "x0,y0,z0,x1,y1,z1 (m); default: capture.json's \"volume\" if any, else "
                  "from the silhouette cones");
@@ -18,9 +78,16 @@ void AddHullFlags(CLI::App& app, hull::HullOptions* options, std::string* bbox) 
                  "keep voxels that all but this many of the cameras seeing them call "
                  "foreground (segmentation errors)")
       ->capture_default_str();
-  app.add_option("--min-views", options->min_views,
-                 "cameras that must see a voxel for it to count")
-      ->capture_default_str();
+  if (chosen_from_rig) {
+    flags.min_views = app.add_option("--min-views", options->min_views,
+                                     "cameras that must see a voxel for it to count "
+                                     "(default: a majority of the cameras)");
+  } else {
+    flags.min_views = app.add_option("--min-views", options->min_views,
+                                     "cameras that must see a voxel for it to count")
+                          ->capture_default_str();
+  }
+  return flags;
 }
 
 void ApplyHullFlags(const std::string& bbox, hull::HullOptions* options) {

@@ -1,9 +1,9 @@
 # The hull module: octree visual hull with sub-voxel surface crossings, and the
 # analytic capsule scenes its tests and benchmarks use.
 studio4d_add_library(NAME hull
-  SRCS reconstruct.cc silhouette.cc smooth.cc visual_hull.cc
+  SRCS silhouette.cc smooth.cc visual_hull.cc
   PUBLIC_DEPS studio4d::core studio4d::mesh opencv_core
-  PRIVATE_DEPS studio4d::capture nlohmann_json::nlohmann_json TBB::tbb
+  PRIVATE_DEPS TBB::tbb
 )
 studio4d_add_library(NAME hull_scenes
   SRCS scene.cc
@@ -21,6 +21,4 @@ studio4d_add_test(hull visual_hull_test DEPS studio4d::hull_scenes studio4d::hul
 set_source_files_properties(silhouette.cc PROPERTIES COMPILE_OPTIONS
   "-fno-trapping-math;-ffp-contract=off")
 studio4d_add_test(hull synth_hull_test DEPS studio4d::hull studio4d::synth studio4d::eval)
-studio4d_add_test(hull reconstruct_test DEPS studio4d::hull studio4d::synth nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
-studio4d_add_test(hull temple_test DEPS studio4d::hull studio4d::segment studio4d::capture)
 studio4d_add_test(hull smooth_test DEPS studio4d::hull studio4d::synth studio4d::eval)

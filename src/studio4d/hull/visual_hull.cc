@@ -7,6 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -810,6 +813,27 @@ HullResult VisualHull::Compute(const std::vector<cv::Mat>& masks) {
 HullResult ComputeVisualHull(const core::Rig& rig, const std::vector<cv::Mat>& masks,
                              const HullOptions& options) {
   return VisualHull(rig, options).Compute(masks);
+}
+
+Box ParseBox(const std::string& text) {
+  std::stringstream in(text);
+  std::vector<double> v;
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      ThrowInputError("--bbox must be x0,y0,z0,x1,y1,z1 in metres, got '{}'", text);
+    }
+  }
+  if (v.size() != 6)
+    ThrowInputError("--bbox must be x0,y0,z0,x1,y1,z1 in metres, got '{}'", text);
+  Box box{Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5])};
+  if (!box.valid())
+    ThrowInputError("--bbox needs x0 < x1, y0 < y1 and z0 < z1, got '{}'", text);
+  return box;
 }
 
 }  // namespace studio4d::hull

@@ -47,6 +47,10 @@ struct Box {
   Eigen::Vector3d size() const { return max - min; }
 };
 
+// "x0,y0,z0,x1,y1,z1" (metres, as --bbox takes it) -> Box; InputError if
+// malformed or empty.
+Box ParseBox(const std::string& text);
+
 struct HullOptions {
   // Edge of the finest voxel (metres). Default 1 cm.
   double voxel_size = 0.01;

@@ -490,5 +490,14 @@ TEST(VisualHullTest, BadInputIsAClearError) {
   EXPECT_EQ(empty_auto.mesh.num_triangles(), 0);
 }
 
+TEST(ParseBoxTest, GoodAndBad) {
+  const Box b = ParseBox("-1,-1.5,0,1,1.5,2.2");
+  EXPECT_DOUBLE_EQ(b.min.y(), -1.5);
+  EXPECT_DOUBLE_EQ(b.max.z(), 2.2);
+  core::ExpectInputError([] { ParseBox("1,2,3"); }, "x0,y0,z0,x1,y1,z1");
+  core::ExpectInputError([] { ParseBox("0,0,0,1,1,x"); }, "x0,y0,z0,x1,y1,z1");
+  core::ExpectInputError([] { ParseBox("0,0,0,1,-1,1"); }, "y0 < y1");
+}
+
 }  // namespace
 }  // namespace studio4d::hull

@@ -1,7 +1,8 @@
 # Orchestration of the stages: the per-frame path (FrameProcessor), the
-# result folder (Workspace), the one-command run and its reports, the demo.
+# result folder (Workspace), the drivers over it (run, reconstruct, live,
+# the demo) and their reports.
 studio4d_add_library(NAME pipeline
-  SRCS demo.cc evaluate.cc frame_processor.cc live.cc live_cameras.cc report.cc run.cc sequence.cc
+  SRCS demo.cc evaluate.cc frame_processor.cc live.cc live_cameras.cc reconstruct.cc report.cc run.cc sequence.cc
        texture_meshes.cc
        workspace.cc
   PUBLIC_DEPS studio4d::core studio4d::capture studio4d::segment studio4d::hull
@@ -16,6 +17,10 @@ studio4d_add_library(NAME pipeline
 if(CMAKE_CXX_FLAGS_RELWITHDEBINFO MATCHES "undefined" OR CMAKE_CXX_FLAGS MATCHES "undefined")
   set_source_files_properties(live.cc PROPERTIES COMPILE_OPTIONS -fno-sanitize=vptr)
 endif()
+studio4d_add_test(pipeline reconstruct_test DEPS studio4d::pipeline studio4d::synth nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
+# The real-data worked examples (docs/real-data.md): skip without ../shared.
+studio4d_add_test(pipeline temple_test DEPS studio4d::pipeline)
+studio4d_add_test(pipeline real_temple_test DEPS studio4d::pipeline)
 studio4d_add_test(pipeline run_test DEPS studio4d::pipeline studio4d::synth nlohmann_json::nlohmann_json)
 if(STUDIO4D_BUILD_TESTS)
   add_test(NAME pipeline/resume_test

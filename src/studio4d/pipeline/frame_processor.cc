@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <mutex>
+#include <new>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -42,6 +43,15 @@ const char* TextureChoiceName(TextureChoice choice) {
   return "off";
 }
 
+hull::Box VolumeBox(const capture::CaptureVolume& volume) {
+  hull::Box box;
+  for (int a = 0; a < 3; ++a) {
+    box.min[a] = volume.min[a];
+    box.max[a] = volume.max[a];
+  }
+  return box;
+}
+
 void CleanupOptions::Check() const {
   if (!(min_component_area_fraction >= 0 && min_component_area_fraction < 1)) {
     ThrowInputError("--min-component must be in [0, 1), got {}",
@@ -61,23 +71,17 @@ void FrameProcessorOptions::Check() const {
     ThrowInputError("--downscale must be in [1, 8], got {}", downscale);
   if (threads_per_frame < 0)
     ThrowInputError("--threads-per-frame must be >= 0, got {}", threads_per_frame);
-  try {
-    segment.Check();
-    hull.Check();
-  } catch (const InputError&) {
-    throw;
-  } catch (const Error& e) {
-    // The stages' own checks are preconditions; a user set these values.
-    ThrowInputError("bad option: {}", e.what());
-  }
+  // The stages' own checks are preconditions; a user set these values, so
+  // they are said without a source line.
+  CheckUserOptions(segment);
+  CheckUserOptions(hull);
   cleanup.Check();
   texturing.Check();
 }
 
-// What one worker needs for itself: segmenters are not thread-safe, and the
-// hull keeps per-frame scratch.
+// What one frame in flight needs for itself: the hull keeps per-frame
+// scratch. (The segmenters have their own pool, segment::FrameSegmenter.)
 struct WorkerState {
-  std::vector<std::unique_ptr<segment::Segmenter>> segmenters;
   std::unique_ptr<hull::VisualHull> hull;
   // With threads_per_frame > 0: the arena this frame's stages run in.
   std::unique_ptr<tbb::task_arena> arena;
@@ -87,24 +91,18 @@ struct FrameProcessor::Impl {
   core::Rig rig;
   core::Rig processing_rig;  // rig downscaled
   std::vector<std::string> names;
-  std::vector<std::vector<cv::Mat>> backgrounds;
   FrameProcessorOptions options;
+  // Null for a processor of given masks.
+  std::unique_ptr<segment::FrameSegmenter> segmenter;
   std::unique_ptr<texture::Texturer> texturer;
   // Idle worker states. A pool, not thread-local storage: TBB may run
   // another frame on a thread that waits inside this frame's parallel loop.
   std::mutex mutex;
   std::vector<std::unique_ptr<WorkerState>> idle;
 
+  void Init(const core::Rig& rig_in, const FrameProcessorOptions& options_in);
   std::unique_ptr<WorkerState> MakeState() const {
     auto state = std::make_unique<WorkerState>();
-    state->segmenters.resize(rig.size());
-    for (int c = 0; c < rig.size(); ++c) {
-      try {
-        state->segmenters[c] = segment::MakeSegmenter(backgrounds[c], options.segment);
-      } catch (const InputError& e) {
-        ThrowInputError("camera {}: {}", rig.cameras[c].name, e.what());
-      }
-    }
     state->hull = std::make_unique<hull::VisualHull>(processing_rig, options.hull);
     if (options.threads_per_frame > 0)
       state->arena = std::make_unique<tbb::task_arena>(options.threads_per_frame);
@@ -135,42 +133,53 @@ struct FrameProcessor::Impl {
     std::lock_guard<std::mutex> lock(mutex);
     idle.push_back(std::move(state));
   }
+  // The stages from `images` (segmented first) or from `given` masks.
+  FrameResult Run(int index, const std::vector<cv::Mat>* images,
+                  std::vector<cv::Mat>* given, const texture::TemporalState* previous);
 };
+
+void FrameProcessor::Impl::Init(const core::Rig& rig_in,
+                                const FrameProcessorOptions& options_in) {
+  options_in.Check();
+  rig_in.Check();
+  rig = rig_in;
+  options = options_in;
+  processing_rig = rig;
+  for (core::Camera& camera : processing_rig.cameras)
+    camera = core::DownscaledCamera(camera, options.downscale);
+  for (const core::Camera& camera : rig.cameras) names.push_back(camera.name);
+  if (options.texture != TextureChoice::kOff) {
+    texture::TextureOptions t = options.texturing;
+    t.mode = options.texture == TextureChoice::kVertex ? texture::Mode::kVertex
+                                                       : texture::Mode::kAtlas;
+    texturer = std::make_unique<texture::Texturer>(processing_rig, t);
+  }
+  // One state now, so that a hull that cannot be made fails before the
+  // first frame.
+  idle.push_back(MakeState());
+}
 
 FrameProcessor::FrameProcessor(const core::Rig& rig,
                                std::vector<std::vector<cv::Mat>> backgrounds,
                                const FrameProcessorOptions& options)
     : impl_(std::make_unique<Impl>()) {
-  options.Check();
-  rig.Check();
+  impl_->Init(rig, options);
   if (static_cast<int>(backgrounds.size()) != rig.size()) {
     ThrowInputError("{} cameras have background frames, the rig has {}",
                     backgrounds.size(), rig.size());
   }
-  impl_->rig = rig;
-  impl_->options = options;
-  impl_->processing_rig = rig;
-  for (core::Camera& camera : impl_->processing_rig.cameras)
-    camera = core::DownscaledCamera(camera, options.downscale);
-  for (const core::Camera& camera : rig.cameras) impl_->names.push_back(camera.name);
   if (options.downscale > 1) {
     for (int c = 0; c < rig.size(); ++c) {
       for (cv::Mat& image : backgrounds[c]) image = impl_->Shrink(image, c);
     }
   }
-  impl_->backgrounds = std::move(backgrounds);
-  if (options.texture != TextureChoice::kOff) {
-    texture::TextureOptions t = options.texturing;
-    t.mode = options.texture == TextureChoice::kVertex ? texture::Mode::kVertex
-                                                       : texture::Mode::kAtlas;
-    if (options.downscale > 1 && t.mode == texture::Mode::kVertex) {
-      // The depth buffers keep the resolution they would have at full size.
-      t.visibility_downscale = std::max(1, t.visibility_downscale / 1);
-    }
-    impl_->texturer = std::make_unique<texture::Texturer>(impl_->processing_rig, t);
-  }
-  // One state now, so that bad backgrounds fail before the first frame.
-  impl_->idle.push_back(impl_->MakeState());
+  impl_->segmenter = std::make_unique<segment::FrameSegmenter>(
+      impl_->names, std::move(backgrounds), options.segment);
+}
+
+FrameProcessor::FrameProcessor(const core::Rig& rig, const FrameProcessorOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->Init(rig, options);
 }
 
 FrameProcessor::~FrameProcessor() = default;
@@ -181,9 +190,7 @@ const FrameProcessorOptions& FrameProcessor::options() const { return impl_->opt
 
 FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
                                     const texture::TemporalState* previous) const {
-  const auto start = Clock::now();
-  FrameResult result;
-  result.index = frame.index;
+  S4D_CHECK(impl_->segmenter, "a FrameProcessor of given masks: call ProcessMasks");
   const int nc = impl_->rig.size();
   if (static_cast<int>(frame.images.size()) != nc) {
     ThrowInputError("frame {}: {} images for {} cameras", frame.index,
@@ -192,6 +199,8 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
   if (frame.num_missing() > 0) {
     // Without a camera's mask the hull would be carved by the others only
     // and be wrong; such a frame is skipped and reported.
+    FrameResult result;
+    result.index = frame.index;
     result.ok = false;
     result.error = fmt::format("frame {} skipped: {}", frame.index,
                                frame.MissingSummary(impl_->names));
@@ -202,39 +211,69 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
     if (frame.images[c].cols != cam.width || frame.images[c].rows != cam.height) {
       ThrowInputError(
           "frame {}: camera '{}' image is {}x{} but the calibration says {}x{}; is this "
-          "the "
-          "right calibration?",
+          "the right calibration?",
           frame.index, cam.name, frame.images[c].cols, frame.images[c].rows, cam.width,
           cam.height);
     }
   }
-  std::unique_ptr<WorkerState> state = impl_->Acquire();
+  return impl_->Run(frame.index, &frame.images, nullptr, previous);
+}
+
+FrameResult FrameProcessor::ProcessMasks(int index, std::vector<cv::Mat> masks,
+                                         const std::vector<cv::Mat>& images,
+                                         const texture::TemporalState* previous) const {
+  const int nc = impl_->rig.size();
+  S4D_CHECK(static_cast<int>(masks.size()) == nc, "frame {}: {} masks for {} cameras",
+            index, masks.size(), nc);
+  S4D_CHECK(!impl_->texturer || static_cast<int>(images.size()) == nc,
+            "frame {}: texturing needs the {} cameras' images", index, nc);
+  return impl_->Run(index, images.empty() ? nullptr : &images, &masks, previous);
+}
+
+FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* images,
+                                      std::vector<cv::Mat>* given,
+                                      const texture::TemporalState* previous) {
+  const auto start = Clock::now();
+  FrameResult result;
+  result.index = index;
+  const int nc = rig.size();
+  std::unique_ptr<WorkerState> state = Acquire();
   struct ReleaseOnExit {
     Impl* impl;
     std::unique_ptr<WorkerState>* state;
     ~ReleaseOnExit() {
       if (*state) impl->Release(std::move(*state));
     }
-  } release{impl_.get(), &state};
+  } release{this, &state};
 
   // The stages, on the caller's threads or within this frame's own arena.
   const auto stages = [&] {
-    // 1. Masks, cameras in parallel.
+    // 1. Masks, cameras in parallel (segment::FrameSegmenter), unless given.
     auto phase = Clock::now();
-    std::vector<cv::Mat> masks(nc);
-    std::vector<cv::Mat> shrunk(impl_->options.downscale > 1 ? nc : 0);
-    std::vector<segment::SegmentInfo> infos(nc);
-    tbb::parallel_for(0, nc, [&](int c) {
-      if (!shrunk.empty()) shrunk[c] = impl_->Shrink(frame.images[c], c);
-      const cv::Mat& image = shrunk.empty() ? frame.images[c] : shrunk[c];
-      masks[c] = state->segmenters[c]->Segment(image, &infos[c]);
-    });
-    const std::vector<cv::Mat>& images = shrunk.empty() ? frame.images : shrunk;
-    for (int c = 0; c < nc; ++c) {
-      result.mask_foreground_fraction += infos[c].foreground_fraction / nc;
-      if (!infos[c].warning.empty()) {
-        result.warnings.push_back(
-            fmt::format("camera {}: {}", impl_->rig.cameras[c].name, infos[c].warning));
+    std::vector<cv::Mat> masks;
+    segment::FrameMasks segmented;
+    const std::vector<cv::Mat>* texture_images = images;
+    if (given) {
+      masks = std::move(*given);
+    } else {
+      try {
+        segmented = segmenter->Segment(
+            *images, options.downscale > 1 ? segment::FrameSegmenter::Prepare(
+                                                 [this](int c, const cv::Mat& image) {
+                                                   return Shrink(image, c);
+                                                 })
+                                           : nullptr);
+      } catch (const InputError& e) {
+        ThrowInputError("frame {}: {}", index, e.what());
+      }
+      masks = std::move(segmented.masks);
+      if (options.downscale > 1) texture_images = &segmented.images;
+      result.mask_foreground_fraction = segmented.mean_foreground_fraction;
+      for (int c = 0; c < nc; ++c) {
+        if (!segmented.infos[c].warning.empty()) {
+          result.warnings.push_back(
+              fmt::format("camera {}: {}", names[c], segmented.infos[c].warning));
+        }
       }
     }
     result.times.segment_ms = MsSince(phase);
@@ -245,7 +284,12 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
     try {
       hull_result = state->hull->Compute(masks);
     } catch (const InputError& e) {
-      ThrowInputError("frame {}: {}", frame.index, e.what());
+      ThrowInputError("frame {}: {}", index, e.what());
+    } catch (const std::bad_alloc&) {
+      ThrowInputError(
+          "frame {}: out of memory for the hull at {:.3g} m voxels; use a larger "
+          "--voxel, a smaller --bbox or fewer --threads",
+          index, options.hull.voxel_size);
     }
     result.hull = hull_result.summary;
     result.times.hull_ms = MsSince(phase);
@@ -253,10 +297,11 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
     // 3. Cleanup.
     phase = Clock::now();
     mesh::Mesh& mesh = hull_result.mesh;
-    const CleanupOptions& cleanup = impl_->options.cleanup;
-    result.components_removed =
-        mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction, 0, 0})
-            .components.components_removed;
+    const CleanupOptions& cleanup = options.cleanup;
+    const mesh::ComponentFilterStats components =
+        mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction, 0, 0}).components;
+    result.components_removed = components.components_removed;
+    result.triangles_removed = components.triangles_removed;
     if (cleanup.smooth_iterations > 0) {
       // Smoothed inside the hull (smooth.h), then decimated.
       hull::HullSmoothingOptions smoothing;
@@ -271,13 +316,14 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
       if (cleaned.decimate.stopped_for_topology) {
         result.warnings.push_back(
             fmt::format("--decimate {}: stopped at {} triangles, the fewest that keep "
-                        "the mesh closed",
-                        cleanup.target_triangles, cleaned.decimate.triangles_after));
+                        "the mesh closed and in {} piece(s)",
+                        cleanup.target_triangles, cleaned.decimate.triangles_after,
+                        mesh::AnalyzeTopology(mesh).components));
       }
     }
-    if (impl_->options.analyze_topology) result.topology = mesh::AnalyzeTopology(mesh);
+    if (options.analyze_topology) result.topology = mesh::AnalyzeTopology(mesh);
     result.empty = mesh.num_triangles() == 0;
-    if (result.empty) result.warnings.push_back("empty visual hull: no mesh");
+    if (result.empty) result.warnings.push_back(kEmptyHullWarning);
     if (!result.empty && result.hull.CutAboveTheFloor()) {
       result.warnings.push_back(
           "the hull reaches the box's faces, so the mesh is cut there; widen --bbox (or "
@@ -287,9 +333,9 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
 
     // 4. Texture.
     phase = Clock::now();
-    if (impl_->texturer && !result.empty) {
+    if (texturer && !result.empty) {
       texture::TextureResult textured =
-          impl_->texturer->Texture(mesh, images, masks, previous);
+          texturer->Texture(mesh, *texture_images, masks, previous);
       result.texture = textured.summary;
       for (const std::string& w : textured.summary.warnings) result.warnings.push_back(w);
       result.labels = std::move(textured.labels);
@@ -298,7 +344,7 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
       result.mesh = std::move(mesh);
     }
     result.times.texture_ms = MsSince(phase);
-    if (impl_->options.keep_masks) result.masks = std::move(masks);
+    if (options.keep_masks) result.masks = std::move(masks);
   };
   // The stages run in a cancellation group of their own. When the driver's
   // pipeline or flow graph is cancelled (another frame's error, a full disk),

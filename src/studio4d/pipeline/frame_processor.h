@@ -23,6 +23,7 @@
 #include "studio4d/hull/visual_hull.h"
 #include "studio4d/mesh/mesh.h"
 #include "studio4d/mesh/topology.h"
+#include "studio4d/segment/frame_segmenter.h"
 #include "studio4d/segment/segmenter.h"
 #include "studio4d/texture/texturer.h"
 
@@ -92,6 +93,7 @@ struct FrameResult {
   hull::HullSummary hull;
   hull::HullSmoothingStats smoothing;
   int components_removed = 0;
+  int triangles_removed = 0;  // with those components
   mesh::TopologyReport topology;
   texture::TextureSummary texture;
   std::vector<int> labels;              // texture camera per triangle (atlas)
@@ -100,12 +102,21 @@ struct FrameResult {
   std::vector<std::string> warnings;
 };
 
+// capture.json's "volume" as the hull's box (the default of every driver).
+hull::Box VolumeBox(const capture::CaptureVolume& volume);
+
+// The warning FrameResult::warnings carries for a frame without a surface.
+inline constexpr char kEmptyHullWarning[] = "empty visual hull: no mesh";
+
 class FrameProcessor {
  public:
   // `backgrounds[c]`: the background frames of camera c (BGR 8-bit), the
   // rig's order. InputError on bad options, a rig/background mismatch.
   FrameProcessor(const core::Rig& rig, std::vector<std::vector<cv::Mat>> backgrounds,
                  const FrameProcessorOptions& options);
+  // A processor for frames whose masks already exist (`reconstruct`): no
+  // segmentation, so only ProcessMasks may be called.
+  FrameProcessor(const core::Rig& rig, const FrameProcessorOptions& options);
   ~FrameProcessor();
   FrameProcessor(const FrameProcessor&) = delete;
   FrameProcessor& operator=(const FrameProcessor&) = delete;
@@ -120,6 +131,13 @@ class FrameProcessor {
   // the previous frame's texture state for temporal stability.
   FrameResult Process(const capture::FrameSet& frame,
                       const texture::TemporalState* previous = nullptr) const;
+  // The same from the hull on, for masks made elsewhere (CV_8UC1 0/255 at
+  // processing_rig()'s sizes, the rig's order). `images` (at the same
+  // sizes) are needed only to texture. InputError naming the frame when a
+  // mask does not fit its camera.
+  FrameResult ProcessMasks(int index, std::vector<cv::Mat> masks,
+                           const std::vector<cv::Mat>& images = {},
+                           const texture::TemporalState* previous = nullptr) const;
 
  private:
   struct Impl;

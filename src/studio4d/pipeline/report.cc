@@ -87,6 +87,33 @@ std::string OutputOptionsText(const RunOptions& o) {
                     t.padding,
                     t.visibility_max_width,
                     t.visibility_downscale};
+  // Every segmentation setting: a mask depends on each of them.
+  const segment::SegmentOptions& g = p.segment;
+  const segment::SphericalOptions& sph = g.spherical;
+  j["segment"] = {sph.rho_weight,
+                  sph.rho_relative_to_background,
+                  sph.theta_weight,
+                  sph.phi_weight,
+                  sph.dark_rho,
+                  sph.k,
+                  sph.min_noise_scale,
+                  sph.max_background_median,
+                  sph.photometric_compensation,
+                  g.rgb.threshold,
+                  g.rgb.noise_k,
+                  g.mog2.var_threshold,
+                  g.mog2.detect_shadows,
+                  g.mog2.seed_passes,
+                  static_cast<int>(g.chroma.key),
+                  g.chroma.ratio,
+                  g.chroma.min_level,
+                  g.dark.threshold,
+                  g.dark.min_auto,
+                  g.dark.max_auto,
+                  g.clean.open_radius,
+                  g.clean.close_radius,
+                  g.clean.min_blob_fraction,
+                  g.clean.max_hole_fraction};
   j["board_height_m"] = o.board_height_m;
   return j.dump();
 }

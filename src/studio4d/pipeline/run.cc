@@ -268,11 +268,13 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   const capture::CaptureInfo capture = capture::OpenCapture(options.capture_dir, open);
   const std::vector<int> frames =
       capture::SelectFrames(capture.frame_indices, options.frames);
-  if (capture.background_indices.empty()) {
+  if (capture.background_indices.empty() &&
+      segment::MethodNeedsBackground(options.processor.segment.method)) {
     ThrowInputError(
-        "{}: no background frames; segmentation needs images of the empty studio in "
-        "background/<camera>/NNNNNN.png",
-        capture.root.string());
+        "{}: no background frames; segmentation by {} needs images of the empty studio "
+        "in background/<camera>/NNNNNN.png (without them use --method chroma for a "
+        "green/blue screen or dark for a black background)",
+        capture.root.string(), segment::MethodName(options.processor.segment.method));
   }
   const std::unique_ptr<capture::FrameSource> source =
       capture::OpenFrameSource(capture, capture::FrameKind::kTake);
@@ -402,12 +404,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   FrameProcessorOptions processor_options = options.processor;
   // capture.json's volume is in the studio frame: useless in a camera's.
   if (!processor_options.hull.bbox && capture.volume && studio_frame) {
-    hull::Box box;
-    for (int a = 0; a < 3; ++a) {
-      box.min[a] = capture.volume->min[a];
-      box.max[a] = capture.volume->max[a];
-    }
-    processor_options.hull.bbox = box;
+    processor_options.hull.bbox = VolumeBox(*capture.volume);
   }
   processor_options.keep_masks = options.save_masks;
   const capture::ImageFolderSource backgrounds_source(capture,

@@ -9,6 +9,7 @@ studio4d_add_library(NAME segment
     mask_metrics.cc
     morphology.cc
     photometric.cc
+    frame_segmenter.cc
     segment_capture.cc
     segmenter.cc
     spherical.cc
@@ -25,5 +26,6 @@ studio4d_add_test(segment morphology_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment key_colour_test DEPS studio4d::segment opencv_imgproc)
 studio4d_add_test(segment photometric_test DEPS studio4d::segment)
 studio4d_add_test(segment segmenter_test DEPS studio4d::segment opencv_imgproc)
+studio4d_add_test(segment frame_segmenter_test DEPS studio4d::segment opencv_imgproc TBB::tbb)
 studio4d_add_test(segment segment_capture_test DEPS studio4d::segment studio4d::capture)
 studio4d_add_test(segment synth_quality_test DEPS studio4d::segment studio4d::synth)

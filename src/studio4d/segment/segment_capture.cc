@@ -1,9 +1,9 @@
-// Whole-capture segmentation, parallel over cameras (see segment_capture.h).
+// Whole-capture segmentation, frame by frame (see segment_capture.h).
 #include "studio4d/segment/segment_capture.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
-#include <exception>
 #include <mutex>
 
 #include <fmt/format.h>
@@ -11,9 +11,10 @@
 #include <tbb/parallel_for.h>
 #include <opencv2/core.hpp>
 
+#include "studio4d/capture/frame_source.h"
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
-#include "studio4d/core/logging.h"
+#include "studio4d/segment/frame_segmenter.h"
 #include "studio4d/segment/mask_metrics.h"
 
 namespace fs = std::filesystem;
@@ -26,9 +27,30 @@ fs::path MaskPath(const fs::path& out_dir, const std::string& camera, int index)
   return out_dir / "masks" / camera / fmt::format("{:06d}.png", index);
 }
 
+namespace {
+
+// Camera c's background frames, read once from all cameras.
+std::vector<std::vector<cv::Mat>> ReadBackgrounds(const capture::CaptureInfo& capture) {
+  const capture::ImageFolderSource source(capture, capture::FrameKind::kBackground);
+  std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
+  for (int index : capture.background_indices) {
+    capture::FrameSet set = source.Read(index);
+    if (set.num_missing() > 0) {
+      ThrowInputError("background frame {}: {}", index,
+                      set.MissingSummary(capture.cameras));
+    }
+    for (int c = 0; c < capture.num_cameras(); ++c)
+      backgrounds[c].push_back(std::move(set.images[c]));
+  }
+  return backgrounds;
+}
+
+}  // namespace
+
 SegmentCaptureReport SegmentCapture(const capture::CaptureInfo& capture,
                                     const SegmentCaptureOptions& options,
-                                    const fs::path& out_dir) {
+                                    const fs::path& out_dir,
+                                    const SegmentProgress& progress) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   if (capture.num_cameras() == 0)
@@ -49,68 +71,66 @@ SegmentCaptureReport SegmentCapture(const capture::CaptureInfo& capture,
   }
   const bool score = options.score_truth && capture.has_truth;
   const int num_cameras = capture.num_cameras();
-  std::vector<std::vector<double>> f1(num_cameras), iou(num_cameras);
-  std::vector<int> warnings(num_cameras, 0);
-  core::Progress progress("segment", num_cameras * static_cast<int>(frames.size()),
-                          "masks");
-  std::mutex error_mutex;
-  std::exception_ptr error;
+  const int num_frames = static_cast<int>(frames.size());
+  const FrameSegmenter segmenter(capture.cameras,
+                                 needs_background
+                                     ? ReadBackgrounds(capture)
+                                     : std::vector<std::vector<cv::Mat>>(num_cameras),
+                                 options.segment);
+  const std::unique_ptr<capture::FrameSource> source =
+      capture::OpenFrameSource(capture, capture::FrameKind::kTake);
+  // [camera][frame in `frames`]
+  std::vector<std::vector<double>> f1(num_cameras, std::vector<double>(num_frames)),
+      iou(num_cameras, std::vector<double>(num_frames));
+  std::atomic<int> warnings{0};
+  std::mutex progress_mutex;
+  int done = 0;
 
-  auto run_camera = [&](int cam) {
+  auto run_frame = [&](int f) {
+    const int index = frames[f];
+    const capture::FrameSet set = source->Read(index);
+    if (set.num_missing() > 0)
+      ThrowInputError("frame {}: {}", index, set.MissingSummary(capture.cameras));
+    FrameMasks masks;
     try {
+      masks = segmenter.Segment(set.images);
+    } catch (const InputError& e) {
+      ThrowInputError("frame {}: {}", index, e.what());
+    }
+    for (int cam = 0; cam < num_cameras; ++cam) {
       const std::string& name = capture.cameras[cam];
-      std::vector<cv::Mat> background;
-      for (int index :
-           needs_background ? capture.background_indices : std::vector<int>{}) {
-        background.push_back(capture::ReadBackground(capture, cam, index));
+      const SegmentInfo& info = masks.infos[cam];
+      spdlog::debug("segment: camera {} frame {}: threshold {:.4g}, {:.2f}% foreground",
+                    name, index, info.threshold, 100 * info.foreground_fraction);
+      if (!info.warning.empty()) {
+        ++warnings;
+        spdlog::warn("segment: camera {} frame {}: {}", name, index, info.warning);
       }
-      std::unique_ptr<Segmenter> segmenter;
-      try {
-        segmenter = MakeSegmenter(background, options.segment);
-      } catch (const InputError& e) {
-        ThrowInputError("camera {}: {}", name, e.what());
+      if (options.write_masks)
+        core::WriteImage(MaskPath(out_dir, name, index), masks.masks[cam]);
+      if (score) {
+        const MaskScore s = CompareMasks(
+            masks.masks[cam], core::ReadGrayImage(capture.TruthMaskPath(cam, index)));
+        f1[cam][f] = s.f1;
+        iou[cam][f] = s.iou;
       }
-      for (int index : frames) {
-        const cv::Mat frame = capture::ReadFrame(capture, cam, index);
-        SegmentInfo info;
-        cv::Mat mask;
-        try {
-          mask = segmenter->Segment(frame, &info);
-        } catch (const InputError& e) {
-          ThrowInputError("{} (frame {} of camera {})", e.what(), index, name);
-        }
-        spdlog::debug("segment: camera {} frame {}: threshold {:.4g}, {:.2f}% foreground",
-                      name, index, info.threshold, 100 * info.foreground_fraction);
-        if (!info.warning.empty()) {
-          ++warnings[cam];
-          spdlog::warn("segment: camera {} frame {}: {}", name, index, info.warning);
-        }
-        if (options.write_masks) core::WriteImage(MaskPath(out_dir, name, index), mask);
-        if (score) {
-          const MaskScore s =
-              CompareMasks(mask, core::ReadGrayImage(capture.TruthMaskPath(cam, index)));
-          f1[cam].push_back(s.f1);
-          iou[cam].push_back(s.iou);
-        }
-        progress.Tick();
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
+    }
+    if (progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      progress(++done, num_frames);
     }
   };
-  if (options.parallel) {
-    tbb::parallel_for(0, num_cameras, run_camera);
+  if (options.parallel && !source->sequential()) {
+    // Frames in flight stay few: each one's cameras already fill the cores.
+    tbb::parallel_for(0, num_frames, run_frame);
   } else {
-    for (int cam = 0; cam < num_cameras; ++cam) run_camera(cam);
+    for (int f = 0; f < num_frames; ++f) run_frame(f);
   }
-  if (error) std::rethrow_exception(error);
-  progress.Finish();
 
   SegmentCaptureReport report;
   report.num_cameras = num_cameras;
-  report.num_frames = static_cast<int>(frames.size());
-  for (int w : warnings) report.num_warnings += w;
+  report.num_frames = num_frames;
+  report.num_warnings = warnings.load();
   if (score) {
     report.scored = true;
     double sum_f1 = 0, sum_iou = 0;

@@ -7,6 +7,7 @@
 
 #include "studio4d/core/file_io.h"
 #include "studio4d/core/test_util.h"
+#include "studio4d/segment/mask_metrics.h"
 #include "studio4d/segment/test_scene.h"
 
 namespace fs = std::filesystem;
@@ -79,6 +80,71 @@ TEST(SegmentCapture, EmptyFrameRangeIsAnInputError) {
   options.frames = "5:9";
   core::ExpectInputError([&] { SegmentCapture(info, options, dir.path() / "out"); },
                          "selects none");
+}
+
+TEST(SegmentCapture, AnUnreadableImageNamesTheCameraAndTheFrame) {
+  const core::TempDir dir;
+  WritePaintedCapture(dir.path());
+  core::WriteFileAtomic(dir.path() / "frames" / "cam01" / "000001.png", "not a png");
+  capture::OpenCaptureOptions open;
+  open.check_all_sizes = false;  // else the capture itself is refused
+  const capture::CaptureInfo info = capture::OpenCapture(dir.path(), open);
+  SegmentCaptureOptions options;
+  options.parallel = false;
+  core::ExpectInputError([&] { SegmentCapture(info, options, dir.path() / "out"); },
+                         "frame 1: cam01");
+}
+
+// The same take as one video per camera: frames read through the same
+// FrameSource as `run`, so `segment` takes videos too. `ext` picks the codec.
+// Returns the report; the masks are in `out`.
+SegmentCaptureReport SegmentAsVideos(const fs::path& png, const fs::path& root,
+                                     const std::string& ext, const fs::path& out) {
+  fs::copy(png, root, fs::copy_options::recursive);
+  for (const std::string name : {"cam00", "cam01"}) {
+    std::vector<fs::path> images;
+    for (int f = 0; f < 3; ++f)
+      images.push_back(png / "frames" / name / fmt::format("{:06d}.png", f));
+    fs::remove_all(root / "frames" / name);
+    capture::WriteVideo(root / "frames" / (name + ext), images, 25);
+  }
+  const capture::CaptureInfo info = capture::OpenCapture(root);
+  EXPECT_EQ(info.frame_videos.size(), 2u);
+  return SegmentCapture(info, {}, out);
+}
+
+TEST(SegmentCapture, AVideoTakeGivesTheMasksOfItsImages) {
+  const core::TempDir dir;
+  const fs::path png = dir.path() / "png";
+  WritePaintedCapture(png);
+  const SegmentCaptureReport from_png =
+      SegmentCapture(capture::OpenCapture(png), {}, dir.path() / "png_out");
+  // FFV1 (.mkv) is lossless: the very same masks.
+  const SegmentCaptureReport lossless =
+      SegmentAsVideos(png, dir.path() / "mkv", ".mkv", dir.path() / "mkv_out");
+  EXPECT_EQ(lossless.num_frames, 3);
+  // Motion JPEG (.avi) moves pixels by a few levels against PNG background
+  // plates. Measured: 0.988-0.989 F1 against the PNG take's masks, 0.987
+  // mean F1 against the truth (PNG: 0.9987).
+  const SegmentCaptureReport lossy =
+      SegmentAsVideos(png, dir.path() / "avi", ".avi", dir.path() / "avi_out");
+  for (const std::string name : {"cam00", "cam01"}) {
+    for (int f = 0; f < 3; ++f) {
+      const cv::Mat reference =
+          core::ReadGrayImage(MaskPath(dir.path() / "png_out", name, f));
+      EXPECT_EQ(cv::countNonZero(core::ReadGrayImage(MaskPath(dir.path() / "mkv_out",
+                                                              name, f)) != reference),
+                0)
+          << name << " frame " << f;
+      const MaskScore s = CompareMasks(
+          core::ReadGrayImage(MaskPath(dir.path() / "avi_out", name, f)), reference);
+      EXPECT_GE(s.f1, 0.98) << name << " frame " << f;
+    }
+  }
+  EXPECT_DOUBLE_EQ(lossless.mean_f1, from_png.mean_f1);
+  ASSERT_TRUE(lossy.scored);
+  EXPECT_GE(lossy.mean_f1, 0.98);
+  EXPECT_NEAR(lossy.mean_f1, from_png.mean_f1, 0.02);
 }
 
 }  // namespace

@@ -9,17 +9,13 @@
 
 #include <gtest/gtest.h>
 
-#include "studio4d/capture/capture.h"
-#include "studio4d/capture/make_capture.h"
-#include "studio4d/core/rig_formats.h"
 #include "studio4d/core/test_util.h"
-#include "studio4d/hull/reconstruct.h"
 #include "studio4d/mesh/ply.h"
-#include "studio4d/segment/segment_capture.h"
+#include "studio4d/pipeline/temple_test_util.h"
 
 namespace fs = std::filesystem;
 
-namespace studio4d::hull {
+namespace studio4d::pipeline {
 namespace {
 
 TEST(Temple, RealViewsGiveAWatertightHullWithinOneAndAHalfCentimetresOfThePublishedBox) {
@@ -29,35 +25,14 @@ TEST(Temple, RealViewsGiveAWatertightHullWithinOneAndAHalfCentimetresOfThePublis
   const auto start = std::chrono::steady_clock::now();
   const core::TempDir dir;
 
-  // import-calib --in templeSR_par.txt
-  core::Rig rig = core::ImportCalibration({temple / "templeSR_par.txt"}, {}).rig;
-  ASSERT_EQ(rig.size(), 16);
-  core::WriteCalibJson(rig, dir.path() / "calib.json");
-  // make-capture --images DIR --calib calib.json
-  capture::MakeCaptureOptions make;
-  make.images_dir = temple;
-  make.calib_path = dir.path() / "calib.json";
-  make.out_dir = dir.path() / "temple";
-  capture::MakeCapture(make);
-  // segment --method dark
-  segment::SegmentCaptureOptions seg;
-  seg.segment.method = segment::Method::kDark;
-  const segment::SegmentCaptureReport seg_report = segment::SegmentCapture(
-      capture::OpenCapture(make.out_dir), seg, dir.path() / "out");
-  EXPECT_EQ(seg_report.num_warnings, 0);
-  // reconstruct --capture temple --calib calib.json --masks out/masks
-  ReconstructOptions options;
-  options.capture_dir = make.out_dir;
-  options.calib_path = make.calib_path;
-  options.masks_dir = dir.path() / "out" / "masks";
-  options.out_dir = dir.path() / "out";
-  options.auto_min_views = true;
-  options.auto_voxel = true;
-  const ReconstructReport report = Reconstruct(options);
+  const testing::TempleRun run = testing::ReconstructTemple(temple, dir.path());
+  ASSERT_EQ(run.rig.size(), 16);
+  EXPECT_EQ(run.segmentation.num_warnings, 0);
+  const ReconstructReport& report = run.reconstruction;
   ASSERT_EQ(report.frames.size(), 1u);
   EXPECT_EQ(report.non_watertight_frames, 0);
   EXPECT_FALSE(report.frames[0].hull.touches_bbox);
-  const mesh::Mesh mesh = mesh::ReadPly(dir.path() / "out" / "meshes" / "000000.ply");
+  const mesh::Mesh mesh = mesh::ReadPly(run.out_dir / "meshes" / "000000.ply");
   ASSERT_GT(mesh.num_triangles(), 50000);
 
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
@@ -92,4 +67,4 @@ TEST(Temple, RealViewsGiveAWatertightHullWithinOneAndAHalfCentimetresOfThePublis
 }
 
 }  // namespace
-}  // namespace studio4d::hull
+}  // namespace studio4d::pipeline

@@ -2,7 +2,7 @@
 // report, watertight meshes, and the bad inputs of the issue (a missing mask,
 // a mask of the wrong size, a camera unknown to the calibration, an empty
 // hull) as clear errors or flagged frames, never a crash.
-#include "studio4d/hull/reconstruct.h"
+#include "studio4d/pipeline/reconstruct.h"
 
 #include <filesystem>
 
@@ -17,7 +17,7 @@
 #include "studio4d/mesh/ply.h"
 #include "studio4d/synth/studio.h"
 
-namespace studio4d::hull {
+namespace studio4d::pipeline {
 namespace {
 
 namespace fs = std::filesystem;
@@ -80,8 +80,8 @@ TEST_F(ReconstructTest, WritesWatertightMeshesAndAReport) {
 TEST_F(ReconstructTest, FrameRangeSmoothingAndDecimation) {
   ReconstructOptions o = Options(capture() / "truth" / "masks", "out_range");
   o.frames = "1:2";
-  o.smooth_iterations = 5;
-  o.target_triangles = 2000;
+  o.cleanup.smooth_iterations = 5;
+  o.cleanup.target_triangles = 2000;
   const ReconstructReport report = Reconstruct(o);
   ASSERT_EQ(report.frames.size(), 1u);
   EXPECT_EQ(report.frames[0].index, 1);
@@ -122,7 +122,7 @@ TEST_F(ReconstructTest, EmptyHullIsFlaggedNotFatal) {
   const cv::Mat m = cv::imread(frame.string(), cv::IMREAD_GRAYSCALE);
   cv::imwrite(frame.string(), cv::Mat::zeros(m.size(), CV_8UC1));
   ReconstructOptions o = Options(masks, "out_empty");
-  o.hull.bbox = Box{Eigen::Vector3d(-1.5, -1.5, 0), Eigen::Vector3d(1.5, 1.5, 2.2)};
+  o.hull.bbox = hull::Box{Eigen::Vector3d(-1.5, -1.5, 0), Eigen::Vector3d(1.5, 1.5, 2.2)};
   const ReconstructReport report = Reconstruct(o);
   ASSERT_EQ(report.frames.size(), 3u);
   EXPECT_EQ(report.empty_frames, 1);
@@ -214,7 +214,7 @@ TEST_F(ReconstructTest, ZeroOneMasksAreReadWithAWarningAndStrictFailsOnIt) {
 TEST_F(ReconstructTest, StrictFailsOnAnEmptyFrame) {
   ReconstructOptions o = Options(
       EditMasks(CopyMasks("masks_strict_off"), [](cv::Mat& m) { m = 0; }), "out_strict");
-  o.hull.bbox = Box{Eigen::Vector3d(-1.5, -1.5, 0), Eigen::Vector3d(1.5, 1.5, 2.2)};
+  o.hull.bbox = hull::Box{Eigen::Vector3d(-1.5, -1.5, 0), Eigen::Vector3d(1.5, 1.5, 2.2)};
   o.strict = true;
   core::ExpectInputError([&] { Reconstruct(o); }, "3 empty frame(s)");
 }
@@ -231,7 +231,8 @@ TEST_F(ReconstructTest, AllOnMasksGiveTheBoxCutAndFlagged) {
   ReconstructOptions o =
       Options(EditMasks(CopyMasks("masks_on"), [](cv::Mat& m) { m = 255; }), "out_on");
   o.frames = "0:1";
-  o.hull.bbox = Box{Eigen::Vector3d(-0.5, -0.5, 0.2), Eigen::Vector3d(0.5, 0.5, 1.2)};
+  o.hull.bbox =
+      hull::Box{Eigen::Vector3d(-0.5, -0.5, 0.2), Eigen::Vector3d(0.5, 0.5, 1.2)};
   const ReconstructReport report = Reconstruct(o);
   ASSERT_EQ(report.frames.size(), 1u);
   EXPECT_FALSE(report.frames[0].empty);
@@ -244,7 +245,8 @@ TEST_F(ReconstructTest, AllOnMasksGiveTheBoxCutAndFlagged) {
 TEST_F(ReconstructTest, ABoxThatCutsTheActorSetsTouchesBbox) {
   ReconstructOptions o = Options(capture() / "truth" / "masks", "out_cut");
   // Waist height: the legs are below the box.
-  o.hull.bbox = Box{Eigen::Vector3d(-1.5, -1.5, 0.9), Eigen::Vector3d(1.5, 1.5, 2.3)};
+  o.hull.bbox =
+      hull::Box{Eigen::Vector3d(-1.5, -1.5, 0.9), Eigen::Vector3d(1.5, 1.5, 2.3)};
   const ReconstructReport report = Reconstruct(o);
   for (const FrameReport& f : report.frames) {
     EXPECT_TRUE(f.hull.touches_bbox) << "frame " << f.index;
@@ -258,7 +260,8 @@ TEST_F(ReconstructTest, ABoxThatCutsTheActorSetsTouchesBbox) {
 TEST_F(ReconstructTest, AnActorOutsideTheBoxGivesEmptyFrames) {
   ReconstructOptions o = Options(capture() / "truth" / "masks", "out_outside");
   // A corner of the studio the actor never reaches (seen by every camera).
-  o.hull.bbox = Box{Eigen::Vector3d(-1.0, -1.0, 1.5), Eigen::Vector3d(-0.6, -0.6, 1.9)};
+  o.hull.bbox =
+      hull::Box{Eigen::Vector3d(-1.0, -1.0, 1.5), Eigen::Vector3d(-0.6, -0.6, 1.9)};
   const ReconstructReport report = Reconstruct(o);
   EXPECT_EQ(report.empty_frames, 3);
 }
@@ -266,7 +269,7 @@ TEST_F(ReconstructTest, AnActorOutsideTheBoxGivesEmptyFrames) {
 TEST_F(ReconstructTest, DecimationKeepsTheMeshClosedOrStopsAndSaysSo) {
   ReconstructOptions o = Options(capture() / "truth" / "masks", "out_decimate");
   o.hull.voxel_size = 0.02;
-  o.target_triangles = 100;
+  o.cleanup.target_triangles = 100;
   const ReconstructReport report = Reconstruct(o);
   EXPECT_EQ(report.non_watertight_frames, 0);
   int stopped = 0;
@@ -312,14 +315,5 @@ TEST_F(ReconstructTest, DatasetFrameMirrorsTheMeshBackAndKeepsItFacingOut) {
   EXPECT_TRUE(mesh::AnalyzeTopology(b).IsClosedManifold());
 }
 
-TEST(ParseBoxTest, GoodAndBad) {
-  const Box b = ParseBox("-1,-1.5,0,1,1.5,2.2");
-  EXPECT_DOUBLE_EQ(b.min.y(), -1.5);
-  EXPECT_DOUBLE_EQ(b.max.z(), 2.2);
-  core::ExpectInputError([] { ParseBox("1,2,3"); }, "x0,y0,z0,x1,y1,z1");
-  core::ExpectInputError([] { ParseBox("0,0,0,1,1,x"); }, "x0,y0,z0,x1,y1,z1");
-  core::ExpectInputError([] { ParseBox("0,0,0,1,-1,1"); }, "y0 < y1");
-}
-
 }  // namespace
-}  // namespace studio4d::hull
+}  // namespace studio4d::pipeline

@@ -1,22 +1,25 @@
 // `studio4d reconstruct` as a library function: for each frame of a capture,
-// masks -> visual hull -> marching cubes (visual_hull.h) -> cleanup
-// (mesh/cleanup.h: small components, optional Taubin smoothing, optional
-// decimation) -> meshes/NNNNNN.ply and .glb, plus reconstruct.json with the
-// per-frame counts, timings and whether each mesh is watertight.
+// masks read from files -> the frame path from the hull on
+// (FrameProcessor::ProcessMasks: visual hull, marching cubes, cleanup, the
+// same code as `run`) -> meshes/NNNNNN.ply and .glb, plus reconstruct.json
+// with the per-frame counts, timings and whether each mesh is watertight.
 //
-// Frames run in parallel (TBB), one VisualHull per worker; each frame itself
-// runs on one core.
+// What is this driver's own: reading masks (and rescuing 0/1 ones), the
+// defaults it chooses from the rig (box, voxel, views), the data set's frame,
+// and the result folder's staging. Frames run in parallel (TBB).
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "studio4d/hull/visual_hull.h"
 #include "studio4d/mesh/topology.h"
+#include "studio4d/pipeline/frame_processor.h"
 
-namespace studio4d::hull {
+namespace studio4d::pipeline {
 
 // Voxels across the longest side of the box that auto_voxel aims at.
 inline constexpr int kAutoGridVoxels = 160;
@@ -31,15 +34,14 @@ struct ReconstructOptions {
   // The hull. When hull.bbox is absent, the capture's "volume" (capture.json:
   // {"volume": {"min": [x, y, z], "max": [x, y, z]}}) is used if present,
   // otherwise the box is found from the silhouette cones.
-  HullOptions hull;
-  // Cleanup: components below this fraction of the mesh's area go (default
-  // 0.01; 0 keeps everything).
-  double min_component_area_fraction = 0.01;
-  // Taubin smoothing iterations (default 0: off; the sub-voxel crossings
-  // leave no staircase to remove).
-  int smooth_iterations = 0;
-  // Decimate to at most this many triangles (default 0: off).
-  int target_triangles = 0;
+  hull::HullOptions hull;
+  // Cleanup, as in `run` but unsmoothed by default (smooth_iterations 0:
+  // the meshes are the hull's own surface, sub-voxel crossings and all).
+  CleanupOptions cleanup = [] {
+    CleanupOptions c;
+    c.smooth_iterations = 0;
+    return c;
+  }();
   // Write the GLB next to the PLY (default true).
   bool write_glb = true;
   // Worker threads over frames (default 0: all cores).
@@ -67,13 +69,13 @@ struct ReconstructOptions {
   // decimation stopped short) and empty frames fail the run with an
   // InputError once every frame is done, instead of exiting 0. Default false.
   bool strict = false;
-  void Check() const;
+  void Check() const;  // InputError naming the field
 };
 
 struct FrameReport {
   int index = 0;
   bool empty = false;  // no surface: no mesh file is written
-  HullSummary hull;
+  hull::HullSummary hull;
   int components_removed = 0;
   int triangles_removed = 0;
   int triangles_after_decimation = 0;
@@ -100,9 +102,9 @@ struct ReconstructReport {
 // error nothing of this run is left behind (no meshes/ folder made for it);
 // on success, meshes of frames this run found empty or did not select are
 // removed, so the folder describes this run only.
-ReconstructReport Reconstruct(const ReconstructOptions& options);
+// `progress` is called after each frame, from one thread at a time.
+ReconstructReport Reconstruct(
+    const ReconstructOptions& options,
+    const std::function<void(int done, int total)>& progress = nullptr);
 
-// "x0,y0,z0,x1,y1,z1" -> Box; InputError if malformed or empty.
-Box ParseBox(const std::string& text);
-
-}  // namespace studio4d::hull
+}  // namespace studio4d::pipeline

@@ -7,16 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "studio4d/capture/capture.h"
 #include "studio4d/capture/frame_source.h"
-#include "studio4d/capture/make_capture.h"
 #include "studio4d/core/file_io.h"
-#include "studio4d/core/rig_formats.h"
 #include "studio4d/core/test_util.h"
 #include "studio4d/eval/image_metrics.h"
-#include "studio4d/hull/reconstruct.h"
 #include "studio4d/mesh/ply.h"
-#include "studio4d/segment/segment_capture.h"
+#include "studio4d/pipeline/temple_test_util.h"
 #include "studio4d/texture/texturer.h"
 
 namespace fs = std::filesystem;
@@ -29,29 +25,14 @@ TEST(RealTempleTest, LeaveOneOutPsnrOnRealPhotographs) {
   if (data.empty()) GTEST_SKIP() << "../shared/data not present";
   const fs::path temple = data / "middlebury_temple";
   const core::TempDir dir;
-  const core::Rig rig = core::ImportCalibration({temple / "templeSR_par.txt"}, {}).rig;
-  core::WriteCalibJson(rig, dir.path() / "calib.json");
-  capture::MakeCaptureOptions make;
-  make.images_dir = temple;
-  make.calib_path = dir.path() / "calib.json";
-  make.out_dir = dir.path() / "temple";
-  capture::MakeCapture(make);
-  const capture::CaptureInfo capture = capture::OpenCapture(make.out_dir);
-  segment::SegmentCaptureOptions seg;
-  seg.segment.method = segment::Method::kDark;
-  segment::SegmentCapture(capture, seg, dir.path() / "out");
-  hull::ReconstructOptions options;
-  options.capture_dir = make.out_dir;
-  options.calib_path = make.calib_path;
-  options.masks_dir = dir.path() / "out" / "masks";
-  options.out_dir = dir.path() / "out";
-  options.auto_min_views = true;
-  options.auto_voxel = true;
   // The dark method's masks lose shaded flutes of the columns in some views;
-  // with the exact hull (0) a column breaks wherever one view lost it.
-  options.hull.max_missing = 2;
-  hull::Reconstruct(options);
-  const mesh::Mesh mesh = mesh::ReadPly(dir.path() / "out" / "meshes" / "000000.ply");
+  // with the exact hull (--max-missing 0) a column breaks wherever one view
+  // lost it.
+  const pipeline::testing::TempleRun run =
+      pipeline::testing::ReconstructTemple(temple, dir.path(), /*max_missing=*/2);
+  const core::Rig& rig = run.rig;
+  const capture::CaptureInfo& capture = run.capture;
+  const mesh::Mesh mesh = mesh::ReadPly(run.out_dir / "meshes" / "000000.ply");
 
   // The rig in the capture's order, its images and the dark-method masks.
   core::Rig ordered;
@@ -62,8 +43,7 @@ TEST(RealTempleTest, LeaveOneOutPsnrOnRealPhotographs) {
   ASSERT_EQ(frame.num_missing(), 0);
   std::vector<cv::Mat> masks;
   for (const std::string& name : capture.cameras) {
-    masks.push_back(
-        core::ReadGrayImage(dir.path() / "out" / "masks" / name / "000000.png"));
+    masks.push_back(core::ReadGrayImage(run.out_dir / "masks" / name / "000000.png"));
   }
   TextureOptions texture_options;
   texture_options.depth_tolerance_m = 0.002;  // the temple is 16 cm tall

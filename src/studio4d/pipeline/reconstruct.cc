@@ -1,17 +1,14 @@
-// Per-frame reconstruction over a capture folder: read, hull, clean, write.
-#include "studio4d/hull/reconstruct.h"
+// Per-frame reconstruction over a capture folder: read masks, the frame path
+// from the hull on, write (see reconstruct.h).
+#include "studio4d/pipeline/reconstruct.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <mutex>
-#include <new>
-#include <sstream>
 
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <nlohmann/json.hpp>
@@ -20,45 +17,23 @@
 #include "studio4d/capture/capture.h"
 #include "studio4d/core/error.h"
 #include "studio4d/core/file_io.h"
-#include "studio4d/core/logging.h"
 #include "studio4d/core/rig.h"
-#include "studio4d/mesh/cleanup.h"
 #include "studio4d/mesh/gltf.h"
 #include "studio4d/mesh/ply.h"
+#include "studio4d/pipeline/workspace.h"
 
-namespace studio4d::hull {
+namespace studio4d::pipeline {
 namespace {
+
+using hull::Box;
+using hull::HullOptions;
+using hull::HullSummary;
+using hull::VisualHull;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
-// The capture's own volume, if capture.json declares one.
-std::optional<Box> CaptureVolume(const fs::path& capture_dir) {
-  const fs::path path = capture_dir / "capture.json";
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(core::ReadTextFile(path));
-  } catch (const nlohmann::json::exception& e) {
-    ThrowInputError("{}: not valid JSON ({})", path.string(), e.what());
-  }
-  if (!j.contains("volume")) return std::nullopt;
-  try {
-    Box box;
-    for (int a = 0; a < 3; ++a) {
-      box.min[a] = j["volume"]["min"].at(a).get<double>();
-      box.max[a] = j["volume"]["max"].at(a).get<double>();
-    }
-    if (!box.valid())
-      ThrowInputError("{}: \"volume\" needs min < max on every axis", path.string());
-    return box;
-  } catch (const nlohmann::json::exception& e) {
-    ThrowInputError(
-        "{}: \"volume\" must be {{\"min\": [x, y, z], \"max\": [x, y, z]}} ({})",
-        path.string(), e.what());
-  }
 }
 
 std::string BoxText(const Box& b) {
@@ -163,41 +138,16 @@ nlohmann::json SummaryJson(const HullSummary& s) {
 }  // namespace
 
 void ReconstructOptions::Check() const {
-  hull.Check();
-  S4D_CHECK(min_component_area_fraction >= 0 && min_component_area_fraction < 1,
-            "ReconstructOptions::min_component_area_fraction must be in [0, 1), got {}",
-            min_component_area_fraction);
-  S4D_CHECK(smooth_iterations >= 0,
-            "ReconstructOptions::smooth_iterations must be >= 0, got {}",
-            smooth_iterations);
-  S4D_CHECK(target_triangles >= 0,
-            "ReconstructOptions::target_triangles must be >= 0, got {}",
-            target_triangles);
-  S4D_CHECK(threads >= 0, "ReconstructOptions::threads must be >= 0, got {}", threads);
+  FrameProcessorOptions frame;
+  frame.hull = hull;
+  frame.cleanup = cleanup;
+  frame.texture = TextureChoice::kOff;
+  frame.Check();
+  if (threads < 0) ThrowInputError("--threads must be >= 0, got {}", threads);
 }
 
-Box ParseBox(const std::string& text) {
-  std::stringstream in(text);
-  std::vector<double> v;
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      ThrowInputError("--bbox must be x0,y0,z0,x1,y1,z1 in metres, got '{}'", text);
-    }
-  }
-  if (v.size() != 6)
-    ThrowInputError("--bbox must be x0,y0,z0,x1,y1,z1 in metres, got '{}'", text);
-  Box box{Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5])};
-  if (!box.valid())
-    ThrowInputError("--bbox needs x0 < x1, y0 < y1 and z0 < z1, got '{}'", text);
-  return box;
-}
-
-ReconstructReport Reconstruct(const ReconstructOptions& options) {
+ReconstructReport Reconstruct(const ReconstructOptions& options,
+                              const std::function<void(int, int)>& progress) {
   options.Check();
   const auto start = Clock::now();
   // Before any work: an --out that cannot be a folder fails now, not after
@@ -233,7 +183,8 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   // commonest mistake (a wrong --masks folder) and should not cost a run.
   for (int index : frames) {
     for (const auto& name : capture.cameras) {
-      const fs::path path = options.masks_dir / name / fmt::format("{:06d}.png", index);
+      const fs::path path =
+          options.masks_dir / name / (Workspace::FrameStem(index) + ".png");
       if (!fs::exists(path)) {
         ThrowInputError(
             "mask of camera '{}' for frame {} not found: {}; --masks must hold "
@@ -249,8 +200,10 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
                  hull_options.min_views, rig.size());
   }
   // Say it before reading masks; VisualHull refuses these too.
-  CheckViewCounts(hull_options, rig.size());
-  if (!hull_options.bbox) hull_options.bbox = CaptureVolume(options.capture_dir);
+  hull::CheckViewCounts(hull_options, rig.size());
+  if (!hull_options.bbox && capture.volume) {
+    hull_options.bbox = VolumeBox(*capture.volume);
+  }
   // The box that sizes the voxel: the given one, or the refined automatic box
   // of the first frame (each frame still finds its own).
   Box sizing_box;
@@ -261,9 +214,9 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     std::vector<cv::Mat> masks;
     for (const auto& name : capture.cameras) {
       std::string ignored;  // warned about when the frame itself runs
-      masks.push_back(
-          ReadMask(options.masks_dir / name / fmt::format("{:06d}.png", frames.front()),
-                   &ignored));
+      masks.push_back(ReadMask(
+          options.masks_dir / name / (Workspace::FrameStem(frames.front()) + ".png"),
+          &ignored));
     }
     try {
       sizing_box = RefinedAutoBox(rig, masks, &hull_options);
@@ -346,10 +299,18 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
     }
   } remove_staging{mesh_dir, out_existed ? fs::path() : options.out_dir};
 
+  // The frame path from the hull on. Its frames run nested in this loop's
+  // tasks, so a single frame (a data set's one instant) still uses every core.
+  FrameProcessorOptions frame_options;
+  frame_options.hull = hull_options;
+  frame_options.cleanup = options.cleanup;
+  frame_options.texture = TextureChoice::kOff;
+  const FrameProcessor processor(rig, frame_options);
+
   ReconstructReport report;
   report.frames.resize(frames.size());
-  tbb::enumerable_thread_specific<std::unique_ptr<VisualHull>> hulls;
-  core::Progress progress("reconstruct", static_cast<int>(frames.size()));
+  std::mutex progress_mutex;
+  int done = 0;
   // The frames run in an arena of their own, so --threads limits this call
   // only (a process-wide tbb::global_control would limit every caller's
   // loops, the tests' included, until it is destroyed).
@@ -357,8 +318,6 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
                                             : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, frames.size(), [&](size_t f) {
-      auto& hull = hulls.local();
-      if (!hull) hull = std::make_unique<VisualHull>(rig, hull_options);
       const int index = frames[f];
       FrameReport& fr = report.frames[f];
       fr.index = index;
@@ -367,42 +326,24 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
       for (const auto& name : capture.cameras) {
         std::string warning;
         masks.push_back(ReadMask(
-            options.masks_dir / name / fmt::format("{:06d}.png", index), &warning));
+            options.masks_dir / name / (Workspace::FrameStem(index) + ".png"), &warning));
         if (!warning.empty()) fr.warnings.push_back(warning);
         if (cv::countNonZero(masks.back() > 127) == 0) empty_masks.push_back(name);
       }
-      HullResult result;
-      try {
-        result = hull->Compute(masks);
-      } catch (const InputError& e) {
-        ThrowInputError("frame {}: {}", index, e.what());
-      } catch (const std::bad_alloc&) {
-        ThrowInputError(
-            "frame {}: out of memory for the hull at {:.3g} m voxels; use a larger "
-            "--voxel, "
-            "a smaller --bbox or fewer --threads",
-            index, hull_options.voxel_size);
-      }
-      fr.hull = result.summary;
+      const int num_masks = static_cast<int>(masks.size());
+      FrameResult result = processor.ProcessMasks(index, std::move(masks));
+      fr.hull = result.hull;
       mesh::Mesh& mesh = result.mesh;
-      const auto cleanup_start = Clock::now();
-      const mesh::CleanMeshStats cleaned =
-          mesh::CleanMesh(&mesh, {options.min_component_area_fraction,
-                                  options.smooth_iterations, options.target_triangles});
-      if (cleaned.decimate.stopped_for_topology) {
-        fr.warnings.push_back(
-            fmt::format("--decimate {}: stopped at {} triangles, the fewest that keep "
-                        "the mesh closed "
-                        "and in {} piece(s)",
-                        options.target_triangles, cleaned.decimate.triangles_after,
-                        mesh::AnalyzeTopology(mesh).components));
-      }
-      fr.components_removed = cleaned.components.components_removed;
-      fr.triangles_removed = cleaned.components.triangles_removed;
+      fr.components_removed = result.components_removed;
+      fr.triangles_removed = result.triangles_removed;
       fr.triangles_after_decimation = mesh.num_triangles();
-      fr.topology = mesh::AnalyzeTopology(mesh);
-      fr.cleanup_ms = MsSince(cleanup_start);
-      fr.empty = mesh.num_triangles() == 0;
+      fr.topology = result.topology;
+      fr.cleanup_ms = result.times.cleanup_ms;
+      fr.empty = result.empty;
+      for (std::string& w : result.warnings) {
+        // An empty frame is said below, with its cause.
+        if (w != kEmptyHullWarning) fr.warnings.push_back(std::move(w));
+      }
       const auto write_start = Clock::now();
       if (!fr.empty && unmirror) {
         for (auto& p : mesh.positions) p.x() = -p.x();
@@ -412,22 +353,16 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
         for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
       }
       if (!fr.empty) {
-        const std::string stem = fmt::format("{:06d}", index);
+        const std::string stem = Workspace::FrameStem(index);
         mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
         if (options.write_glb) mesh::WriteGlb(mesh_dir / (stem + ".glb"), mesh);
       } else {
         std::string cause = "no camera agreement";
         if (!empty_masks.empty()) {
           cause = fmt::format("{} of the {} masks are empty, e.g. camera '{}'",
-                              empty_masks.size(), masks.size(), empty_masks.front());
+                              empty_masks.size(), num_masks, empty_masks.front());
         }
         spdlog::warn("frame {}: empty visual hull ({}); no mesh written", index, cause);
-      }
-      if (fr.hull.CutAboveTheFloor() && !fr.empty) {
-        fr.warnings.push_back(
-            "the hull reaches the box's faces, so the mesh is cut there; widen --bbox "
-            "(or "
-            "capture.json's \"volume\")");
       }
       for (const std::string& w : fr.warnings) spdlog::warn("frame {}: {}", index, w);
       fr.write_ms = MsSince(write_start);
@@ -436,10 +371,12 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
           index, fr.hull.ToString(), fr.components_removed, fr.triangles_removed,
           fr.triangles_after_decimation,
           fr.topology.IsClosedManifold() ? "watertight" : fr.topology.ToString());
-      progress.Tick();
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(++done, static_cast<int>(frames.size()));
+      }
     });
   });
-  progress.Finish();
 
   nlohmann::json frames_json = nlohmann::json::array();
   for (const FrameReport& fr : report.frames) {
@@ -477,11 +414,11 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
         "components ({} triangles){}{}; {} triangles written",
         hull_triangles, report.frames.size(), hull_ms / report.frames.size(), components,
         removed,
-        options.smooth_iterations > 0
-            ? fmt::format(", Taubin x{}", options.smooth_iterations)
+        options.cleanup.smooth_iterations > 0
+            ? fmt::format(", smoothed x{}", options.cleanup.smooth_iterations)
             : std::string(),
-        options.target_triangles > 0
-            ? fmt::format(", decimated to <= {}", options.target_triangles)
+        options.cleanup.target_triangles > 0
+            ? fmt::format(", decimated to <= {}", options.cleanup.target_triangles)
             : std::string(),
         written);
   }
@@ -523,4 +460,4 @@ ReconstructReport Reconstruct(const ReconstructOptions& options) {
   return report;
 }
 
-}  // namespace studio4d::hull
+}  // namespace studio4d::pipeline

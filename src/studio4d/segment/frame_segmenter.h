@@ -1,0 +1,60 @@
+// Segmentation of one instant: every camera's image of a frame -> its mask.
+// The one place the drivers segment (the frame path's FrameProcessor, the
+// `segment` command's SegmentCapture), so a mask means the same whichever
+// command made it.
+//
+// The background models are built once per camera; since a Segmenter is not
+// thread-safe, each frame in flight borrows a full set of per-camera
+// segmenters from a pool, and one frame's cameras run in parallel.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "studio4d/segment/segmenter.h"
+
+namespace studio4d::segment {
+
+struct FrameMasks {
+  std::vector<cv::Mat> masks;      // CV_8UC1 0/255, per camera
+  std::vector<SegmentInfo> infos;  // per camera
+  std::vector<cv::Mat> images;     // what was segmented, when prepared
+  double mean_foreground_fraction = 0;
+};
+
+class FrameSegmenter {
+ public:
+  // `backgrounds[c]`: camera c's background frames (BGR 8-bit; may be empty
+  // for the methods that need none). InputError naming the camera when a
+  // camera's frames make no model.
+  FrameSegmenter(std::vector<std::string> cameras,
+                 std::vector<std::vector<cv::Mat>> backgrounds,
+                 const SegmentOptions& options);
+  ~FrameSegmenter();
+  FrameSegmenter(const FrameSegmenter&) = delete;
+  FrameSegmenter& operator=(const FrameSegmenter&) = delete;
+
+  int num_cameras() const;
+  const std::vector<std::string>& cameras() const;
+  const SegmentOptions& options() const;
+
+  // Turns camera c's image into the one to segment (e.g. shrinks it); the
+  // results land in FrameMasks::images.
+  using Prepare = std::function<cv::Mat(int camera, const cv::Mat& image)>;
+
+  // The masks of one frame, cameras in parallel (on the caller's TBB arena).
+  // Safe to call from several threads at once. InputError naming the camera
+  // when its image is not the background's size or kind.
+  FrameMasks Segment(const std::vector<cv::Mat>& images,
+                     const Prepare& prepare = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace studio4d::segment
