@@ -135,6 +135,302 @@ nlohmann::json SummaryJson(const HullSummary& s) {
           {"total_ms", s.total_ms}};
 }
 
+fs::path MaskFile(const ReconstructOptions& options, const std::string& camera,
+                  int index) {
+  return options.masks_dir / camera / (Workspace::FrameStem(index) + ".png");
+}
+
+// The frames to reconstruct. Masks alone suffice: a capture made from a data
+// set's images may have no frames/ (or the take was deleted once segmented);
+// then the masks' own indices are the frames. Every mask must be there
+// before any work starts: a missing one is the commonest mistake (a wrong
+// --masks folder) and should not cost a run.
+std::vector<int> FramesWithMasks(const ReconstructOptions& options,
+                                 const capture::CaptureInfo& capture) {
+  const std::vector<int> available =
+      capture.frame_indices.empty()
+          ? capture::IndexCameraFolders(options.masks_dir, capture.cameras)
+          : capture.frame_indices;
+  const std::vector<int> frames = capture::SelectFrames(available, options.frames);
+  if (frames.empty()) {
+    ThrowInputError("{}: no frames in range '{}' (the capture has {})",
+                    options.capture_dir.string(), options.frames, available.size());
+  }
+  for (int index : frames) {
+    for (const auto& name : capture.cameras) {
+      const fs::path path = MaskFile(options, name, index);
+      if (!fs::exists(path)) {
+        ThrowInputError(
+            "mask of camera '{}' for frame {} not found: {}; --masks must hold "
+            "<camera>/NNNNNN.png for every camera and frame",
+            name, index, path.string());
+      }
+    }
+  }
+  return frames;
+}
+
+// Warns when the grid is far too coarse or too fine for `box`; with
+// auto_voxel, chooses the voxel from the box and the cameras' pixels first.
+void SizeVoxels(const ReconstructOptions& options, const core::Rig& rig, const Box& box,
+                HullOptions* hull_options) {
+  const double longest = box.size().maxCoeff();
+  const double footprint = PixelFootprint(rig, box);
+  const double suggested = std::max(footprint, longest / kAutoGridVoxels);
+  if (options.auto_voxel) {
+    const double chosen = std::min(hull_options->voxel_size, suggested);
+    if (chosen < hull_options->voxel_size) {
+      spdlog::info(
+          "hull: voxel {:.4g} m for a {:.3g} m box (a pixel is {:.3g} m there; "
+          "--voxel to choose)",
+          chosen, longest, footprint);
+    }
+    hull_options->voxel_size = chosen;
+  }
+  const double across = longest / hull_options->voxel_size;
+  if (across < 24) {
+    spdlog::warn(
+        "hull: the grid is only {:.0f} voxels across the {:.3g} m box, so the mesh "
+        "will be coarse; try --voxel {:.2g}",
+        across, longest, suggested);
+  } else if (across > 2000) {
+    spdlog::warn(
+        "hull: the grid is {:.0f} voxels across the {:.3g} m box, which is slow and "
+        "far finer than the {:.2g} m pixels; try --voxel {:.2g}",
+        across, longest, footprint, suggested);
+  }
+}
+
+// The hull's options for this rig and take: the given ones, with what the
+// user left to be chosen chosen (views, box, voxel), and the box that sizes
+// the voxel: the given one, or the refined automatic box of the first frame
+// (each frame still finds its own).
+HullOptions ChooseHullOptions(const ReconstructOptions& options, const core::Rig& rig,
+                              const capture::CaptureInfo& capture,
+                              const std::vector<int>& frames) {
+  HullOptions hull_options = options.hull;
+  if (options.auto_min_views) {
+    hull_options.min_views = std::max(2, rig.size() / 2 + 1);
+    spdlog::info("hull: a voxel must be seen by {} of the {} cameras (--min-views)",
+                 hull_options.min_views, rig.size());
+  }
+  // Say it before reading masks; VisualHull refuses these too.
+  hull::CheckViewCounts(hull_options, rig.size());
+  if (!hull_options.bbox && capture.volume) {
+    hull_options.bbox = VolumeBox(*capture.volume);
+  }
+  Box sizing_box;
+  if (hull_options.bbox) {
+    sizing_box = *hull_options.bbox;
+    spdlog::info("hull box {}", BoxText(sizing_box));
+  } else {
+    std::vector<cv::Mat> masks;
+    for (const auto& name : capture.cameras) {
+      std::string ignored;  // warned about when the frame itself runs
+      masks.push_back(ReadMask(MaskFile(options, name, frames.front()), &ignored));
+    }
+    try {
+      sizing_box = RefinedAutoBox(rig, masks, &hull_options);
+    } catch (const InputError& e) {
+      ThrowInputError("frame {}: {}", frames.front(), e.what());
+    }
+    if (sizing_box.valid()) {
+      spdlog::info("hull box from the silhouette cones of frame {}: {}", frames.front(),
+                   BoxText(sizing_box));
+      if (frames.size() == 1) {
+        hull_options.bbox = sizing_box;  // found already; not again in the loop
+      } else {
+        // Later frames may move out of this frame's box: they search the
+        // whole space again, at the refined scale.
+        hull_options.auto_search_box.reset();
+      }
+    }
+  }
+  if (sizing_box.valid()) SizeVoxels(options, rig, sizing_box, &hull_options);
+  spdlog::info("hull: voxel {:.4g} m, min views {}, max missing {}",
+               hull_options.voxel_size, hull_options.min_views, hull_options.max_missing);
+  return hull_options;
+}
+
+// This run's meshes go to a staging folder that replaces meshes/ only when
+// the run succeeds (Install): a failed run leaves no meshes/ of its own and
+// the last run's intact, and the result folder too if this run made it; a
+// successful one leaves no mesh of an earlier run (a frame empty now, or not
+// selected now).
+class MeshStaging {
+ public:
+  explicit MeshStaging(const fs::path& out_dir)
+      : final_dir_(out_dir / "meshes"),
+        dir_(out_dir / fmt::format(".meshes.partial-{}", static_cast<long>(getpid()))),
+        made_out_(fs::exists(out_dir) ? fs::path() : out_dir) {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+    fs::create_directories(dir_, ec);
+    if (ec) {
+      ThrowInputError("{}: cannot create the result folder: {}", out_dir.string(),
+                      ec.message());
+    }
+  }
+  ~MeshStaging() {
+    if (installed_) return;
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+    if (!made_out_.empty() && fs::is_empty(made_out_, ec)) fs::remove(made_out_, ec);
+  }
+  MeshStaging(const MeshStaging&) = delete;
+  MeshStaging& operator=(const MeshStaging&) = delete;
+
+  const fs::path& dir() const { return dir_; }
+  // This run's meshes in place of the last run's.
+  void Install() {
+    std::error_code ec;
+    fs::remove_all(final_dir_, ec);
+    if (!ec) fs::rename(dir_, final_dir_, ec);
+    if (ec) {
+      ThrowInputError("{}: cannot replace the meshes folder: {}", final_dir_.string(),
+                      ec.message());
+    }
+    installed_ = true;
+  }
+
+ private:
+  fs::path final_dir_, dir_, made_out_;
+  bool installed_ = false;
+};
+
+// A reflection of x, with the winding turned back (a reflection turns it
+// inside out; swapping two corners turns it back).
+void MirrorX(mesh::Mesh* mesh) {
+  for (auto& p : mesh->positions) p.x() = -p.x();
+  for (auto& n : mesh->normals) n.x() = -n.x();
+  for (auto& t : mesh->triangles) std::swap(t[1], t[2]);
+}
+
+// One frame: its masks read, the frame path from the hull on, the mesh
+// written to `mesh_dir`.
+FrameReport ReconstructFrame(const ReconstructOptions& options,
+                             const capture::CaptureInfo& capture,
+                             const FrameProcessor& processor, int index, bool unmirror,
+                             const fs::path& mesh_dir) {
+  FrameReport fr;
+  fr.index = index;
+  std::vector<cv::Mat> masks;
+  std::vector<std::string> empty_masks;
+  for (const auto& name : capture.cameras) {
+    std::string warning;
+    masks.push_back(ReadMask(MaskFile(options, name, index), &warning));
+    if (!warning.empty()) fr.warnings.push_back(warning);
+    if (cv::countNonZero(masks.back() > 127) == 0) empty_masks.push_back(name);
+  }
+  const int num_masks = static_cast<int>(masks.size());
+  FrameResult result = processor.ProcessMasks(index, std::move(masks));
+  fr.hull = result.hull;
+  mesh::Mesh& mesh = result.mesh;
+  fr.components_removed = result.components_removed;
+  fr.triangles_removed = result.triangles_removed;
+  fr.triangles_after_decimation = mesh.num_triangles();
+  fr.topology = result.topology;
+  fr.cleanup_ms = result.times.cleanup_ms;
+  fr.empty = result.empty;
+  for (std::string& w : result.warnings) {
+    // An empty frame is said below, with its cause.
+    if (w != kEmptyHullWarning) fr.warnings.push_back(std::move(w));
+  }
+  const auto write_start = Clock::now();
+  if (!fr.empty) {
+    if (unmirror) MirrorX(&mesh);
+    const std::string stem = Workspace::FrameStem(index);
+    mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
+    if (options.write_glb) mesh::WriteGlb(mesh_dir / (stem + ".glb"), mesh);
+  } else {
+    std::string cause = "no camera agreement";
+    if (!empty_masks.empty()) {
+      cause = fmt::format("{} of the {} masks are empty, e.g. camera '{}'",
+                          empty_masks.size(), num_masks, empty_masks.front());
+    }
+    spdlog::warn("frame {}: empty visual hull ({}); no mesh written", index, cause);
+  }
+  for (const std::string& w : fr.warnings) spdlog::warn("frame {}: {}", index, w);
+  fr.write_ms = MsSince(write_start);
+  spdlog::debug(
+      "frame {}: {}; removed {} components ({} triangles); {} triangles written, {}",
+      index, fr.hull.ToString(), fr.components_removed, fr.triangles_removed,
+      fr.triangles_after_decimation,
+      fr.topology.IsClosedManifold() ? "watertight" : fr.topology.ToString());
+  return fr;
+}
+
+// The totals for the log; per frame they are in reconstruct.json (and in
+// the debug log).
+void LogTotals(const ReconstructOptions& options, const ReconstructReport& report) {
+  int64_t hull_triangles = 0, written = 0, components = 0, removed = 0;
+  double hull_ms = 0;
+  for (const FrameReport& fr : report.frames) {
+    hull_triangles += fr.hull.triangles;
+    written += fr.triangles_after_decimation;
+    components += fr.components_removed;
+    removed += fr.triangles_removed;
+    hull_ms += fr.hull.total_ms;
+  }
+  spdlog::info(
+      "hull: {} triangles over {} frames ({:.1f} ms/frame); cleanup removed {} small "
+      "components ({} triangles){}{}; {} triangles written",
+      hull_triangles, report.frames.size(), hull_ms / report.frames.size(), components,
+      removed,
+      options.cleanup.smooth_iterations > 0
+          ? fmt::format(", smoothed x{}", options.cleanup.smooth_iterations)
+          : std::string(),
+      options.cleanup.target_triangles > 0
+          ? fmt::format(", decimated to <= {}", options.cleanup.target_triangles)
+          : std::string(),
+      written);
+}
+
+nlohmann::json ReportJson(const ReconstructReport& report, const HullOptions& hull,
+                          bool unmirror) {
+  nlohmann::json frames = nlohmann::json::array();
+  for (const FrameReport& fr : report.frames) {
+    frames.push_back({{"index", fr.index},
+                      {"empty", fr.empty},
+                      {"hull", SummaryJson(fr.hull)},
+                      {"components_removed", fr.components_removed},
+                      {"triangles_removed", fr.triangles_removed},
+                      {"triangles", fr.triangles_after_decimation},
+                      {"watertight", fr.topology.IsClosedManifold()},
+                      {"components", fr.topology.components},
+                      {"genus", fr.topology.genus},
+                      {"cleanup_ms", fr.cleanup_ms},
+                      {"write_ms", fr.write_ms},
+                      {"warnings", fr.warnings}});
+  }
+  return {{"voxel_size", hull.voxel_size},
+          {"max_missing", hull.max_missing},
+          {"min_views", hull.min_views},
+          {"dataset_frame", unmirror},
+          {"frames", frames},
+          {"empty_frames", report.empty_frames},
+          {"non_watertight_frames", report.non_watertight_frames},
+          {"seconds", report.seconds}};
+}
+
+// With --strict, warnings and empty frames fail the run once it is written.
+void FailIfStrict(const ReconstructOptions& options, const ReconstructReport& report) {
+  if (!options.strict || (report.warnings == 0 && report.empty_frames == 0)) return;
+  std::string first;
+  for (const FrameReport& fr : report.frames) {
+    if (!fr.warnings.empty()) {
+      first = fmt::format("frame {}: {}", fr.index, fr.warnings.front());
+    } else if (fr.empty) {
+      first = fmt::format("frame {} is empty", fr.index);
+    }
+    if (!first.empty()) break;
+  }
+  ThrowInputError(
+      "--strict: {} warning(s) and {} empty frame(s) (first: {}); the results are in "
+      "{} but the run failed",
+      report.warnings, report.empty_frames, first, options.out_dir.string());
+}
+
 }  // namespace
 
 void ReconstructOptions::Check() const {
@@ -167,137 +463,15 @@ ReconstructReport Reconstruct(const ReconstructOptions& options,
   core::Rig rig;
   rig.rms_px = calib.rms_px;
   for (const auto& name : capture.cameras) rig.cameras.push_back(calib.Get(name));
-  // Masks alone suffice: a capture made from a data set's images may have no
-  // frames/ (or the take was deleted once segmented); then the masks' own
-  // indices are the frames.
-  const std::vector<int> available =
-      capture.frame_indices.empty()
-          ? capture::IndexCameraFolders(options.masks_dir, capture.cameras)
-          : capture.frame_indices;
-  const std::vector<int> frames = capture::SelectFrames(available, options.frames);
-  if (frames.empty()) {
-    ThrowInputError("{}: no frames in range '{}' (the capture has {})",
-                    options.capture_dir.string(), options.frames, available.size());
-  }
-  // Every mask must be there before any work starts: a missing one is the
-  // commonest mistake (a wrong --masks folder) and should not cost a run.
-  for (int index : frames) {
-    for (const auto& name : capture.cameras) {
-      const fs::path path =
-          options.masks_dir / name / (Workspace::FrameStem(index) + ".png");
-      if (!fs::exists(path)) {
-        ThrowInputError(
-            "mask of camera '{}' for frame {} not found: {}; --masks must hold "
-            "<camera>/NNNNNN.png for every camera and frame",
-            name, index, path.string());
-      }
-    }
-  }
-  HullOptions hull_options = options.hull;
-  if (options.auto_min_views) {
-    hull_options.min_views = std::max(2, rig.size() / 2 + 1);
-    spdlog::info("hull: a voxel must be seen by {} of the {} cameras (--min-views)",
-                 hull_options.min_views, rig.size());
-  }
-  // Say it before reading masks; VisualHull refuses these too.
-  hull::CheckViewCounts(hull_options, rig.size());
-  if (!hull_options.bbox && capture.volume) {
-    hull_options.bbox = VolumeBox(*capture.volume);
-  }
-  // The box that sizes the voxel: the given one, or the refined automatic box
-  // of the first frame (each frame still finds its own).
-  Box sizing_box;
-  if (hull_options.bbox) {
-    sizing_box = *hull_options.bbox;
-    spdlog::info("hull box {}", BoxText(sizing_box));
-  } else {
-    std::vector<cv::Mat> masks;
-    for (const auto& name : capture.cameras) {
-      std::string ignored;  // warned about when the frame itself runs
-      masks.push_back(ReadMask(
-          options.masks_dir / name / (Workspace::FrameStem(frames.front()) + ".png"),
-          &ignored));
-    }
-    try {
-      sizing_box = RefinedAutoBox(rig, masks, &hull_options);
-    } catch (const InputError& e) {
-      ThrowInputError("frame {}: {}", frames.front(), e.what());
-    }
-    if (sizing_box.valid()) {
-      spdlog::info("hull box from the silhouette cones of frame {}: {}", frames.front(),
-                   BoxText(sizing_box));
-      if (frames.size() == 1) {
-        hull_options.bbox = sizing_box;  // found already; not again in the loop
-      } else {
-        // Later frames may move out of this frame's box: they search the
-        // whole space again, at the refined scale.
-        hull_options.auto_search_box.reset();
-      }
-    }
-  }
-  if (sizing_box.valid()) {
-    const double longest = sizing_box.size().maxCoeff();
-    const double footprint = PixelFootprint(rig, sizing_box);
-    if (options.auto_voxel) {
-      const double chosen = std::min(hull_options.voxel_size,
-                                     std::max(footprint, longest / kAutoGridVoxels));
-      if (chosen < hull_options.voxel_size) {
-        spdlog::info(
-            "hull: voxel {:.4g} m for a {:.3g} m box (a pixel is {:.3g} m there; "
-            "--voxel to choose)",
-            chosen, longest, footprint);
-      }
-      hull_options.voxel_size = chosen;
-    }
-    const double across = longest / hull_options.voxel_size;
-    const double suggested = std::max(footprint, longest / kAutoGridVoxels);
-    if (across < 24) {
-      spdlog::warn(
-          "hull: the grid is only {:.0f} voxels across the {:.3g} m box, so the mesh "
-          "will be coarse; try --voxel {:.2g}",
-          across, longest, suggested);
-    } else if (across > 2000) {
-      spdlog::warn(
-          "hull: the grid is {:.0f} voxels across the {:.3g} m box, which is slow and "
-          "far finer than the {:.2g} m pixels; try --voxel {:.2g}",
-          across, longest, footprint, suggested);
-    }
-  }
-  spdlog::info("hull: voxel {:.4g} m, min views {}, max missing {}",
-               hull_options.voxel_size, hull_options.min_views, hull_options.max_missing);
+  const std::vector<int> frames = FramesWithMasks(options, capture);
+  const HullOptions hull_options = ChooseHullOptions(options, rig, capture, frames);
   const bool unmirror = options.dataset_frame && calib.mirrored_x;
   if (options.dataset_frame) {
     spdlog::info(unmirror
                      ? "meshes in the data set's frame: x mirrored back (X = -x')"
                      : "the calibration's frame is the data set's: meshes as they are");
   }
-  // This run's meshes go to a staging folder that replaces meshes/ only when
-  // the run succeeds: a failed run leaves no meshes/ of its own and the last
-  // run's intact; a successful one leaves no mesh of an earlier run (a frame
-  // empty now, or not selected now).
-  const fs::path final_mesh_dir = options.out_dir / "meshes";
-  const fs::path mesh_dir =
-      options.out_dir / fmt::format(".meshes.partial-{}", static_cast<long>(getpid()));
-  const bool out_existed = fs::exists(options.out_dir);
-  {
-    std::error_code ec;
-    fs::remove_all(mesh_dir, ec);
-    fs::create_directories(mesh_dir, ec);
-    if (ec) {
-      ThrowInputError("{}: cannot create the result folder: {}", options.out_dir.string(),
-                      ec.message());
-    }
-  }
-  // On failure: the staging folder goes, and --out too if this run made it.
-  struct RemoveStaging {
-    fs::path dir, made_out;
-    ~RemoveStaging() {
-      std::error_code ec;
-      if (dir.empty()) return;
-      fs::remove_all(dir, ec);
-      if (!made_out.empty() && fs::is_empty(made_out, ec)) fs::remove(made_out, ec);
-    }
-  } remove_staging{mesh_dir, out_existed ? fs::path() : options.out_dir};
+  MeshStaging staging(options.out_dir);
 
   // The frame path from the hull on. Its frames run nested in this loop's
   // tasks, so a single frame (a data set's one instant) still uses every core.
@@ -318,145 +492,25 @@ ReconstructReport Reconstruct(const ReconstructOptions& options,
                                             : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, frames.size(), [&](size_t f) {
-      const int index = frames[f];
-      FrameReport& fr = report.frames[f];
-      fr.index = index;
-      std::vector<cv::Mat> masks;
-      std::vector<std::string> empty_masks;
-      for (const auto& name : capture.cameras) {
-        std::string warning;
-        masks.push_back(ReadMask(
-            options.masks_dir / name / (Workspace::FrameStem(index) + ".png"), &warning));
-        if (!warning.empty()) fr.warnings.push_back(warning);
-        if (cv::countNonZero(masks.back() > 127) == 0) empty_masks.push_back(name);
-      }
-      const int num_masks = static_cast<int>(masks.size());
-      FrameResult result = processor.ProcessMasks(index, std::move(masks));
-      fr.hull = result.hull;
-      mesh::Mesh& mesh = result.mesh;
-      fr.components_removed = result.components_removed;
-      fr.triangles_removed = result.triangles_removed;
-      fr.triangles_after_decimation = mesh.num_triangles();
-      fr.topology = result.topology;
-      fr.cleanup_ms = result.times.cleanup_ms;
-      fr.empty = result.empty;
-      for (std::string& w : result.warnings) {
-        // An empty frame is said below, with its cause.
-        if (w != kEmptyHullWarning) fr.warnings.push_back(std::move(w));
-      }
-      const auto write_start = Clock::now();
-      if (!fr.empty && unmirror) {
-        for (auto& p : mesh.positions) p.x() = -p.x();
-        for (auto& n : mesh.normals) n.x() = -n.x();
-        // A reflection turns the winding inside out; swapping two corners
-        // turns it back.
-        for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-      }
-      if (!fr.empty) {
-        const std::string stem = Workspace::FrameStem(index);
-        mesh::WritePly(mesh_dir / (stem + ".ply"), mesh);
-        if (options.write_glb) mesh::WriteGlb(mesh_dir / (stem + ".glb"), mesh);
-      } else {
-        std::string cause = "no camera agreement";
-        if (!empty_masks.empty()) {
-          cause = fmt::format("{} of the {} masks are empty, e.g. camera '{}'",
-                              empty_masks.size(), num_masks, empty_masks.front());
-        }
-        spdlog::warn("frame {}: empty visual hull ({}); no mesh written", index, cause);
-      }
-      for (const std::string& w : fr.warnings) spdlog::warn("frame {}: {}", index, w);
-      fr.write_ms = MsSince(write_start);
-      spdlog::debug(
-          "frame {}: {}; removed {} components ({} triangles); {} triangles written, {}",
-          index, fr.hull.ToString(), fr.components_removed, fr.triangles_removed,
-          fr.triangles_after_decimation,
-          fr.topology.IsClosedManifold() ? "watertight" : fr.topology.ToString());
+      report.frames[f] = ReconstructFrame(options, capture, processor, frames[f],
+                                          unmirror, staging.dir());
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
         progress(++done, static_cast<int>(frames.size()));
       }
     });
   });
-
-  nlohmann::json frames_json = nlohmann::json::array();
   for (const FrameReport& fr : report.frames) {
     report.empty_frames += fr.empty;
     report.warnings += static_cast<int>(fr.warnings.size());
     report.non_watertight_frames += !fr.empty && !fr.topology.IsClosedManifold();
-    frames_json.push_back({{"index", fr.index},
-                           {"empty", fr.empty},
-                           {"hull", SummaryJson(fr.hull)},
-                           {"components_removed", fr.components_removed},
-                           {"triangles_removed", fr.triangles_removed},
-                           {"triangles", fr.triangles_after_decimation},
-                           {"watertight", fr.topology.IsClosedManifold()},
-                           {"components", fr.topology.components},
-                           {"genus", fr.topology.genus},
-                           {"cleanup_ms", fr.cleanup_ms},
-                           {"write_ms", fr.write_ms},
-                           {"warnings", fr.warnings}});
   }
   report.seconds = MsSince(start) / 1000.0;
-  {
-    // Totals for the log; per frame they are in reconstruct.json (and in the
-    // debug log).
-    int64_t hull_triangles = 0, written = 0, components = 0, removed = 0;
-    double hull_ms = 0;
-    for (const FrameReport& fr : report.frames) {
-      hull_triangles += fr.hull.triangles;
-      written += fr.triangles_after_decimation;
-      components += fr.components_removed;
-      removed += fr.triangles_removed;
-      hull_ms += fr.hull.total_ms;
-    }
-    spdlog::info(
-        "hull: {} triangles over {} frames ({:.1f} ms/frame); cleanup removed {} small "
-        "components ({} triangles){}{}; {} triangles written",
-        hull_triangles, report.frames.size(), hull_ms / report.frames.size(), components,
-        removed,
-        options.cleanup.smooth_iterations > 0
-            ? fmt::format(", smoothed x{}", options.cleanup.smooth_iterations)
-            : std::string(),
-        options.cleanup.target_triangles > 0
-            ? fmt::format(", decimated to <= {}", options.cleanup.target_triangles)
-            : std::string(),
-        written);
-  }
-  const nlohmann::json j = {{"voxel_size", hull_options.voxel_size},
-                            {"max_missing", hull_options.max_missing},
-                            {"min_views", hull_options.min_views},
-                            {"dataset_frame", unmirror},
-                            {"frames", frames_json},
-                            {"empty_frames", report.empty_frames},
-                            {"non_watertight_frames", report.non_watertight_frames},
-                            {"seconds", report.seconds}};
-  // Install this run's meshes in place of the last run's.
-  {
-    std::error_code ec;
-    fs::remove_all(final_mesh_dir, ec);
-    if (!ec) fs::rename(mesh_dir, final_mesh_dir, ec);
-    if (ec) {
-      ThrowInputError("{}: cannot replace the meshes folder: {}", final_mesh_dir.string(),
-                      ec.message());
-    }
-    remove_staging.dir.clear();
-  }
-  core::WriteFileAtomic(options.out_dir / "reconstruct.json", j.dump(2) + "\n");
-  if (options.strict && (report.warnings > 0 || report.empty_frames > 0)) {
-    std::string first;
-    for (const FrameReport& fr : report.frames) {
-      if (!fr.warnings.empty()) {
-        first = fmt::format("frame {}: {}", fr.index, fr.warnings.front());
-      } else if (fr.empty) {
-        first = fmt::format("frame {} is empty", fr.index);
-      }
-      if (!first.empty()) break;
-    }
-    ThrowInputError(
-        "--strict: {} warning(s) and {} empty frame(s) (first: {}); the results are in "
-        "{} but the run failed",
-        report.warnings, report.empty_frames, first, options.out_dir.string());
-  }
+  LogTotals(options, report);
+  staging.Install();
+  core::WriteFileAtomic(options.out_dir / "reconstruct.json",
+                        ReportJson(report, hull_options, unmirror).dump(2) + "\n");
+  FailIfStrict(options, report);
   return report;
 }
 
