@@ -254,6 +254,109 @@ class RemoveIfLeftEmpty {
   bool made_here_;
 };
 
+// Step 1 without a calibration to reuse or given: the rig calibrated from
+// the take's board views into calib.json. When the floor board gives no
+// world frame, the first camera's frame is the world and the report says so.
+void CalibrateFromBoardViews(const RunOptions& options,
+                             const capture::CaptureInfo& capture,
+                             const Workspace& workspace, int threads,
+                             tbb::task_arena& arena, RunReport* report) {
+  if (capture.calibration_indices.empty()) {
+    ThrowInputError(
+        "{}: no calibration/ images and no --calib; give a calib.json or the "
+        "chessboard images",
+        capture.root.string());
+  }
+  spdlog::info("run: calibrating {} cameras from {} board views", capture.num_cameras(),
+               capture.calibration_indices.size());
+  calib::CalibrateOptions calib_options;
+  calib_options.num_threads = threads;
+  calib_options.world.board_height_m = options.board_height_m;
+  // Detection is the long part; done once, reused if the world frame has
+  // to fall back.
+  const calib::RigDetections detections = arena.execute([&] {
+    return calib::DetectRig(calib::ImagesFromCapture(capture), calib_options.detector,
+                            threads);
+  });
+  calib::CalibrationResult result;
+  try {
+    result =
+        arena.execute([&] { return calib::CalibrateRig(detections, calib_options); });
+  } catch (const InputError& floor_error) {
+    // Few cameras may see the floor board that sets the world frame; a
+    // take is not lost for it: the first camera's frame becomes the world,
+    // and the report says so.
+    calib::CalibrateOptions fallback = calib_options;
+    fallback.world.kind = calib::WorldFrameOptions::Kind::kCamera;
+    fallback.world.camera = capture.cameras.front();
+    try {
+      result = arena.execute([&] { return calib::CalibrateRig(detections, fallback); });
+    } catch (const InputError&) {
+      throw floor_error;
+    }
+    spdlog::warn(
+        "run: the floor board did not give a world frame ({}); the world is camera "
+        "{}'s frame instead (Z is not up: give --calib for a studio frame)",
+        floor_error.what(), fallback.world.camera);
+    report->fingerprint.studio_frame = false;
+    report->warnings.push_back(
+        fmt::format("no usable floor-board view ({}); the world is camera {}'s frame",
+                    floor_error.what(), fallback.world.camera));
+    result.summary.world_frame =
+        fmt::format("camera {}'s frame (no usable floor-board view: {})",
+                    fallback.world.camera, floor_error.what());
+  }
+  if (!result.summary.converged) {
+    report->warnings.push_back(fmt::format(
+        "the calibration's adjustment stopped before converging (RMS {:.3f} px)",
+        result.summary.rms_px));
+  }
+  core::Rig rig;
+  rig.rms_px = result.rig.rms_px;
+  for (const std::string& name : capture.cameras)
+    rig.cameras.push_back(result.rig.Get(name));
+  core::WriteCalibJson(rig, workspace.CalibPath());
+  report->calibration_rms_px = result.summary.rms_px;
+  report->calibration =
+      fmt::format("calibrated {} cameras, RMS {:.3f} px; {}", result.rig.size(),
+                  result.summary.rms_px, result.summary.world_frame);
+}
+
+// Images of another size than the calibration's would fail (or worse, fit a
+// wrong model) on every frame: said once, before any work.
+void CheckImageSizes(const capture::CaptureInfo& capture, const core::Rig& rig) {
+  for (int c = 0; c < rig.size(); ++c) {
+    const cv::Size size = capture.image_sizes[c];
+    if (!size.empty() &&
+        (size.width != rig.cameras[c].width || size.height != rig.cameras[c].height)) {
+      ThrowInputError(
+          "camera '{}': the capture's images are {}x{} but the calibration's camera is "
+          "{}x{}; use the calibration of these images (or images of that size)",
+          rig.cameras[c].name, size.width, size.height, rig.cameras[c].width,
+          rig.cameras[c].height);
+    }
+  }
+}
+
+// Every camera's background frames, decoded once; their digests go into
+// `setup` (a frame's results depend on them).
+std::vector<std::vector<cv::Mat>> ReadBackgrounds(const capture::CaptureInfo& capture,
+                                                  core::Fingerprint* setup) {
+  const capture::ImageFolderSource source(capture, capture::FrameKind::kBackground);
+  std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
+  for (int index : capture.background_indices) {
+    capture::FrameSet set = source.Read(index);
+    if (set.num_missing() > 0) {
+      ThrowInputError("{}: background frame {}: {}", capture.root.string(), index,
+                      set.MissingSummary(capture.cameras));
+    }
+    setup->Add(source.Fingerprint(index));
+    for (int c = 0; c < capture.num_cameras(); ++c)
+      backgrounds[c].push_back(std::move(set.images[c]));
+  }
+  return backgrounds;
+}
+
 }  // namespace
 
 RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
@@ -314,67 +417,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     core::WriteCalibJson(rig, workspace.CalibPath());
     report.calibration = fmt::format("given: {}", options.calib_path.string());
   } else {
-    if (capture.calibration_indices.empty()) {
-      ThrowInputError(
-          "{}: no calibration/ images and no --calib; give a calib.json or the "
-          "chessboard "
-          "images",
-          capture.root.string());
-    }
-    spdlog::info("run: calibrating {} cameras from {} board views", capture.num_cameras(),
-                 capture.calibration_indices.size());
-    calib::CalibrateOptions calib_options;
-    calib_options.num_threads = threads;
-    calib_options.world.board_height_m = options.board_height_m;
-    // Detection is the long part; done once, reused if the world frame has
-    // to fall back.
-    const calib::RigDetections detections = arena.execute([&] {
-      return calib::DetectRig(calib::ImagesFromCapture(capture), calib_options.detector,
-                              threads);
-    });
-    calib::CalibrationResult result;
-    try {
-      result =
-          arena.execute([&] { return calib::CalibrateRig(detections, calib_options); });
-    } catch (const InputError& floor_error) {
-      // Few cameras may see the floor board that sets the world frame; a
-      // take is not lost for it: the first camera's frame becomes the world,
-      // and the report says so.
-      calib::CalibrateOptions fallback = calib_options;
-      fallback.world.kind = calib::WorldFrameOptions::Kind::kCamera;
-      fallback.world.camera = capture.cameras.front();
-      try {
-        result = arena.execute([&] { return calib::CalibrateRig(detections, fallback); });
-      } catch (const InputError&) {
-        throw floor_error;
-      }
-      spdlog::warn(
-          "run: the floor board did not give a world frame ({}); the world is camera "
-          "{}'s "
-          "frame instead (Z is not up: give --calib for a studio frame)",
-          floor_error.what(), fallback.world.camera);
-      fingerprint.studio_frame = false;
-      report.warnings.push_back(
-          fmt::format("no usable floor-board view ({}); the world is camera {}'s frame",
-                      floor_error.what(), fallback.world.camera));
-      result.summary.world_frame =
-          fmt::format("camera {}'s frame (no usable floor-board view: {})",
-                      fallback.world.camera, floor_error.what());
-    }
-    if (!result.summary.converged) {
-      report.warnings.push_back(fmt::format(
-          "the calibration's adjustment stopped before converging (RMS {:.3f} px)",
-          result.summary.rms_px));
-    }
-    core::Rig rig;
-    rig.rms_px = result.rig.rms_px;
-    for (const std::string& name : capture.cameras)
-      rig.cameras.push_back(result.rig.Get(name));
-    core::WriteCalibJson(rig, workspace.CalibPath());
-    report.calibration_rms_px = result.summary.rms_px;
-    report.calibration =
-        fmt::format("calibrated {} cameras, RMS {:.3f} px; {}", result.rig.size(),
-                    result.summary.rms_px, result.summary.world_frame);
+    CalibrateFromBoardViews(options, capture, workspace, threads, arena, &report);
   }
   fingerprint.calibration = calibration_key;
   fingerprint.calibration_summary = report.calibration;
@@ -385,19 +428,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   // resumed run computes from the very same numbers.
   const core::Rig rig = core::ReadCalibJson(workspace.CalibPath());
   const bool studio_frame = fingerprint.studio_frame;
-  // Images of another size than the calibration's would fail (or worse, fit
-  // a wrong model) on every frame: say it once, before any work.
-  for (int c = 0; c < rig.size(); ++c) {
-    const cv::Size size = capture.image_sizes[c];
-    if (!size.empty() &&
-        (size.width != rig.cameras[c].width || size.height != rig.cameras[c].height)) {
-      ThrowInputError(
-          "camera '{}': the capture's images are {}x{} but the calibration's camera is "
-          "{}x{}; use the calibration of these images (or images of that size)",
-          rig.cameras[c].name, size.width, size.height, rig.cameras[c].width,
-          rig.cameras[c].height);
-    }
-  }
+  CheckImageSizes(capture, rig);
   report.calibrate_s = SecondsSince(phase);
 
   // 2. Background models and the per-frame processor.
@@ -407,22 +438,10 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     processor_options.hull.bbox = VolumeBox(*capture.volume);
   }
   processor_options.keep_masks = options.save_masks;
-  const capture::ImageFolderSource backgrounds_source(capture,
-                                                      capture::FrameKind::kBackground);
-  std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
   core::Fingerprint setup;
   setup.Add(kVersion).Add(OutputOptionsText(options)).Add(studio_frame ? 1 : 0);
   setup.AddFile(capture.root / "capture.json").AddFile(workspace.CalibPath());
-  for (int index : capture.background_indices) {
-    const capture::FrameSet set = backgrounds_source.Read(index);
-    if (set.num_missing() > 0) {
-      ThrowInputError("{}: background frame {}: {}", capture.root.string(), index,
-                      set.MissingSummary(capture.cameras));
-    }
-    setup.Add(backgrounds_source.Fingerprint(index));
-    for (int c = 0; c < capture.num_cameras(); ++c)
-      backgrounds[c].push_back(set.images[c]);
-  }
+  std::vector<std::vector<cv::Mat>> backgrounds = ReadBackgrounds(capture, &setup);
   fingerprint.setup = setup.Hex();
   workspace.WriteFingerprint(fingerprint);
   const FrameProcessor processor(rig, std::move(backgrounds), processor_options);
