@@ -7,12 +7,19 @@
 // *StudioBox carves the capture volume (4 x 4 x 2.25 m); *AutoBox finds the
 // box from the silhouette cones first. One core; masks are prepared once, the
 // timed loop is VisualHull::Compute (mask packing, octree, surface, normals).
+// BM_MarchingCubesActorSdf: mesh::MarchingCubes alone on the dense signed
+// distance of the same actor (the volume bench/peers.sh gives VTK's flying
+// edges), without normals.
 //
 //   taskset -c 0 build/bench/hull_bench --benchmark_counters_tabular=true
+#include <map>
+
 #include <benchmark/benchmark.h>
+#include <tbb/parallel_for.h>
 
 #include "studio4d/hull/scene.h"
 #include "studio4d/hull/visual_hull.h"
+#include "studio4d/mesh/marching_cubes.h"
 #include "studio4d/synth/studio.h"
 
 namespace studio4d::hull {
@@ -89,6 +96,61 @@ void BM_HullCapsulesStudioBox(benchmark::State& state) {
 void BM_HullCapsulesAutoBox(benchmark::State& state) { RunHull(state, Capsules(), true); }
 
 // Voxel edge in millimetres.
+// The actor's signed distance at voxel centres over its bounds padded by
+// 8 cm (as bench/peers_bench.cc samples it).
+mesh::ScalarVolume ActorSdf(int voxel_mm) {
+  synth::SynthOptions options;
+  options.preset = synth::Preset::kStudio;
+  options.frames = 1;
+  options.calibration_frames = 1;
+  const synth::Actor actor = synth::SyntheticStudio(options).ActorAt(0);
+  const Eigen::AlignedBox3d bounds = actor.Bounds();
+  const double voxel = voxel_mm / 1000.0;
+  const Eigen::Vector3d lo = ((bounds.min().array() - 0.08) * 100).floor() / 100;
+  const Eigen::Vector3d hi = ((bounds.max().array() + 0.08) * 100).ceil() / 100;
+  mesh::ScalarVolume volume;
+  volume.dims = (((hi - lo) * 100).array().round() * (10.0 / voxel_mm)).cast<int>();
+  volume.origin = lo + Eigen::Vector3d::Constant(voxel / 2);
+  volume.voxel = voxel;
+  volume.values.resize(static_cast<size_t>(volume.dims.prod()));
+  // Sampled on every core: 17 M distances at 5 mm take a minute on one.
+  tbb::parallel_for(0, volume.dims.z(), [&](int k) {
+    size_t n = static_cast<size_t>(k) * volume.dims.y() * volume.dims.x();
+    for (int j = 0; j < volume.dims.y(); ++j) {
+      for (int i = 0; i < volume.dims.x(); ++i) {
+        volume.values[n++] = static_cast<float>(
+            actor.Sdf(volume.origin + voxel * Eigen::Vector3d(i, j, k)));
+      }
+    }
+  });
+  return volume;
+}
+
+void BM_MarchingCubesActorSdf(benchmark::State& state) {
+  // Sampled once per voxel size, not once per repetition.
+  static std::map<int, mesh::ScalarVolume> volumes;
+  const int voxel_mm = static_cast<int>(state.range(0));
+  if (!volumes.count(voxel_mm)) volumes[voxel_mm] = ActorSdf(voxel_mm);
+  const mesh::ScalarVolume& volume = volumes[voxel_mm];
+  mesh::MarchingCubesOptions options;
+  options.compute_normals = false;
+  mesh::Mesh mesh = mesh::MarchingCubes(volume, options);  // first-touch pages
+  for (auto _ : state) {
+    mesh = mesh::MarchingCubes(volume, options);
+    benchmark::DoNotOptimize(mesh.positions.data());
+  }
+  state.counters["triangles"] = mesh.num_triangles();
+  state.counters["points"] = static_cast<double>(volume.values.size());
+  // A digest of the mesh, vertex order and all, to compare variants by.
+  double digest = 0;
+  for (size_t v = 0; v < mesh.positions.size(); ++v)
+    digest += (v % 7 + 1) * mesh.positions[v].dot(Eigen::Vector3f(1, 2, 3));
+  for (size_t t = 0; t < mesh.triangles.size(); ++t)
+    digest += (t % 5 + 1) * 1e-6 * (mesh.triangles[t][0] + 2 * mesh.triangles[t][1]);
+  state.counters["digest"] = digest;
+}
+
+BENCHMARK(BM_MarchingCubesActorSdf)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullSynthStudioBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullSynthAutoBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullSynthStudioBoxBlock2)

@@ -193,26 +193,55 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
   constexpr float kOutside = std::numeric_limits<float>::infinity();
   std::vector<float> values(2 * slice, kOutside);
   std::vector<int> vertex_of_edge(values.size() * 3, -1);
-  // Per padded row: does any corner lie inside? A row of cells whose four
-  // corner rows are all outside has no surface and is skipped (most rows of
-  // a volume around a body: 82% at 5 mm), as flying edges trims its rows.
-  std::vector<uint8_t> row_inside(2 * static_cast<size_t>(py), 0);
+  // Per padded row, the span of its corners that lie inside ([first, last];
+  // empty when first > last). A cell's case is 0 unless one of its columns
+  // holds an inside corner, so a row of cells visits only the union of its
+  // four corner rows' spans: rows that hold no surface are skipped whole
+  // (82% at 5 mm around a body), and the others are trimmed to the body, as
+  // flying edges trims its rows.
+  struct Span {  // empty by default, and neutral in a union
+    int first = std::numeric_limits<int>::max(), last = -1;
+  };
+  std::vector<Span> row_span(2 * static_cast<size_t>(py));
+  // Rows of vertex ids written since their slice was loaded: only those are
+  // reset when the ring reuses the slice (a full reset was 12 bytes per
+  // corner of every slice).
+  std::vector<uint8_t> ids_dirty(2 * static_cast<size_t>(py), 0);
   // Padded slice k holds the volume's slice k - 1; slices 0 and pz - 1 are outside.
   const auto load_slice = [&](int k) {
-    std::fill_n(values.begin() + static_cast<std::ptrdiff_t>((k & 1) * slice), slice,
-                kOutside);
-    std::fill_n(vertex_of_edge.begin() + static_cast<std::ptrdiff_t>((k & 1) * slice * 3),
-                slice * 3, -1);
-    std::fill_n(row_inside.begin() + (k & 1) * py, py, 0);
-    if (k < 1 || k > volume.dims.z()) return;
+    float* slice_values = &values[(k & 1) * slice];
+    Span* spans = &row_span[(k & 1) * py];
+    uint8_t* dirty = &ids_dirty[(k & 1) * py];
+    for (int j = 0; j < py; ++j) {
+      spans[j] = Span{};
+      if (dirty[j]) {
+        std::fill_n(&vertex_of_edge[3 * padded_index(0, j, k)], 3 * px, -1);
+        dirty[j] = 0;
+      }
+    }
+    if (k < 1 || k > volume.dims.z()) {
+      std::fill_n(slice_values, slice, kOutside);
+      return;
+    }
+    // The first and last padded rows, and each row's first and last corner,
+    // are outside; the rest is the volume's row.
+    std::fill_n(slice_values, px, kOutside);
+    std::fill_n(slice_values + slice - px, px, kOutside);
     for (int j = 0; j < volume.dims.y(); ++j) {
       const float* row =
           &volume.values[(static_cast<size_t>(k - 1) * volume.dims.y() + j) *
                          volume.dims.x()];
-      std::copy_n(row, volume.dims.x(), &values[padded_index(1, j + 1, k)]);
+      float* padded = &values[padded_index(0, j + 1, k)];
+      padded[0] = kOutside;
+      padded[px - 1] = kOutside;
+      std::copy_n(row, volume.dims.x(), padded + 1);
       int inside = 0;  // a count, not a flag, so that the loop vectorises
       for (int i = 0; i < volume.dims.x(); ++i) inside += row[i] < options.iso;
-      row_inside[(k & 1) * py + j + 1] = inside > 0;
+      if (inside == 0) continue;
+      int first = 0, last = volume.dims.x() - 1;
+      while (!(row[first] < options.iso)) ++first;
+      while (!(row[last] < options.iso)) --last;
+      spans[j + 1] = Span{first + 1, last + 1};
     }
   };
   Mesh mesh;
@@ -247,11 +276,22 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
     load_slice(k + 1);
     const float* lower = &values[padded_index(0, 0, k)];
     const float* upper = &values[padded_index(0, 0, k + 1)];
-    const uint8_t* lower_rows = &row_inside[(k & 1) * py];
-    const uint8_t* upper_rows = &row_inside[((k + 1) & 1) * py];
+    const Span* lower_spans = &row_span[(k & 1) * py];
+    const Span* upper_spans = &row_span[((k + 1) & 1) * py];
+    uint8_t* lower_dirty = &ids_dirty[(k & 1) * py];
+    uint8_t* upper_dirty = &ids_dirty[((k + 1) & 1) * py];
     for (int j = 0; j + 1 < py; ++j) {
-      if (!(lower_rows[j] | lower_rows[j + 1] | upper_rows[j] | upper_rows[j + 1]))
-        continue;
+      const Span& a = lower_spans[j];
+      const Span& b = lower_spans[j + 1];
+      const Span& c = upper_spans[j];
+      const Span& d = upper_spans[j + 1];
+      const int first = std::min(std::min(a.first, b.first), std::min(c.first, d.first));
+      const int last = std::max(std::max(a.last, b.last), std::max(c.last, d.last));
+      if (first > last) continue;
+      // Cells begin at first - 1 (its right column may be inside) and end at
+      // last (its left one may be); the padding keeps both within the grid.
+      const int begin = first - 1, end = std::min(last, px - 2);
+      lower_dirty[j] = lower_dirty[j + 1] = upper_dirty[j] = upper_dirty[j + 1] = 1;
       const float* r0 = lower + static_cast<size_t>(j) * px;
       const float* r1 = r0 + px;
       const float* r2 = upper + static_cast<size_t>(j) * px;
@@ -264,8 +304,8 @@ Mesh MarchingCubes(const ScalarVolume& volume, const MarchingCubesOptions& optio
                (static_cast<int>(r2[x] < iso) << 4) |
                (static_cast<int>(r3[x] < iso) << 6);
       };
-      int left = column(0);
-      for (int i = 0; i + 1 < px; ++i) {
+      int left = column(begin);
+      for (int i = begin; i <= end; ++i) {
         const int right = column(i + 1);
         const int index = left | (right << 1);
         left = right;
