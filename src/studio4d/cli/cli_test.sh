@@ -203,6 +203,14 @@ check "reconstruct --min-views above the cameras" one_line_error "--min-views 9 
 check "reconstruct --max-missing at the cameras" one_error_after_progress "--max-missing 5" \
   rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --max-missing 5
 check "and no result folder" test ! -e "$tmp/rec"
+# The stage flags are declared once (cli/stage_flags.h) and range-checked by
+# the options' Check(), in every command that takes them.
+check "reconstruct --smooth -1 (the shared cleanup flags)" one_line_error \
+  "--smooth must be in [0, 1000]" rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --smooth -1
+check "run --k -1 (the shared segmentation flags)" one_line_error "k must be in (0, 1000]" \
+  "$bin" run --capture "$tmp/cap" --out "$tmp/runout" --k -1
+check "segment --key red" one_line_error "--key must be green or blue" \
+  "$bin" segment --capture "$tmp/cap" --out "$tmp/segout" --key red
 cp -r "$tmp/cap/truth/masks" "$tmp/badmasks"
 python3 - "$tmp/badmasks/cam02/000000.png" <<'PY'
 import sys
