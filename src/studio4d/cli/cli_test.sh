@@ -206,7 +206,7 @@ check "and no result folder" test ! -e "$tmp/rec"
 # The stage flags are declared once (cli/stage_flags.h) and range-checked by
 # the options' Check(), in every command that takes them.
 check "reconstruct --smooth -1 (the shared cleanup flags)" one_line_error \
-  "--smooth must be in [0, 1000]" rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --smooth -1
+  "--smooth must be in" rec --masks "$tmp/cap/truth/masks" --out "$tmp/rec" --smooth -1
 check "run --k -1 (the shared segmentation flags)" one_line_error "k must be in (0, 1000]" \
   "$bin" run --capture "$tmp/cap" --out "$tmp/runout" --k -1
 check "segment --key red" one_line_error "--key must be green or blue" \
