@@ -65,8 +65,9 @@ struct RecordOptions {
   // A camera that sends nothing for this long is lost: the others go on and
   // recording.json records when and why. At least 3 frame periods. Default 1 s.
   double lost_after_s = 1.0;
-  // Bytes kept free (a placeholder file) so that recording.json can still
-  // be written when the disk fills. Default 1 MiB.
+  // Bytes held by a reserve file (.reserve), freed just before recording.json
+  // is written, so that it can still be written when the disk fills.
+  // Default 1 MiB.
   uint64_t reserve_bytes = 1 << 20;
   // Set from another thread (Ctrl-C) to end the take early, cleanly.
   const std::atomic<bool>* cancel = nullptr;

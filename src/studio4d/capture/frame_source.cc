@@ -193,4 +193,21 @@ std::unique_ptr<FrameSource> OpenFrameSource(const CaptureInfo& capture, FrameKi
   return std::make_unique<ImageFolderSource>(capture, kind);
 }
 
+std::vector<std::vector<cv::Mat>> ReadBackgrounds(const CaptureInfo& capture,
+                                                  std::vector<std::string>* digests) {
+  const ImageFolderSource source(capture, FrameKind::kBackground);
+  std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
+  for (int index : capture.background_indices) {
+    FrameSet set = source.Read(index);
+    if (set.num_missing() > 0) {
+      ThrowInputError("{}: background frame {}: {}", capture.root.string(), index,
+                      set.MissingSummary(capture.cameras));
+    }
+    if (digests) digests->push_back(source.Fingerprint(index));
+    for (int c = 0; c < capture.num_cameras(); ++c)
+      backgrounds[c].push_back(std::move(set.images[c]));
+  }
+  return backgrounds;
+}
+
 }  // namespace studio4d::capture

@@ -98,4 +98,12 @@ class VideoFileSource : public FrameSource {
 // videos, image folders otherwise.
 std::unique_ptr<FrameSource> OpenFrameSource(const CaptureInfo& capture, FrameKind kind);
 
+// Every camera's background frames ([camera][frame], the capture's camera
+// order), each instant decoded once. InputError naming the frame and the
+// cameras when an image is missing or unreadable. When `digests` is given,
+// each frame's FrameSource::Fingerprint is appended to it (a result made
+// from these backgrounds depends on them).
+std::vector<std::vector<cv::Mat>> ReadBackgrounds(
+    const CaptureInfo& capture, std::vector<std::string>* digests = nullptr);
+
 }  // namespace studio4d::capture

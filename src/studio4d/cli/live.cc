@@ -123,18 +123,8 @@ int RunLive(int argc, char** argv) {
         "--method chroma or dark",
         capture.root.string());
   }
-  const capture::ImageFolderSource background_source(capture,
-                                                     capture::FrameKind::kBackground);
-  std::vector<std::vector<cv::Mat>> backgrounds(rig.size());
-  for (int index : capture.background_indices) {
-    const capture::FrameSet set = background_source.Read(index);
-    if (set.num_missing() > 0) {
-      ThrowInputError("{}: background frame {}: {}", capture.root.string(), index,
-                      set.MissingSummary(capture.cameras));
-    }
-    for (int c = 0; c < rig.size(); ++c) backgrounds[c].push_back(set.images[c]);
-  }
-  const pipeline::FrameProcessor frame_processor(rig, std::move(backgrounds), processor);
+  const pipeline::FrameProcessor frame_processor(rig, capture::ReadBackgrounds(capture),
+                                                 processor);
 
   std::unique_ptr<pipeline::LiveSource> source;
   std::unique_ptr<capture::FrameSource> take;

@@ -63,14 +63,11 @@ void ApplySegmentFlags(const SegmentFlagText& text, segment::SegmentOptions* opt
 HullFlags AddHullFlags(CLI::App& app, hull::HullOptions* options, std::string* bbox,
                        bool chosen_from_rig) {
   HullFlags flags;
-  if (chosen_from_rig) {
-    flags.voxel = app.add_option("--voxel", options->voxel_size,
-                                 "voxel edge in metres (default: from the box and the "
-                                 "cameras' resolution, at most 0.01)");
-  } else {
-    flags.voxel = app.add_option("--voxel", options->voxel_size, "voxel edge in metres")
-                      ->capture_default_str();
-  }
+  flags.voxel = app.add_option(
+      "--voxel", options->voxel_size,
+      chosen_from_rig ? "voxel edge in metres (default: from the box and the "
+                        "cameras' resolution, at most 0.01)"
+                      : "voxel edge in metres");
   app.add_option("--bbox", *bbox,
                  "x0,y0,z0,x1,y1,z1 (m); default: capture.json's \"volume\" if any, else "
                  "from the silhouette cones");
@@ -78,14 +75,15 @@ HullFlags AddHullFlags(CLI::App& app, hull::HullOptions* options, std::string* b
                  "keep voxels that all but this many of the cameras seeing them call "
                  "foreground (segmentation errors)")
       ->capture_default_str();
-  if (chosen_from_rig) {
-    flags.min_views = app.add_option("--min-views", options->min_views,
-                                     "cameras that must see a voxel for it to count "
-                                     "(default: a majority of the cameras)");
-  } else {
-    flags.min_views = app.add_option("--min-views", options->min_views,
-                                     "cameras that must see a voxel for it to count")
-                          ->capture_default_str();
+  flags.min_views =
+      app.add_option("--min-views", options->min_views,
+                     chosen_from_rig ? "cameras that must see a voxel for it to count "
+                                       "(default: a majority of the cameras)"
+                                     : "cameras that must see a voxel for it to count");
+  // A default the command chooses is not the field's value: not shown.
+  if (!chosen_from_rig) {
+    flags.voxel->capture_default_str();
+    flags.min_views->capture_default_str();
   }
   return flags;
 }

@@ -2,7 +2,6 @@
 #include "studio4d/pipeline/frame_processor.h"
 
 #include <chrono>
-#include <mutex>
 #include <new>
 
 #include <fmt/format.h>
@@ -12,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/object_pool.h"
 #include "studio4d/hull/smooth.h"
 #include "studio4d/mesh/cleanup.h"
 
@@ -95,10 +95,8 @@ struct FrameProcessor::Impl {
   // Null for a processor of given masks.
   std::unique_ptr<segment::FrameSegmenter> segmenter;
   std::unique_ptr<texture::Texturer> texturer;
-  // Idle worker states. A pool, not thread-local storage: TBB may run
-  // another frame on a thread that waits inside this frame's parallel loop.
-  std::mutex mutex;
-  std::vector<std::unique_ptr<WorkerState>> idle;
+  // Idle worker states (one per frame in flight).
+  core::ObjectPool<WorkerState> pool;
 
   void Init(const core::Rig& rig_in, const FrameProcessorOptions& options_in);
   std::unique_ptr<WorkerState> MakeState() const {
@@ -107,17 +105,6 @@ struct FrameProcessor::Impl {
     if (options.threads_per_frame > 0)
       state->arena = std::make_unique<tbb::task_arena>(options.threads_per_frame);
     return state;
-  }
-  std::unique_ptr<WorkerState> Acquire() {
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      if (!idle.empty()) {
-        auto state = std::move(idle.back());
-        idle.pop_back();
-        return state;
-      }
-    }
-    return MakeState();
   }
   // `image` shrunk to camera c's processing size (area averaging: each
   // output pixel is the mean of the pixels it covers, as a sensor's
@@ -128,10 +115,6 @@ struct FrameProcessor::Impl {
     cv::Mat shrunk;
     cv::resize(image, shrunk, cv::Size(small.width, small.height), 0, 0, cv::INTER_AREA);
     return shrunk;
-  }
-  void Release(std::unique_ptr<WorkerState> state) {
-    std::lock_guard<std::mutex> lock(mutex);
-    idle.push_back(std::move(state));
   }
   // The stages from `images` (segmented first) or from `given` masks.
   FrameResult Run(int index, const std::vector<cv::Mat>* images,
@@ -156,7 +139,7 @@ void FrameProcessor::Impl::Init(const core::Rig& rig_in,
   }
   // One state now, so that a hull that cannot be made fails before the
   // first frame.
-  idle.push_back(MakeState());
+  pool.Release(MakeState());
 }
 
 FrameProcessor::FrameProcessor(const core::Rig& rig,
@@ -237,14 +220,7 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
   FrameResult result;
   result.index = index;
   const int nc = rig.size();
-  std::unique_ptr<WorkerState> state = Acquire();
-  struct ReleaseOnExit {
-    Impl* impl;
-    std::unique_ptr<WorkerState>* state;
-    ~ReleaseOnExit() {
-      if (*state) impl->Release(std::move(*state));
-    }
-  } release{this, &state};
+  const core::Borrowed<WorkerState> state(pool, [&] { return MakeState(); });
 
   // The stages, on the caller's threads or within this frame's own arena.
   const auto stages = [&] {

@@ -338,25 +338,6 @@ void CheckImageSizes(const capture::CaptureInfo& capture, const core::Rig& rig) 
   }
 }
 
-// Every camera's background frames, decoded once; their digests go into
-// `setup` (a frame's results depend on them).
-std::vector<std::vector<cv::Mat>> ReadBackgrounds(const capture::CaptureInfo& capture,
-                                                  core::Fingerprint* setup) {
-  const capture::ImageFolderSource source(capture, capture::FrameKind::kBackground);
-  std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
-  for (int index : capture.background_indices) {
-    capture::FrameSet set = source.Read(index);
-    if (set.num_missing() > 0) {
-      ThrowInputError("{}: background frame {}: {}", capture.root.string(), index,
-                      set.MissingSummary(capture.cameras));
-    }
-    setup->Add(source.Fingerprint(index));
-    for (int c = 0; c < capture.num_cameras(); ++c)
-      backgrounds[c].push_back(std::move(set.images[c]));
-  }
-  return backgrounds;
-}
-
 }  // namespace
 
 RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
@@ -441,7 +422,10 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
   core::Fingerprint setup;
   setup.Add(kVersion).Add(OutputOptionsText(options)).Add(studio_frame ? 1 : 0);
   setup.AddFile(capture.root / "capture.json").AddFile(workspace.CalibPath());
-  std::vector<std::vector<cv::Mat>> backgrounds = ReadBackgrounds(capture, &setup);
+  std::vector<std::string> background_digests;
+  std::vector<std::vector<cv::Mat>> backgrounds =
+      capture::ReadBackgrounds(capture, &background_digests);
+  for (const std::string& digest : background_digests) setup.Add(digest);
   fingerprint.setup = setup.Hex();
   workspace.WriteFingerprint(fingerprint);
   const FrameProcessor processor(rig, std::move(backgrounds), processor_options);

@@ -1,11 +1,10 @@
 // One frame's masks from all cameras (see frame_segmenter.h).
 #include "studio4d/segment/frame_segmenter.h"
 
-#include <mutex>
-
 #include <tbb/parallel_for.h>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/object_pool.h"
 
 namespace studio4d::segment {
 
@@ -14,10 +13,7 @@ struct FrameSegmenter::Impl {
   std::vector<std::vector<cv::Mat>> backgrounds;
   SegmentOptions options;
   using Set = std::vector<std::unique_ptr<Segmenter>>;
-  // Idle sets. A pool, not thread-local storage: TBB may run another frame
-  // on a thread that waits inside this frame's parallel loop.
-  mutable std::mutex mutex;
-  mutable std::vector<std::unique_ptr<Set>> idle;
+  mutable core::ObjectPool<Set> pool;
 
   std::unique_ptr<Set> MakeSet() const {
     auto set = std::make_unique<Set>(cameras.size());
@@ -29,21 +25,6 @@ struct FrameSegmenter::Impl {
       }
     }
     return set;
-  }
-  std::unique_ptr<Set> Acquire() const {
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      if (!idle.empty()) {
-        auto set = std::move(idle.back());
-        idle.pop_back();
-        return set;
-      }
-    }
-    return MakeSet();
-  }
-  void Release(std::unique_ptr<Set> set) const {
-    std::lock_guard<std::mutex> lock(mutex);
-    idle.push_back(std::move(set));
   }
 };
 
@@ -59,7 +40,7 @@ FrameSegmenter::FrameSegmenter(std::vector<std::string> cameras,
   impl_->backgrounds = std::move(backgrounds);
   impl_->options = options;
   // One set now, so that bad backgrounds fail before the first frame.
-  impl_->idle.push_back(impl_->MakeSet());
+  impl_->pool.Release(impl_->MakeSet());
 }
 
 FrameSegmenter::~FrameSegmenter() = default;
@@ -75,12 +56,8 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
   const int nc = num_cameras();
   S4D_CHECK(static_cast<int>(images.size()) == nc, "{} images for {} cameras",
             images.size(), nc);
-  struct Borrowed {
-    const Impl* impl;
-    std::unique_ptr<Impl::Set> set;
-    ~Borrowed() { impl->Release(std::move(set)); }
-  } borrowed{impl_.get(), impl_->Acquire()};
-  Impl::Set& set = *borrowed.set;
+  const core::Borrowed<Impl::Set> borrowed(impl_->pool, [&] { return impl_->MakeSet(); });
+  Impl::Set& set = *borrowed;
   FrameMasks out;
   out.masks.resize(nc);
   out.infos.resize(nc);

@@ -27,26 +27,6 @@ fs::path MaskPath(const fs::path& out_dir, const std::string& camera, int index)
   return out_dir / "masks" / camera / fmt::format("{:06d}.png", index);
 }
 
-namespace {
-
-// Camera c's background frames, read once from all cameras.
-std::vector<std::vector<cv::Mat>> ReadBackgrounds(const capture::CaptureInfo& capture) {
-  const capture::ImageFolderSource source(capture, capture::FrameKind::kBackground);
-  std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
-  for (int index : capture.background_indices) {
-    capture::FrameSet set = source.Read(index);
-    if (set.num_missing() > 0) {
-      ThrowInputError("background frame {}: {}", index,
-                      set.MissingSummary(capture.cameras));
-    }
-    for (int c = 0; c < capture.num_cameras(); ++c)
-      backgrounds[c].push_back(std::move(set.images[c]));
-  }
-  return backgrounds;
-}
-
-}  // namespace
-
 SegmentCaptureReport SegmentCapture(const capture::CaptureInfo& capture,
                                     const SegmentCaptureOptions& options,
                                     const fs::path& out_dir,
