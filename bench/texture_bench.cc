@@ -65,10 +65,11 @@ double PeakRssMb() {
   return usage.ru_maxrss / 1024.0;
 }
 
-void BM_Texture(benchmark::State& state, Mode mode) {
+void BM_Texture(benchmark::State& state, Mode mode, bool splat = true) {
   const Frame& f = StudioFrame();
   TextureOptions options;
   options.mode = mode;
+  options.splat_visibility = splat;
   const Texturer texturer(f.rig, options);
   TextureSummary summary;
   std::vector<double> phases(4, 0.0);
@@ -110,12 +111,18 @@ void BM_Texture(benchmark::State& state, Mode mode) {
                 summary.initial_energy
           : 0.0;
   state.counters["unseen_pct"] = 100 * summary.unseen_share();
+  state.counters["splatted"] = summary.splatted_views;
   state.counters["jpeg_MB"] = bytes / 1e6;
   state.counters["peak_rss_MB"] = PeakRssMb();
 }
 
 void BM_TextureAtlas(benchmark::State& state) { BM_Texture(state, Mode::kAtlas); }
 void BM_TextureVertex(benchmark::State& state) { BM_Texture(state, Mode::kVertex); }
+// Vertex mode with its visibility from rasterized triangles instead of
+// splatted vertices: the ratio to BM_TextureVertex is what splatting saves.
+void BM_TextureVertexRasterized(benchmark::State& state) {
+  BM_Texture(state, Mode::kVertex, false);
+}
 
 void BM_AtlasJpeg(benchmark::State& state) {
   const Frame& f = StudioFrame();
@@ -130,6 +137,7 @@ void BM_AtlasJpeg(benchmark::State& state) {
 
 BENCHMARK(BM_TextureAtlas)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TextureVertex)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TextureVertexRasterized)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AtlasJpeg)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

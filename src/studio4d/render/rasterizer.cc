@@ -22,7 +22,11 @@ void RenderOptions::Check() const {
 
 cv::Mat RenderResult::Mask() const {
   cv::Mat mask;
-  cv::compare(triangle_id, 0, mask, cv::CMP_GE);
+  if (triangle_id.empty()) {  // a splat: the pixels that hold a vertex
+    cv::compare(depth, std::numeric_limits<float>::infinity(), mask, cv::CMP_LT);
+  } else {
+    cv::compare(triangle_id, 0, mask, cv::CMP_GE);
+  }
   return mask;
 }
 
@@ -130,31 +134,15 @@ struct RenderResult::Scratch {
   std::vector<std::vector<int>> bins;
 };
 
-RenderResult Rasterizer::Render(const mesh::Mesh& mesh,
-                                const RenderOptions& options) const {
-  RenderResult result;
-  Render(mesh, options, &result);
-  return result;
-}
-
-void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
-                        RenderResult* output) const {
-  options.Check();
-  const int width = camera_.width, height = camera_.height;
-  RenderResult& result = *output;
-  result.depth.create(height, width, CV_32F);
-  result.depth.setTo(std::numeric_limits<float>::infinity());
-  result.triangle_id.create(height, width, CV_32S);
-  result.triangle_id.setTo(-1);
-
-  // 1. Vertices into the camera.
+void Rasterizer::ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& options,
+                                 RenderResult* result) const {
   const Eigen::Matrix3f R = camera_.R.cast<float>();
   const Eigen::Vector3f t = camera_.t.cast<float>();
-  if (!result.scratch) result.scratch = std::make_shared<RenderResult::Scratch>();
-  std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
+  if (!result->scratch) result->scratch = std::make_shared<RenderResult::Scratch>();
+  std::vector<ProjectedVertex>& vertices = result->scratch->vertices;
   vertices.resize(mesh.positions.size());
-  result.vertex_pixels.resize(mesh.positions.size());
-  result.vertex_depth.resize(mesh.positions.size());
+  result->vertex_pixels.resize(mesh.positions.size());
+  result->vertex_depth.resize(mesh.positions.size());
   // The lens model in float: pixel positions only bound the triangles' pixel
   // boxes (which allow 1e-3 px for rounding) and seed texture lookups.
   const float k1 = static_cast<float>(camera_.dist[0]),
@@ -173,9 +161,9 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
       ProjectedVertex& v = vertices[i];
       v.valid = p.z() >= options.near_m;
       v.z = p.z();
-      result.vertex_depth[i] = v.z;
+      result->vertex_depth[i] = v.z;
       if (!v.valid) {
-        result.vertex_pixels[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+        result->vertex_pixels[i].setConstant(std::numeric_limits<float>::quiet_NaN());
         continue;
       }
       const float inv_z = 1.0f / p.z();
@@ -188,7 +176,7 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
       const float yd = y * radial + p1 * (r2 + 2.0f * y * y) + 2.0f * p2 * x * y;
       v.px = fx * xd + skew * yd + cx;
       v.py = fy * yd + cy;
-      result.vertex_pixels[i] = Eigen::Vector2f(v.px, v.py);
+      result->vertex_pixels[i] = Eigen::Vector2f(v.px, v.py);
     }
   };
   if (options.parallel) {
@@ -197,6 +185,28 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   } else {
     project_range(0, vertices.size());
   }
+}
+
+RenderResult Rasterizer::Render(const mesh::Mesh& mesh,
+                                const RenderOptions& options) const {
+  RenderResult result;
+  Render(mesh, options, &result);
+  return result;
+}
+
+void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
+                        RenderResult* output) const {
+  options.Check();
+  const int width = camera_.width, height = camera_.height;
+  RenderResult& result = *output;
+  result.depth.create(height, width, CV_32F);
+  result.depth.setTo(std::numeric_limits<float>::infinity());
+  result.triangle_id.create(height, width, CV_32S);
+  result.triangle_id.setTo(-1);
+
+  // 1. Vertices into the camera.
+  ProjectVertices(mesh, options, &result);
+  const std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
 
   // 2. Triangle setup and binning into tiles.
   const int tile = options.tile_size;
@@ -402,6 +412,44 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   } else {
     shade_rows(0, height);
   }
+}
+
+float Rasterizer::Splat(const mesh::Mesh& mesh, const RenderOptions& options,
+                        RenderResult* output) const {
+  options.Check();
+  const int width = camera_.width, height = camera_.height;
+  RenderResult& result = *output;
+  result.depth.create(height, width, CV_32F);
+  result.depth.setTo(std::numeric_limits<float>::infinity());
+  result.triangle_id.release();
+  result.color.release();
+  ProjectVertices(mesh, options, &result);
+  const std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
+  for (const ProjectedVertex& v : vertices) {
+    // Nearest pixel centre; the comparisons also drop NaN positions.
+    if (!(v.valid && v.px >= -0.5f && v.py >= -0.5f && v.px < width - 0.5f &&
+          v.py < height - 0.5f))
+      continue;
+    float& depth = result.depth.at<float>(static_cast<int>(v.py + 0.5f),
+                                          static_cast<int>(v.px + 0.5f));
+    depth = std::min(depth, v.z);
+  }
+  // The density figure: projected edge lengths of evenly spaced triangles.
+  const int nt = mesh.num_triangles();
+  const int step = std::max(1, nt / 1000);
+  std::vector<float> lengths;
+  lengths.reserve(nt / step + 1);
+  for (int f = 0; f < nt; f += step) {
+    const Eigen::Vector3i& tri = mesh.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      const ProjectedVertex& a = vertices[tri[k]];
+      const ProjectedVertex& b = vertices[tri[(k + 1) % 3]];
+      if (a.valid && b.valid) lengths.push_back(std::hypot(a.px - b.px, a.py - b.py));
+    }
+  }
+  if (lengths.empty()) return std::numeric_limits<float>::infinity();
+  std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+  return lengths[lengths.size() / 2];
 }
 
 Eigen::Vector3f Rasterizer::Barycentrics(const mesh::Mesh& mesh, int id, int x,

@@ -74,7 +74,8 @@ struct RenderResult {
   // share it: render into a result from one thread at a time.
   struct Scratch;
   std::shared_ptr<Scratch> scratch;
-  // Pixels covered by the mesh, as a CV_8U 0/255 mask.
+  // Pixels covered by the mesh (by a vertex, after Splat), as a CV_8U 0/255
+  // mask.
   cv::Mat Mask() const;
 };
 
@@ -92,6 +93,21 @@ class Rasterizer {
   void Render(const mesh::Mesh& mesh, const RenderOptions& options,
               RenderResult* result) const;
 
+  // The depth of the mesh's vertices as points, without its triangles: each
+  // vertex's z goes to the pixel nearest its projection, the nearest vertex
+  // winning; `triangle_id` and `color` stay empty. Where the vertices lie
+  // closer together than a pixel (a hull in a depth buffer a few times
+  // coarser than its images), every pixel the surface covers holds a vertex
+  // within half a pixel of its centre, so this is the nearest surface's
+  // depth to within the depth run of half a pixel, for the cost of
+  // projecting the vertices: a tenth of rasterizing a mesh whose triangles
+  // are smaller than a pixel, which is bound by their set-up. Returns the
+  // median projected edge length of the triangles (pixels, from a sample of
+  // about 1000), by which the caller judges whether the vertices were dense
+  // enough; +inf when no sampled edge projects.
+  float Splat(const mesh::Mesh& mesh, const RenderOptions& options,
+              RenderResult* result) const;
+
   // Undistorted normalised coordinates of pixel (x, y) (CV_32FC2 map).
   const cv::Mat& undistorted_map() const { return undistorted_; }
 
@@ -103,6 +119,10 @@ class Rasterizer {
   // How far (pixels) a distorted triangle edge can bow from its chord, per
   // squared pixel of chord length: widens small triangles' pixel boxes.
   double EdgeBowPerSquaredPixel() const;
+  // Step 1 of Render and Splat: every vertex into the camera, into
+  // result->vertex_pixels and vertex_depth, and the scratch's vertices.
+  void ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& options,
+                       RenderResult* result) const;
 
   core::Camera camera_;
   cv::Mat undistorted_;

@@ -3,7 +3,10 @@
 // depth against ray-plane intersection, colours and texture lookups.
 #include "studio4d/render/rasterizer.h"
 
+#include <limits>
+
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "studio4d/core/error.h"
 
@@ -203,6 +206,73 @@ TEST(Rasterizer, NearerSurfaceWinsAndIdsAgreeWithDepth) {
                 std::isfinite(result.depth.at<float>(y, x)));
     }
   }
+}
+
+TEST(Rasterizer, SplattedVerticesGiveTheDepthOfADenseSurface) {
+  const core::Camera camera = StudioCamera(true);
+  const Rasterizer rasterizer(camera);
+  // The tilted plane of DepthMatchesRayPlaneIntersection, in front of a
+  // box whose corners it hides in part (the plane's vertex must win there);
+  // 400x400 quads, a third of a pixel each.
+  const Vector3f a(-0.55f, 1.9f, 0.0f), b(0.5f, 0.15f, 1.5f);
+  const Vector3f origin = Vector3f(0.0f, 0.0f, 0.9f) - 0.5f * a - 0.5f * b;
+  mesh::Mesh scene = Grid(origin, a, b, 400);
+  const mesh::Mesh behind = Box({-1.2f, -1.2f, 0.2f}, {-0.9f, 0.3f, 1.6f});
+  const int offset = scene.num_vertices();
+  scene.positions.insert(scene.positions.end(), behind.positions.begin(),
+                         behind.positions.end());
+  for (const auto& t : behind.triangles)
+    scene.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  RenderOptions options;
+  options.shade = false;
+  options.cull_back_faces = false;
+  const RenderResult rendered = rasterizer.Render(scene, options);
+  RenderResult splatted;
+  const float spacing = rasterizer.Splat(scene, options, &splatted);
+  EXPECT_GT(spacing, 0.1f);
+  EXPECT_LT(spacing, 0.75f);
+  EXPECT_TRUE(splatted.triangle_id.empty());
+  ASSERT_EQ(splatted.vertex_depth, rendered.vertex_depth);
+  // Where the rasterized plane covers a pixel (away from its border), the
+  // splat holds a plane vertex: within the depth run of half a pixel.
+  const Vector3d n = a.cast<double>().cross(b.cast<double>()).normalized();
+  int plane_pixels = 0, covered = 0;
+  double worst_run = 0;
+  const int plane_triangles = 2 * 400 * 400;
+  for (int y = 1; y + 1 < camera.height; ++y) {
+    for (int x = 1; x + 1 < camera.width; ++x) {
+      bool interior = true;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int id = rendered.triangle_id.at<int>(y + dy, x + dx);
+          interior &= id >= 0 && id < plane_triangles;
+        }
+      }
+      if (!interior) continue;
+      ++plane_pixels;
+      const float z = splatted.depth.at<float>(y, x);
+      if (!std::isfinite(z)) continue;
+      ++covered;
+      // The plane's depth change over half a pixel here.
+      const auto ray = camera.BackProject(Eigen::Vector2d(x, y));
+      const auto ray_x = camera.BackProject(Eigen::Vector2d(x + 0.5, y));
+      const auto ray_y = camera.BackProject(Eigen::Vector2d(x, y + 0.5));
+      const auto depth_on = [&](const auto& r) {
+        const double s = n.dot(origin.cast<double>() - r->origin) / n.dot(r->direction);
+        return camera.CamFromWorld(r->origin + s * r->direction).z();
+      };
+      const double z0 = depth_on(ray);
+      const double run = std::abs(depth_on(ray_x) - z0) + std::abs(depth_on(ray_y) - z0);
+      worst_run = std::max(worst_run, (z0 - z) / std::max(run, 1e-9));
+      EXPECT_LE(z, z0 + 1e-4) << x << "," << y;  // nearest vertex: never behind
+    }
+  }
+  EXPECT_GT(plane_pixels, 5000);
+  EXPECT_EQ(covered, plane_pixels);
+  EXPECT_LE(worst_run, 1.0);
+  // A splat's mask is its pixels that hold a vertex.
+  const cv::Mat finite = splatted.depth < std::numeric_limits<float>::infinity();
+  EXPECT_EQ(cv::countNonZero(splatted.Mask() != finite), 0);
 }
 
 TEST(Rasterizer, InterpolatesColoursAndTexturesPerspectiveCorrectly) {

@@ -38,6 +38,43 @@ TEST(Spherical, EveryColourMatchesEquationOne) {
   EXPECT_EQ(mismatches, 0);
 }
 
+TEST(Spherical, EveryColourThroughTheRowKernel) {
+  // All 2^24 colours as one 4096x4096 image through ToSpherical, whose row
+  // kernel computes the angles in float and settles those near a rounding
+  // edge from the tables: the same levels as the scalar path, which the
+  // test above holds to the formula.
+  cv::Mat image(4096, 4096, CV_8UC3);
+  for (int y = 0; y < 4096; ++y) {
+    cv::Vec3b* row = image.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < 4096; ++x) {
+      const int colour = y * 4096 + x;
+      row[x] = cv::Vec3b(colour & 255, (colour >> 8) & 255, colour >> 16);
+    }
+  }
+  SphericalPlanes planes;
+  ToSpherical(image, &planes);
+  int64_t mismatches = 0;
+  for (int y = 0; y < 4096; ++y) {
+    const cv::Vec3b* row = image.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < 4096; ++x) {
+      const cv::Vec3b bgr = row[x];
+      const SphericalLevels levels = ToSphericalLevels(bgr[2], bgr[1], bgr[0]);
+      const uint16_t rho = planes.rho.at<uint16_t>(y, x),
+                     theta = planes.theta.at<uint16_t>(y, x),
+                     phi = planes.phi.at<uint16_t>(y, x);
+      if (rho != levels.rho || theta != levels.theta || phi != levels.phi) {
+        if (++mismatches < 5) {
+          ADD_FAILURE() << "BGR " << int(bgr[0]) << "," << int(bgr[1]) << ","
+                        << int(bgr[2]) << ": row kernel " << rho << "," << theta << ","
+                        << phi << ", scalar " << levels.rho << "," << levels.theta << ","
+                        << levels.phi;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
 TEST(Spherical, LevelsSpanTheNormalisedRange) {
   EXPECT_EQ(ToSphericalLevels(255, 255, 255).rho, kSphericalLevels);
   EXPECT_EQ(ToSphericalLevels(0, 0, 0).rho, 0);

@@ -31,6 +31,7 @@ constexpr double kCostScale = 1000.0;
 // One camera's view of one mesh.
 struct CameraView {
   bool available = false;
+  bool splatted = false;  // visibility from splatted vertices (vertex mode)
   std::vector<Eigen::Vector2f> pixels;  // per vertex, in the full-resolution image
   std::vector<float> depth;             // per vertex, z in the camera
   std::vector<uint8_t> vertex_ok;       // visible and inside the shrunk mask
@@ -226,6 +227,8 @@ void TextureOptions::Check() const {
   if (padding < 0 || padding > 16) bad("padding", "must be in [0, 16]");
   if (visibility_downscale < 1 || visibility_downscale > 8)
     bad("visibility_downscale", "must be in [1, 8]");
+  if (!(splat_max_edge_px > 0 && splat_max_edge_px <= 4))
+    bad("splat_max_edge_px", "must be in (0, 4] pixels");
   if (visibility_max_width < 64) bad("visibility_max_width", "must be >= 64");
   if (!((fallback_color.array() >= 0).all() && (fallback_color.array() <= 1).all()))
     bad("fallback_color", "must be RGB in [0, 1]");
@@ -335,7 +338,12 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
     ~Return() { impl->ReleaseBuffers(std::move(*buffers)); }
   } give_back{this, &buffers};
   render::RenderResult& rendered = *buffers;
-  raster.Render(mesh, render_options, &rendered);
+  // Vertex mode against given masks may splat (TextureOptions); a mesh too
+  // coarse for it in this camera is rasterized after all.
+  bool splat = per_vertex && options.splat_visibility && !mask.empty() &&
+               raster.Splat(mesh, render_options, &rendered) <= options.splat_max_edge_px;
+  if (!splat) raster.Render(mesh, render_options, &rendered);
+  view.splatted = splat;
   const cv::Mat& depth = rendered.depth;
 
   view.pixels.resize(nv);
@@ -399,8 +407,32 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
 
   const float tolerance = static_cast<float>(options.depth_tolerance_m);
   const float s = 1.0f / downscale;
+  const Eigen::Vector3f centre = camera.CentreInWorld().cast<float>();
+  if (per_vertex) view.facing.assign(nv, 0.0f);
+  // A splatted pixel holds the nearest vertex within half a pixel of its
+  // centre, so a visible vertex on a slanted surface may lie behind it by
+  // the depth run of half a pixel: z / f per pixel, times the tangent of
+  // the viewing angle (capped where min_cos rejects the vertex anyway).
+  const float half_pixel_per_m = splat ? 0.5f / static_cast<float>(raster.camera().fx()) : 0;
+  const float min_facing = static_cast<float>(std::max(options.min_cos, 0.05));
   for (int v = 0; v < nv; ++v) {
     if (!in_front[v]) continue;
+    float vertex_tolerance = tolerance;
+    if (per_vertex) {
+      // Vertex mode: the facing test per vertex normal goes into `facing`,
+      // indexed by vertex.
+      const Eigen::Vector3f to_camera = (centre - mesh.positions[v]).normalized();
+      const float facing = vertex_normals[v].dot(to_camera);
+      view.facing[v] = facing;
+      // The blend takes no camera below min_cos: neither its mask nor its
+      // depth need be read.
+      if (!(facing >= options.min_cos)) continue;
+      if (splat) {
+        const float f = std::max(facing, min_facing);
+        vertex_tolerance +=
+            half_pixel_per_m * view.depth[v] * std::sqrt(1 - f * f) / f;
+      }
+    }
     const Eigen::Vector2f& px = view.pixels[v];
     // Nearest mask pixel; px >= -0.5 here, so truncation rounds.
     const float inv_scale = 1.0f / mask_scale;
@@ -419,24 +451,12 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
               y1 = std::min(y0 + 1, depth.rows - 1);
     const float buffer = std::max({depth.at<float>(y0, x0), depth.at<float>(y0, x1),
                                    depth.at<float>(y1, x0), depth.at<float>(y1, x1)});
-    if (view.depth[v] <= buffer + tolerance) view.vertex_ok[v] = 1;
+    if (view.depth[v] <= buffer + vertex_tolerance) view.vertex_ok[v] = 1;
   }
-  if (per_vertex) {
-    // Vertex mode: the facing test per vertex normal goes into `facing`,
-    // indexed by vertex.
-    view.facing.assign(nv, 0.0f);
-    const Eigen::Vector3f centre = camera.CentreInWorld().cast<float>();
-    for (int v = 0; v < nv; ++v) {
-      if (!view.vertex_ok[v]) continue;
-      const Eigen::Vector3f to_camera = (centre - mesh.positions[v]).normalized();
-      view.facing[v] = vertex_normals[v].dot(to_camera);
-    }
-    return view;
-  }
+  if (per_vertex) return view;
   view.area.assign(nt, 0.0f);
   view.facing.assign(nt, 0.0f);
   view.color.assign(nt, Eigen::Vector3f::Zero());
-  const Eigen::Vector3f centre = camera.CentreInWorld().cast<float>();
   for (int f = 0; f < nt; ++f) {
     const Eigen::Vector3i& tri = mesh.triangles[f];
     if (!(view.vertex_ok[tri[0]] && view.vertex_ok[tri[1]] && view.vertex_ok[tri[2]]))
@@ -559,6 +579,7 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
       },
       [&] { adjacency = BuildAdjacency(mesh, !per_vertex); });
   summary.visibility_ms = MsSince(phase);
+  for (const CameraView& view : views) summary.splatted_views += view.splatted;
 
   if (per_vertex) {
     // 2'. Vertex colours: the visible cameras blended, weighted by cos^2 of

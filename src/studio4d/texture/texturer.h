@@ -113,6 +113,15 @@ struct TextureOptions {
   // kVertex: the depth buffers at 1/visibility_downscale of the cameras'
   // resolution (default 4: the cheap path of the live mode).
   int visibility_downscale = 4;
+  // kVertex: test visibility against the mesh's vertices splatted as points
+  // into the depth buffers (render::Rasterizer::Splat) rather than against
+  // its rasterized triangles, in each camera where the triangles' median
+  // edge projects shorter than `splat_max_edge_px` buffer pixels (default
+  // 0.75: a hull's vertices then cover every pixel of its surface; a
+  // decimated mesh is rasterized). Default on: the depth buffers of a live
+  // frame for a tenth of the cost, the same colours (texturer_test).
+  bool splat_visibility = true;
+  double splat_max_edge_px = 0.75;
   // Colour of a frame no camera sees at all (RGB in [0, 1]).
   Eigen::Vector3f fallback_color = Eigen::Vector3f(0.5f, 0.5f, 0.5f);
   // Throws InputError naming the bad field.
@@ -141,6 +150,9 @@ struct TextureSummary {
     return triangles > 0 ? static_cast<double>(unseen_triangles) / triangles : 0.0;
   }
   int degenerate_triangles = 0;  // zero area: coloured from neighbours
+  // Vertex mode: cameras whose visibility came from the splatted vertices
+  // (TextureOptions::splat_visibility); the others were rasterized.
+  int splatted_views = 0;
   // Atlas mode.
   int charts = 0;
   int atlas_width = 0, atlas_height = 0;

@@ -91,6 +91,46 @@ TEST(TexturerTest, HullMeshBeatsTheBaselinesAndLevellingHelps) {
   EXPECT_GT(full.psnr, unlevelled.psnr);
 }
 
+TEST(TexturerTest, SplattedVisibilityColoursLikeTheRasterizedOne) {
+  // Vertex mode tests visibility against the hull's vertices splatted into
+  // its depth buffers; rasterizing the triangles instead is the reference.
+  const Scene& s = SmallScene();
+  TextureOptions splat;
+  splat.mode = Mode::kVertex;
+  TextureOptions raster = splat;
+  raster.splat_visibility = false;
+  const TextureResult splatted = Texturer(s.rig, splat).Texture(s.hull, s.frame.images,
+                                                                 s.frame.masks);
+  const TextureResult rasterized =
+      Texturer(s.rig, raster).Texture(s.hull, s.frame.images, s.frame.masks);
+  EXPECT_EQ(splatted.summary.splatted_views, s.rig.size());
+  EXPECT_EQ(rasterized.summary.splatted_views, 0);
+  // Per vertex: the colours differ only where a camera's visibility does.
+  ASSERT_EQ(splatted.mesh.colors.size(), rasterized.mesh.colors.size());
+  double difference = 0;
+  for (size_t v = 0; v < splatted.mesh.colors.size(); ++v)
+    difference += (splatted.mesh.colors[v] - rasterized.mesh.colors[v]).norm();
+  difference *= 255.0 / splatted.mesh.colors.size();
+  const Score a = LeaveOneOutScore(s.hull, splat), b = LeaveOneOutScore(s.hull, raster);
+  std::printf(
+      "vertex colours, splatted / rasterized visibility: PSNR %.2f / %.2f dB, SSIM %.4f "
+      "/ %.4f, mean colour difference %.2f levels\n",
+      a.psnr, b.psnr, a.ssim, b.ssim, difference);
+  EXPECT_GE(a.psnr, b.psnr - 0.1);
+  EXPECT_GE(a.ssim, b.ssim - 0.002);
+
+  // A mesh too coarse for points (edges longer than a buffer pixel) is
+  // rasterized: the hull at 8 cm, whose edges project to 1-2 buffer pixels.
+  hull::HullOptions coarse_options;
+  coarse_options.voxel_size = 0.08;
+  const mesh::Mesh coarse =
+      hull::ComputeVisualHull(s.rig, s.frame.masks, coarse_options).mesh;
+  EXPECT_EQ(Texturer(s.rig, splat)
+                .Texture(coarse, s.frame.images, s.frame.masks)
+                .summary.splatted_views,
+            0);
+}
+
 TEST(TexturerTest, EveryTriangleIsColouredAndTheAtlasIsOnePage) {
   const Scene& s = SmallScene();
   const Texturer texturer(s.rig, TextureOptions());
