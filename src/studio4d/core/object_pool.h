@@ -27,6 +27,18 @@ class ObjectPool {
     }
     return make();
   }
+  // Makes objects until `count` are idle (before work starts, so that the
+  // first tasks in flight do not wait for them).
+  template <typename Make>
+  void Reserve(int count, const Make& make) {
+    while (true) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (static_cast<int>(idle_.size()) >= count) return;
+      }
+      Release(make());
+    }
+  }
   void Release(std::unique_ptr<T> object) {
     if (!object) return;
     std::lock_guard<std::mutex> lock(mutex_);

@@ -2,6 +2,7 @@
 #include "studio4d/pipeline/frame_processor.h"
 
 #include <chrono>
+#include <mutex>
 #include <new>
 
 #include <fmt/format.h>
@@ -19,6 +20,12 @@ namespace studio4d::pipeline {
 
 namespace {
 using Clock = std::chrono::steady_clock;
+// A tracked region is the silhouette's box widened by this share of its
+// size and this many pixels (processing resolution) on every side: at 25
+// fps a frame or two late, an actor moving at 2 m/s across a camera 3 m
+// away at f = 500 px (the studio at half size) moves about 25 px.
+constexpr double kRegionMargin = 0.1;
+constexpr int kRegionMarginPx = 32;
 double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -69,6 +76,8 @@ void CleanupOptions::Check() const {
 void FrameProcessorOptions::Check() const {
   if (downscale < 1 || downscale > 8)
     ThrowInputError("--downscale must be in [1, 8], got {}", downscale);
+  if (region_refresh_frames < 1)
+    ThrowInputError("region_refresh_frames must be >= 1, got {}", region_refresh_frames);
   if (threads_per_frame < 0)
     ThrowInputError("--threads-per-frame must be >= 0, got {}", threads_per_frame);
   // The stages' own checks are preconditions; a user set these values, so
@@ -97,6 +106,40 @@ struct FrameProcessor::Impl {
   std::unique_ptr<texture::Texturer> texturer;
   // Idle worker states (one per frame in flight).
   core::ObjectPool<WorkerState> pool;
+  // track_regions: each camera's region for the next frame (empty: whole),
+  // from the latest frame done, and frames since the last whole one.
+  std::mutex regions_mutex;
+  std::vector<cv::Rect> regions;
+  int64_t frames_since_whole = 0;
+
+  // The regions for a frame about to be segmented (empty: whole images).
+  std::vector<cv::Rect> TakeRegions() {
+    if (!options.track_regions) return {};
+    std::lock_guard<std::mutex> lock(regions_mutex);
+    if (regions.empty() || frames_since_whole + 1 >= options.region_refresh_frames) {
+      frames_since_whole = 0;
+      return {};
+    }
+    ++frames_since_whole;
+    return regions;
+  }
+  // Each camera's silhouette box, widened by kRegionMargin: the regions
+  // of the frames that follow.
+  void KeepRegions(const std::vector<cv::Mat>& masks) {
+    if (!options.track_regions) return;
+    std::vector<cv::Rect> next(masks.size());
+    for (size_t c = 0; c < masks.size(); ++c) {
+      const cv::Rect box = cv::boundingRect(masks[c]);
+      if (box.empty()) continue;  // nothing seen: whole next time
+      const int mx = kRegionMarginPx + static_cast<int>(kRegionMargin * box.width);
+      const int my = kRegionMarginPx + static_cast<int>(kRegionMargin * box.height);
+      next[c] = cv::Rect(box.x - mx, box.y - my, box.width + 2 * mx,
+                         box.height + 2 * my) &
+                cv::Rect(0, 0, masks[c].cols, masks[c].rows);
+    }
+    std::lock_guard<std::mutex> lock(regions_mutex);
+    regions = std::move(next);
+  }
 
   void Init(const core::Rig& rig_in, const FrameProcessorOptions& options_in);
   std::unique_ptr<WorkerState> MakeState() const {
@@ -171,6 +214,11 @@ const core::Rig& FrameProcessor::rig() const { return impl_->rig; }
 const core::Rig& FrameProcessor::processing_rig() const { return impl_->processing_rig; }
 const FrameProcessorOptions& FrameProcessor::options() const { return impl_->options; }
 
+void FrameProcessor::Reserve(int frames) const {
+  impl_->pool.Reserve(frames, [&] { return impl_->MakeState(); });
+  if (impl_->segmenter) impl_->segmenter->Reserve(frames);
+}
+
 FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
                                     const texture::TemporalState* previous) const {
   S4D_CHECK(impl_->segmenter, "a FrameProcessor of given masks: call ProcessMasks");
@@ -234,15 +282,22 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
     } else {
       try {
         segmented = segmenter->Segment(
-            *images, options.downscale > 1 ? segment::FrameSegmenter::Prepare(
-                                                 [this](int c, const cv::Mat& image) {
-                                                   return Shrink(image, c);
-                                                 })
-                                           : nullptr);
+            *images,
+            options.downscale > 1 ? segment::FrameSegmenter::Prepare(
+                                        [this](int c, const cv::Mat& image) {
+                                          return Shrink(image, c);
+                                        })
+                                  : nullptr,
+            TakeRegions());
       } catch (const InputError& e) {
         ThrowInputError("frame {}: {}", index, e.what());
       }
       masks = std::move(segmented.masks);
+      KeepRegions(masks);
+      for (const segment::SegmentInfo& info : segmented.infos) {
+        result.cameras_within_region += info.within_region;
+        result.region_overflows += info.region_overflow;
+      }
       if (options.downscale > 1) texture_images = &segmented.images;
       result.mask_foreground_fraction = segmented.mean_foreground_fraction;
       for (int c = 0; c < nc; ++c) {

@@ -73,6 +73,16 @@ struct FrameProcessorOptions {
   // default true). Live skips it: a report figure that costs as much as the
   // cleanup itself.
   bool analyze_topology = true;
+  // Segment each camera only around its silhouette in the latest frame done
+  // (its bounding box widened by kRegionMargin), the threshold still from
+  // the whole image (segment::Segmenter::SegmentWithin). Default false. The
+  // live mode's: an actor covers a tenth to a fifth of each image, so most
+  // of segmentation's time went to pixels no silhouette reaches. A
+  // silhouette that reaches its region's edge is segmented again whole, and
+  // every `region_refresh_frames`-th frame is segmented whole (default 25:
+  // once a second at 25 fps), so that what enters from outside is found.
+  bool track_regions = false;
+  int region_refresh_frames = 25;
   void Check() const;  // InputError naming the field
 };
 
@@ -98,6 +108,10 @@ struct FrameResult {
   texture::TextureSummary texture;
   std::vector<int> labels;              // texture camera per triangle (atlas)
   double mask_foreground_fraction = 0;  // mean over cameras
+  // With track_regions: cameras segmented within a region only, and those
+  // whose silhouette reached the region's edge (segmented whole again).
+  int cameras_within_region = 0;
+  int region_overflows = 0;
   StageTimes times;
   std::vector<std::string> warnings;
 };
@@ -125,6 +139,10 @@ class FrameProcessor {
   // The rig the stages work in: rig() with every camera downscaled.
   const core::Rig& processing_rig() const;
   const FrameProcessorOptions& options() const;
+  // Builds what `frames` frames in flight at once need (their segmenters
+  // and hull scratch) now, so that the first frames do not pay for it: the
+  // live mode, whose first frames would otherwise miss their slots.
+  void Reserve(int frames) const;
 
   // One frame. Never throws for a frame's own data (a missing image, an
   // empty hull): the result says what happened. `previous` (may be null) is

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <tbb/flow_graph.h>
+#include <tbb/parallel_for.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 #include <nlohmann/json.hpp>
@@ -112,6 +113,7 @@ FrameProcessorOptions LiveProcessorDefaults() {
   o.cleanup.smooth_iterations = 0;
   o.texture = TextureChoice::kVertex;
   o.analyze_topology = false;
+  o.track_regions = true;
   // Frames in flight (LiveOptions) keep the cores busy.
   o.threads_per_frame = 1;
   return o;
@@ -148,6 +150,7 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
   // Filled by the sink node, which runs one frame at a time.
   std::vector<double> latency, segment, hull, cleanup, colour, encode, process;
   std::vector<int> triangles;
+  int64_t camera_images = 0, within_region = 0;
   std::map<std::string, int> warnings;
   LiveClock::time_point first_arrival{}, last_done{};
   bool any_arrival = false;
@@ -209,6 +212,9 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
       encode.push_back(job->encode_ms);
       process.push_back(r.times.total_ms + job->encode_ms);
       triangles.push_back(r.mesh.num_triangles());
+      camera_images += processor.rig().size();
+      within_region += r.cameras_within_region;
+      report.region_overflows += r.region_overflows;
       return tbb::flow::continue_msg();
     });
     tbb::flow::make_edge(*limiter, *process_node);
@@ -216,6 +222,19 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
     tbb::flow::make_edge(*order, *deliver);
     tbb::flow::make_edge(*deliver, limiter->decrementer());
   });
+
+  // Before the clock: every frame in flight's state made, and a frame
+  // through each, so the first arrivals do not wait for allocations (the
+  // first frames took 0.4-0.9 s, and each held a slot for that long).
+  processor.Reserve(options.max_in_flight);
+  if (const capture::FrameSet* warm = source.WarmUpFrame()) {
+    arena.execute([&] {
+      tbb::parallel_for(0, options.max_in_flight, [&](int) {
+        const FrameResult r = processor.Process(*warm);
+        (void)r;
+      });
+    });
+  }
 
   int64_t accepted = 0;
   const LiveSource::Offer offer = [&](const capture::FrameSet& frame,
@@ -289,6 +308,8 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
                      triangles.end());
     report.triangles_median = triangles[triangles.size() / 2];
   }
+  if (camera_images > 0)
+    report.region_share = static_cast<double>(within_region) / camera_images;
   for (const auto& [text, count] : warnings)
     report.warnings.push_back(count > 1 ? fmt::format("{} (x{})", text, count) : text);
   report.peak_rss_bytes = core::PeakResidentBytes();
@@ -311,6 +332,8 @@ std::string LiveReport::ToJson(const std::string& options_json) const {
                       {"stage_ms", stages_json},
                       {"cpu_ms_per_frame", cpu_ms_per_frame},
                       {"triangles_median", triangles_median},
+                      {"segment_regions",
+                       {{"share", region_share}, {"overflows", region_overflows}}},
                       {"threads", threads},
                       {"max_in_flight", max_in_flight},
                       {"peak_rss_mb", peak_rss_bytes / 1048576.0},
@@ -334,9 +357,12 @@ std::string LiveReport::ToString() const {
     out += fmt::format(" {} {:.1f}", name, s.median_ms);
   out += fmt::format(
       " ms (medians)\ncpu           {:.1f} ms a frame (all threads; {:.1f} fps if the "
-      "cores were free)\nmodel         {} triangles (median), peak RSS {}\n",
+      "cores were free)\nregions       {:.0f}% of the images segmented around the last "
+      "silhouette only, {} reached their region's edge\nmodel         {} triangles "
+      "(median), peak RSS {}\n",
       cpu_ms_per_frame, cpu_ms_per_frame > 0 ? 1000.0 * threads / cpu_ms_per_frame : 0.0,
-      triangles_median, core::FormatBytes(peak_rss_bytes));
+      100 * region_share, region_overflows, triangles_median,
+      core::FormatBytes(peak_rss_bytes));
   for (const std::string& w : warnings) out += "warning       " + w + "\n";
   return out;
 }

@@ -13,9 +13,12 @@
 //
 // A frame that arrives while max_in_flight frames are still in the graph is
 // dropped, as a camera drops frames nobody reads in time: latency stays
-// bounded instead of a queue growing. The default of 2 in flight keeps both
-// cores busy (one frame's serial parts overlap the other's parallel ones)
-// and the latency near two frames' work.
+// bounded instead of a queue growing. The default of 3 in flight on two
+// cores: with 2, a frame that takes a little longer than two arrivals'
+// time (80 ms at 25 fps) holds its slot into a third, and the arrival that
+// finds no slot is dropped (23.2 fps instead of 24.4 measured at 25
+// offered); the third slot absorbs that at a latency near three frames'
+// work on two cores (p95 about 110 ms).
 #pragma once
 
 #include <chrono>
@@ -44,6 +47,10 @@ class LiveSource {
   using Offer =
       std::function<bool(const capture::FrameSet& frame, LiveClock::time_point arrival)>;
   virtual void Run(const Offer& offer, const std::function<bool()>& stop) = 0;
+  // A frame to run through the pipeline before the clock starts, untimed
+  // and unreported, so that the first arrivals find its buffers made and its
+  // pages mapped; null when the source has none before it starts.
+  virtual const capture::FrameSet* WarmUpFrame() const { return nullptr; }
 };
 
 // A recorded take replayed as if cameras delivered it: every frame is read
@@ -59,6 +66,7 @@ class ReplaySource : public LiveSource {
   const std::vector<std::string>& cameras() const override { return cameras_; }
   double fps() const override { return fps_; }
   void Run(const Offer& offer, const std::function<bool()>& stop) override;
+  const capture::FrameSet* WarmUpFrame() const override { return &take_.front(); }
   int num_frames() const { return static_cast<int>(take_.size()); }
   // Bytes of the decoded take held in memory.
   int64_t bytes() const;
@@ -72,9 +80,9 @@ class ReplaySource : public LiveSource {
 };
 
 struct LiveOptions {
-  // Frames inside the graph at once (default 2; see above). 1 runs frames
+  // Frames inside the graph at once (default 3; see above). 1 runs frames
   // one after the other.
-  int max_in_flight = 2;
+  int max_in_flight = 3;
   // Worker threads (default 0: every core).
   int threads = 0;
   void Check() const;  // InputError naming the field
@@ -120,6 +128,11 @@ struct LiveReport {
   int max_in_flight = 0;
   int64_t peak_rss_bytes = 0;
   int triangles_median = 0;
+  // FrameProcessorOptions::track_regions: the share of the frames' camera
+  // images segmented within a region only, and how many silhouettes
+  // reached their region's edge (segmented whole again).
+  double region_share = 0;
+  int64_t region_overflows = 0;
   std::vector<std::string> warnings;                          // distinct, with counts
   std::string ToJson(const std::string& options_json) const;  // live.json
   std::string ToString() const;                               // for a person

@@ -6,12 +6,15 @@
 
 #include <thread>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 
 #include "studio4d/capture/capture.h"
 #include "studio4d/core/test_util.h"
 #include "studio4d/eval/mesh_distance.h"
 #include "studio4d/mesh/mesh_io.h"
+#include "studio4d/segment/mask_metrics.h"
 #include "studio4d/synth/studio.h"
 
 namespace fs = std::filesystem;
@@ -180,6 +183,39 @@ class WrongSizeSource : public LiveSource {
  private:
   std::vector<std::string> cameras_;
 };
+
+TEST(LiveTest, TrackedRegionsSegmentLessAndKeepTheMasks) {
+  // Full-size images (320x240), where a region around the actor is about a
+  // third of the image: the frames after the first are segmented there only,
+  // every third is segmented whole, and the masks are the whole images'.
+  FrameProcessorOptions tracked = TinyLive();
+  tracked.downscale = 1;
+  tracked.keep_masks = true;
+  tracked.track_regions = true;
+  tracked.region_refresh_frames = 3;
+  FrameProcessorOptions whole = tracked;
+  whole.track_regions = false;
+  const Studio a = OpenStudio(tracked), b = OpenStudio(whole);
+  const int nc = a.processor->rig().size();
+  std::vector<int> within;
+  double worst_f1 = 1;
+  for (int k = 0; k < 8; ++k) {
+    const capture::FrameSet frame = a.take->Read(a.capture.frame_indices[k % 4]);
+    const FrameResult ra = a.processor->Process(frame), rb = b.processor->Process(frame);
+    ASSERT_TRUE(ra.ok && rb.ok);
+    within.push_back(ra.cameras_within_region);
+    EXPECT_EQ(rb.cameras_within_region, 0);
+    for (int c = 0; c < nc; ++c)
+      worst_f1 = std::min(worst_f1, segment::CompareMasks(ra.masks[c], rb.masks[c]).f1);
+  }
+  std::printf("cameras segmented within a region, frame by frame: %s; worst F1 against "
+              "whole images %.5f\n",
+              fmt::format("{}", fmt::join(within, " ")).c_str(), worst_f1);
+  // Frames 0, 3 and 6 are whole (the first, then every third).
+  for (int k : {0, 3, 6}) EXPECT_EQ(within[k], 0) << k;
+  for (int k : {1, 2, 4, 5, 7}) EXPECT_GE(within[k], nc - 1) << k;
+  EXPECT_GE(worst_f1, 0.995);
+}
 
 TEST(LiveTest, AFrameThatDoesNotFitTheCalibrationEndsTheRunWithItsError) {
   Studio s = OpenStudio(TinyLive());

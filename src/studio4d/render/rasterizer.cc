@@ -135,7 +135,8 @@ struct RenderResult::Scratch {
 };
 
 void Rasterizer::ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& options,
-                                 RenderResult* result) const {
+                                 RenderResult* result,
+                                 const std::vector<uint8_t>* skip) const {
   const Eigen::Matrix3f R = camera_.R.cast<float>();
   const Eigen::Vector3f t = camera_.t.cast<float>();
   if (!result->scratch) result->scratch = std::make_shared<RenderResult::Scratch>();
@@ -157,8 +158,14 @@ void Rasterizer::ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& op
   const float skew = static_cast<float>(camera_.skew());
   auto project_range = [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      const Eigen::Vector3f p = R * mesh.positions[i] + t;
       ProjectedVertex& v = vertices[i];
+      if (skip && (*skip)[i]) {
+        v.valid = false;
+        result->vertex_depth[i] = std::numeric_limits<float>::quiet_NaN();
+        result->vertex_pixels[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+        continue;
+      }
+      const Eigen::Vector3f p = R * mesh.positions[i] + t;
       v.valid = p.z() >= options.near_m;
       v.z = p.z();
       result->vertex_depth[i] = v.z;
@@ -415,7 +422,7 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
 }
 
 float Rasterizer::Splat(const mesh::Mesh& mesh, const RenderOptions& options,
-                        RenderResult* output) const {
+                        RenderResult* output, const std::vector<uint8_t>* skip) const {
   options.Check();
   const int width = camera_.width, height = camera_.height;
   RenderResult& result = *output;
@@ -423,7 +430,9 @@ float Rasterizer::Splat(const mesh::Mesh& mesh, const RenderOptions& options,
   result.depth.setTo(std::numeric_limits<float>::infinity());
   result.triangle_id.release();
   result.color.release();
-  ProjectVertices(mesh, options, &result);
+  S4D_CHECK(!skip || skip->size() == mesh.positions.size(), "{} skip flags for {} vertices",
+            skip ? skip->size() : 0, mesh.positions.size());
+  ProjectVertices(mesh, options, &result, skip);
   const std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
   for (const ProjectedVertex& v : vertices) {
     // Nearest pixel centre; the comparisons also drop NaN positions.

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <memory>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -104,9 +105,12 @@ class Rasterizer {
   // are smaller than a pixel, which is bound by their set-up. Returns the
   // median projected edge length of the triangles (pixels, from a sample of
   // about 1000), by which the caller judges whether the vertices were dense
-  // enough; +inf when no sampled edge projects.
-  float Splat(const mesh::Mesh& mesh, const RenderOptions& options,
-              RenderResult* result) const;
+  // enough; +inf when no sampled edge projects. Vertices flagged in `skip`
+  // (optional, one flag per vertex) are left out as if behind the camera
+  // (NaN pixel and depth): the caller's back-facing ones, which a closed
+  // surface's front hides anyway.
+  float Splat(const mesh::Mesh& mesh, const RenderOptions& options, RenderResult* result,
+              const std::vector<uint8_t>* skip = nullptr) const;
 
   // Undistorted normalised coordinates of pixel (x, y) (CV_32FC2 map).
   const cv::Mat& undistorted_map() const { return undistorted_; }
@@ -122,7 +126,8 @@ class Rasterizer {
   // Step 1 of Render and Splat: every vertex into the camera, into
   // result->vertex_pixels and vertex_depth, and the scratch's vertices.
   void ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& options,
-                       RenderResult* result) const;
+                       RenderResult* result,
+                       const std::vector<uint8_t>* skip = nullptr) const;
 
   core::Camera camera_;
   cv::Mat undistorted_;

@@ -51,11 +51,19 @@ int FrameSegmenter::num_cameras() const {
 const std::vector<std::string>& FrameSegmenter::cameras() const { return impl_->cameras; }
 const SegmentOptions& FrameSegmenter::options() const { return impl_->options; }
 
+void FrameSegmenter::Reserve(int frames) const {
+  impl_->pool.Reserve(frames, [&] { return impl_->MakeSet(); });
+}
+
 FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
-                                   const Prepare& prepare) const {
+                                   const Prepare& prepare,
+                                   const std::vector<cv::Rect>& regions,
+                                   int sample_row_step) const {
   const int nc = num_cameras();
   S4D_CHECK(static_cast<int>(images.size()) == nc, "{} images for {} cameras",
             images.size(), nc);
+  S4D_CHECK(regions.empty() || static_cast<int>(regions.size()) == nc,
+            "{} regions for {} cameras", regions.size(), nc);
   const core::Borrowed<Impl::Set> borrowed(impl_->pool, [&] { return impl_->MakeSet(); });
   Impl::Set& set = *borrowed;
   FrameMasks out;
@@ -69,7 +77,10 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
     try {
       const cv::Mat& image =
           prepare ? (out.images[c] = prepare(c, images[c])) : images[c];
-      out.masks[c] = set[c]->Segment(image, &out.infos[c]);
+      out.masks[c] = regions.empty() || regions[c].empty()
+                         ? set[c]->Segment(image, &out.infos[c])
+                         : set[c]->SegmentWithin(image, regions[c], sample_row_step,
+                                                 &out.infos[c]);
     } catch (const InputError& e) {
       errors[c] = e.what();
     }

@@ -41,6 +41,10 @@ class FrameSegmenter {
   int num_cameras() const;
   const std::vector<std::string>& cameras() const;
   const SegmentOptions& options() const;
+  // Makes the per-camera segmenters of `frames` frames in flight now rather
+  // than when the first such frames arrive (each set builds every camera's
+  // background model).
+  void Reserve(int frames) const;
 
   // Turns camera c's image into the one to segment (e.g. shrinks it); the
   // results land in FrameMasks::images.
@@ -49,8 +53,14 @@ class FrameSegmenter {
   // The masks of one frame, cameras in parallel (on the caller's TBB arena).
   // Safe to call from several threads at once. InputError naming the camera
   // when its image is not the background's size or kind.
-  FrameMasks Segment(const std::vector<cv::Mat>& images,
-                     const Prepare& prepare = nullptr) const;
+  //
+  // `regions` (optional, one per camera, at the prepared images' size): where
+  // each camera's foreground is known to lie; a camera with a non-empty
+  // region is segmented there only (Segmenter::SegmentWithin, the threshold
+  // from every `sample_row_step`-th row), one with an empty region whole.
+  FrameMasks Segment(const std::vector<cv::Mat>& images, const Prepare& prepare = nullptr,
+                     const std::vector<cv::Rect>& regions = {},
+                     int sample_row_step = 8) const;
 
  private:
   struct Impl;

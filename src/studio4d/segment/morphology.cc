@@ -149,6 +149,10 @@ void PaintComponents(cv::Mat* mask, bool foreground, bool eight, uint8_t value,
 }  // namespace
 
 void CleanMask(const CleanOptions& options, cv::Mat* mask) {
+  CleanMask(options, mask, static_cast<int64_t>(mask->rows) * mask->cols);
+}
+
+void CleanMask(const CleanOptions& options, cv::Mat* mask, int64_t image_pixels) {
   options.Check();
   S4D_CHECK(mask->type() == CV_8UC1, "mask must be CV_8UC1, got type {}", mask->type());
   if (options.open_radius > 0) {
@@ -157,9 +161,8 @@ void CleanMask(const CleanOptions& options, cv::Mat* mask) {
   if (options.close_radius > 0) {
     cv::morphologyEx(*mask, *mask, cv::MORPH_CLOSE, DiscKernel(options.close_radius));
   }
-  const int64_t pixels = static_cast<int64_t>(mask->rows) * mask->cols;
-  const int min_blob = MinBlobArea(options, pixels);
-  const int max_hole = MaxHoleArea(options, pixels);
+  const int min_blob = MinBlobArea(options, image_pixels);
+  const int max_hole = MaxHoleArea(options, image_pixels);
   if (min_blob > 1) {
     PaintComponents(mask, /*foreground=*/true, /*eight=*/true, 0,
                     [&](int64_t area, bool) { return area < min_blob; });

@@ -32,6 +32,9 @@ cv::Mat DiscKernel(int radius);
 // Cleans a CV_8UC1 0/255 mask in place. Pixels outside the image neither
 // erode nor dilate (OpenCV's default border for morphology).
 void CleanMask(const CleanOptions& options, cv::Mat* mask);
+// The same for a mask that is part of an image of `image_pixels` pixels
+// (the blob and hole sizes are fractions of the whole image).
+void CleanMask(const CleanOptions& options, cv::Mat* mask, int64_t image_pixels);
 
 // The size thresholds in pixels for an image of `pixels` pixels.
 int MinBlobArea(const CleanOptions& options, int64_t pixels);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
@@ -75,14 +76,62 @@ cv::Mat Segmenter::Segment(const cv::Mat& frame, SegmentInfo* info) {
   *out = SegmentInfo{};
   cv::Mat mask = RawMask(frame, out);
   CleanMask(clean_, &mask);
-  out->foreground_fraction = static_cast<double>(cv::countNonZero(mask)) /
-                             (static_cast<double>(mask.rows) * mask.cols);
-  if (out->warning.empty() && out->foreground_fraction > 0.5) {
-    out->warning = fmt::format(
+  Summarize(mask, out);
+  return mask;
+}
+
+void Segmenter::Summarize(const cv::Mat& mask, SegmentInfo* info) const {
+  info->foreground_fraction = static_cast<double>(cv::countNonZero(mask)) /
+                              (static_cast<double>(mask.rows) * mask.cols);
+  if (info->warning.empty() && info->foreground_fraction > 0.5) {
+    info->warning = fmt::format(
         "{:.0f}% of the image is foreground; the background model may not match this "
         "frame",
-        100 * out->foreground_fraction);
+        100 * info->foreground_fraction);
   }
+}
+
+cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in,
+                                 int sample_row_step, SegmentInfo* info) {
+  S4D_CHECK(sample_row_step >= 1, "sample_row_step must be >= 1, got {}",
+            sample_row_step);
+  const cv::Rect image(0, 0, frame.cols, frame.rows);
+  // The cleaning's reach: an opening or closing moves an edge by its radius
+  // twice, so the region is cleaned with that margin around it, where the
+  // raw mask is 0 as it is outside.
+  const int reach = 2 * (clean_.open_radius + clean_.close_radius) + 2;
+  const cv::Rect region = region_in & image;
+  const cv::Rect padded =
+      cv::Rect(region.x - reach, region.y - reach, region.width + 2 * reach,
+               region.height + 2 * reach) &
+      image;
+  if (region.empty() || 2 * padded.area() > image.area()) return Segment(frame, info);
+  SegmentInfo local;
+  SegmentInfo* out = info ? info : &local;
+  *out = SegmentInfo{};
+  const cv::Mat raw = RawMaskWithin(frame, region, sample_row_step, out);
+  if (raw.empty()) return Segment(frame, info);
+  cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
+  raw.copyTo(mask(region));
+  cv::Mat cleaned = mask(padded).clone();
+  CleanMask(clean_, &cleaned, static_cast<int64_t>(image.area()));
+  cleaned.copyTo(mask(padded));
+  // Foreground on an edge of the region that is not the image's, once the
+  // noise is cleaned away: the silhouette may go on outside it.
+  const cv::Mat kept = mask(region);
+  const auto any = [&](const cv::Rect& r) { return cv::countNonZero(kept(r)) > 0; };
+  const bool overflow =
+      (region.x > 0 && any({0, 0, 1, kept.rows})) ||
+      (region.y > 0 && any({0, 0, kept.cols, 1})) ||
+      (region.br().x < frame.cols && any({kept.cols - 1, 0, 1, kept.rows})) ||
+      (region.br().y < frame.rows && any({0, kept.rows - 1, kept.cols, 1}));
+  if (overflow) {
+    mask = Segment(frame, out);
+    out->region_overflow = true;
+    return mask;
+  }
+  out->within_region = true;
+  Summarize(mask, out);
   return mask;
 }
 
@@ -99,21 +148,68 @@ class SphericalSegmenter : public Segmenter {
 
   cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
     CheckFrameMatchesBackground(frame, background_, "frame");
+    const std::optional<ChannelGains> gains = Gains(frame);
     const cv::Mat* input = &frame;
-    if (options_.photometric_compensation) {
-      const ChannelGains gains = EstimateChannelGains(frame, background_.median());
-      // Below half a percent the gain is noise; leave the frame bit for bit.
-      if (PlausibleCameraGains(gains) &&
-          std::any_of(gains.bgr.begin(), gains.bgr.end(),
-                      [](double g) { return std::abs(g - 1.0) > 0.005; })) {
-        CompensateFrame(frame, background_.median(), gains, &compensated_);
-        input = &compensated_;
-      }
+    if (gains) {
+      CompensateFrame(frame, background_.median(), *gains, &compensated_);
+      input = &compensated_;
     }
     SphericalDifference(*input, background_planes_, options_, &diff_, &histogram_);
     const RobustThreshold t = RobustThresholdFromHistogram(histogram_, options_);
     cv::Mat mask;
     ThresholdDifference(diff_, t.threshold, &mask);
+    Report(t, info);
+    return mask;
+  }
+
+ protected:
+  cv::Mat RawMaskWithin(const cv::Mat& frame, const cv::Rect& region,
+                        int sample_row_step, SegmentInfo* info) override {
+    CheckFrameMatchesBackground(frame, background_, "frame");
+    const std::optional<ChannelGains> gains = Gains(frame);
+    // The threshold: the whole image's statistic, from every step-th row.
+    const Sample& sample = RowSample(frame.rows, sample_row_step);
+    for (size_t i = 0; i < sample.rows.size(); ++i)
+      frame.row(sample.rows[i]).copyTo(sampled_.row(static_cast<int>(i)));
+    const cv::Mat* input = &sampled_;
+    if (gains) {
+      CompensateFrame(sampled_, sample.background_bgr, *gains, &compensated_);
+      input = &compensated_;
+    }
+    SphericalDifference(*input, sample.background, options_, &diff_, &histogram_);
+    const RobustThreshold t = RobustThresholdFromHistogram(histogram_, options_);
+    Report(t, info);
+    // The region's pixels against the same background, cut to the region.
+    const SphericalBackground within{{background_planes_.planes.rho(region),
+                                      background_planes_.planes.theta(region),
+                                      background_planes_.planes.phi(region)},
+                                     background_planes_.median_rho};
+    cv::Mat region_frame = frame(region);
+    if (gains) {
+      CompensateFrame(region_frame, background_.median()(region), *gains, &compensated_);
+      region_frame = compensated_;
+    }
+    SphericalDifference(region_frame, within, options_, &diff_, nullptr);
+    cv::Mat mask;
+    ThresholdDifference(diff_, t.threshold, &mask);
+    return mask;
+  }
+
+ private:
+  // The exposure gains to compensate, or none.
+  std::optional<ChannelGains> Gains(const cv::Mat& frame) const {
+    if (!options_.photometric_compensation) return std::nullopt;
+    const ChannelGains gains = EstimateChannelGains(frame, background_.median());
+    // Below half a percent the gain is noise; leave the frame bit for bit.
+    if (PlausibleCameraGains(gains) &&
+        std::any_of(gains.bgr.begin(), gains.bgr.end(),
+                    [](double g) { return std::abs(g - 1.0) > 0.005; })) {
+      return gains;
+    }
+    return std::nullopt;
+  }
+
+  void Report(const RobustThreshold& t, SegmentInfo* info) const {
     info->threshold = t.threshold;
     if (t.fallback) {
       info->warning = fmt::format(
@@ -122,13 +218,39 @@ class SphericalSegmenter : public Segmenter {
           "absolute; check the background frames and the lighting",
           static_cast<double>(t.median) / kWeightScale, options_.max_background_median);
     }
-    return mask;
   }
 
- private:
+  // Every step-th row of the background, stacked, as RawMaskWithin's
+  // threshold sample; made once per step.
+  struct Sample {
+    int step = 0;
+    std::vector<int> rows;
+    cv::Mat background_bgr;
+    SphericalBackground background;
+  };
+  const Sample& RowSample(int height, int step) {
+    if (sample_.step != step) {
+      sample_ = Sample{};
+      sample_.step = step;
+      for (int y = step / 2; y < height; y += step) sample_.rows.push_back(y);
+      const int n = static_cast<int>(sample_.rows.size());
+      const cv::Mat& median = background_.median();
+      sample_.background_bgr.create(n, median.cols, CV_8UC3);
+      for (int i = 0; i < n; ++i)
+        median.row(sample_.rows[i]).copyTo(sample_.background_bgr.row(i));
+      ToSpherical(sample_.background_bgr, &sample_.background.planes);
+      // The weights follow the whole background's brightness.
+      sample_.background.median_rho = background_planes_.median_rho;
+      sampled_.create(n, median.cols, CV_8UC3);
+    }
+    return sample_;
+  }
+
   SphericalOptions options_;
   BackgroundModel background_;
   SphericalBackground background_planes_;
+  Sample sample_;
+  cv::Mat sampled_;
   cv::Mat compensated_;
   cv::Mat diff_;
   std::vector<uint32_t> histogram_;

@@ -72,6 +72,12 @@ struct SegmentInfo {
   // the camera and frame): most of the image changed, or the robust threshold
   // hit its cap.
   std::string warning;
+  // SegmentWithin: only the region was segmented (the threshold from a
+  // sample of the whole image's rows); false when the whole image was.
+  bool within_region = false;
+  // SegmentWithin: the foreground reached the region's edge, so the whole
+  // image was segmented after all.
+  bool region_overflow = false;
 };
 
 class Segmenter {
@@ -81,13 +87,31 @@ class Segmenter {
   // InputError if the frame is empty, not BGR 8-bit, or not the background's
   // size. Not thread-safe: one segmenter per camera and thread.
   cv::Mat Segment(const cv::Mat& frame, SegmentInfo* info = nullptr);
+  // The same where the foreground is known to lie inside `region` (the
+  // previous frame's silhouette, widened): only the region's pixels are
+  // segmented, the mask is 0 outside it, and the robust threshold comes from
+  // every `sample_row_step`-th row of the whole image, so that it is the
+  // whole image's statistic. Where the foreground reaches the region's edge
+  // (inside the image) the whole image is segmented instead, and
+  // info->region_overflow says so. Outside the spherical method, and for a
+  // region of most of the image, this is Segment().
+  cv::Mat SegmentWithin(const cv::Mat& frame, const cv::Rect& region,
+                        int sample_row_step, SegmentInfo* info = nullptr);
   // The mask before cleaning (for tests and the benchmark).
   virtual cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) = 0;
 
  protected:
   explicit Segmenter(const CleanOptions& clean) : clean_(clean) {}
+  // The raw mask of `region` only (CV_8UC1 of the region's size), or empty
+  // when the method segments whole images only.
+  virtual cv::Mat RawMaskWithin(const cv::Mat& /*frame*/, const cv::Rect& /*region*/,
+                                int /*sample_row_step*/, SegmentInfo* /*info*/) {
+    return {};
+  }
 
  private:
+  // Foreground fraction and the warning of a finished mask.
+  void Summarize(const cv::Mat& mask, SegmentInfo* info) const;
   CleanOptions clean_;
 };
 

@@ -104,6 +104,52 @@ TEST(Segmenter, UniformFramesAreDefined) {
   EXPECT_FALSE(info.warning.empty());
 }
 
+TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
+  // A figure in a wide image: segmented within a region around its
+  // silhouette, the mask is the whole image's (the threshold from every
+  // 8th row is the whole image's statistic to a level or two) and nothing
+  // outside; a region that cuts the figure falls back to the whole image.
+  testing::SceneOptions so;
+  so.width = 812;
+  so.height = 618;
+  const testing::Scene scene = testing::MakeScene(so);
+  auto segmenter = MakeSegmenter(scene.background, SegmentOptions());
+  SegmentInfo whole_info;
+  const cv::Mat whole = segmenter->Segment(scene.frame, &whole_info);
+  const cv::Rect box = cv::boundingRect(whole);
+  ASSERT_FALSE(box.empty());
+  const cv::Rect region =
+      cv::Rect(box.x - 30, box.y - 30, box.width + 60, box.height + 60) &
+      cv::Rect(0, 0, so.width, so.height);
+  ASSERT_LT(2 * region.area(), static_cast<int>(scene.frame.total()));
+  SegmentInfo info;
+  const cv::Mat within = segmenter->SegmentWithin(scene.frame, region, 8, &info);
+  EXPECT_TRUE(info.within_region);
+  EXPECT_FALSE(info.region_overflow);
+  EXPECT_NEAR(info.threshold, whole_info.threshold, 0.1 * whole_info.threshold);
+  cv::Mat outside = within.clone();
+  outside(region).setTo(0);
+  EXPECT_EQ(cv::countNonZero(outside), 0);
+  const MaskScore agreement = CompareMasks(within, whole);
+  std::printf("within a region: threshold %.0f (whole image %.0f), F1 against the whole "
+              "image's mask %.5f\n",
+              info.threshold, whole_info.threshold, agreement.f1);
+  EXPECT_GE(agreement.f1, 0.999);
+  EXPECT_NEAR(CompareMasks(within, scene.truth).f1,
+              CompareMasks(whole, scene.truth).f1, 0.002);
+
+  // The figure's top half only: it reaches the region's lower edge.
+  const cv::Rect cut(region.x, region.y, region.width, region.height / 2);
+  const cv::Mat fallback = segmenter->SegmentWithin(scene.frame, cut, 8, &info);
+  EXPECT_TRUE(info.region_overflow);
+  EXPECT_FALSE(info.within_region);
+  EXPECT_EQ(cv::countNonZero(fallback != whole), 0);
+  // Most of the image: segmented whole.
+  segmenter->SegmentWithin(scene.frame, cv::Rect(0, 0, 800, 600), 8, &info);
+  EXPECT_FALSE(info.within_region);
+  EXPECT_FALSE(info.region_overflow);
+}
+
 TEST(MaskMetrics, CountsAndRatios) {
   cv::Mat mask = cv::Mat::zeros(10, 10, CV_8U), truth = cv::Mat::zeros(10, 10, CV_8U);
   mask(cv::Rect(0, 0, 5, 4)).setTo(255);   // 20 px

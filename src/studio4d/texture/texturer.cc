@@ -338,10 +338,26 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
     ~Return() { impl->ReleaseBuffers(std::move(*buffers)); }
   } give_back{this, &buffers};
   render::RenderResult& rendered = *buffers;
+  const Eigen::Vector3f centre = camera.CentreInWorld().cast<float>();
+  // Vertex mode: the facing test per vertex normal goes into `facing`,
+  // indexed by vertex, first, so that the splat can leave out the vertices
+  // that face away (a little beyond 90 degrees: at an occluder's outline
+  // vertex normals turn away before its faces do).
+  std::vector<uint8_t> away;
+  if (per_vertex) {
+    view.facing.resize(nv);
+    away.resize(nv);
+    for (int v = 0; v < nv; ++v) {
+      const Eigen::Vector3f to_camera = (centre - mesh.positions[v]).normalized();
+      view.facing[v] = vertex_normals[v].dot(to_camera);
+      away[v] = view.facing[v] < -0.1f;
+    }
+  }
   // Vertex mode against given masks may splat (TextureOptions); a mesh too
   // coarse for it in this camera is rasterized after all.
   bool splat = per_vertex && options.splat_visibility && !mask.empty() &&
-               raster.Splat(mesh, render_options, &rendered) <= options.splat_max_edge_px;
+               raster.Splat(mesh, render_options, &rendered, &away) <=
+                   options.splat_max_edge_px;
   if (!splat) raster.Render(mesh, render_options, &rendered);
   view.splatted = splat;
   const cv::Mat& depth = rendered.depth;
@@ -407,8 +423,6 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
 
   const float tolerance = static_cast<float>(options.depth_tolerance_m);
   const float s = 1.0f / downscale;
-  const Eigen::Vector3f centre = camera.CentreInWorld().cast<float>();
-  if (per_vertex) view.facing.assign(nv, 0.0f);
   // A splatted pixel holds the nearest vertex within half a pixel of its
   // centre, so a visible vertex on a slanted surface may lie behind it by
   // the depth run of half a pixel: z / f per pixel, times the tangent of
@@ -419,11 +433,7 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
     if (!in_front[v]) continue;
     float vertex_tolerance = tolerance;
     if (per_vertex) {
-      // Vertex mode: the facing test per vertex normal goes into `facing`,
-      // indexed by vertex.
-      const Eigen::Vector3f to_camera = (centre - mesh.positions[v]).normalized();
-      const float facing = vertex_normals[v].dot(to_camera);
-      view.facing[v] = facing;
+      const float facing = view.facing[v];
       // The blend takes no camera below min_cos: neither its mask nor its
       // depth need be read.
       if (!(facing >= options.min_cos)) continue;
