@@ -107,21 +107,26 @@ struct FrameProcessor::Impl {
   // Idle worker states (one per frame in flight).
   core::ObjectPool<WorkerState> pool;
   // track_regions: each camera's region for the next frame (empty: whole),
-  // from the latest frame done, and frames since the last whole one.
+  // from the latest frame done.
   std::mutex regions_mutex;
   std::vector<cv::Rect> regions;
-  int64_t frames_since_whole = 0;
+  int64_t frames_tracked = 0;  // frames segmented with regions so far
 
   // The regions for a frame about to be segmented (empty: whole images).
+  // Camera c is segmented whole on every region_refresh_frames-th frame,
+  // the cameras in turn, so that the cost of whole images is spread over
+  // the frames rather than falling on one.
   std::vector<cv::Rect> TakeRegions() {
     if (!options.track_regions) return {};
     std::lock_guard<std::mutex> lock(regions_mutex);
-    if (regions.empty() || frames_since_whole + 1 >= options.region_refresh_frames) {
-      frames_since_whole = 0;
-      return {};
+    if (regions.empty()) return {};
+    const int64_t frame = ++frames_tracked;
+    std::vector<cv::Rect> out = regions;
+    for (size_t c = 0; c < out.size(); ++c) {
+      if ((frame - static_cast<int64_t>(c)) % options.region_refresh_frames == 0)
+        out[c] = cv::Rect();
     }
-    ++frames_since_whole;
-    return regions;
+    return out;
   }
   // Each camera's silhouette box, widened by kRegionMargin: the regions
   // of the frames that follow.

@@ -78,9 +78,11 @@ struct FrameProcessorOptions {
   // the whole image (segment::Segmenter::SegmentWithin). Default false. The
   // live mode's: an actor covers a tenth to a fifth of each image, so most
   // of segmentation's time went to pixels no silhouette reaches. A
-  // silhouette that reaches its region's edge is segmented again whole, and
-  // every `region_refresh_frames`-th frame is segmented whole (default 25:
-  // once a second at 25 fps), so that what enters from outside is found.
+  // silhouette that reaches its region's edge is segmented again in a
+  // larger region or whole, and each camera's every
+  // `region_refresh_frames`-th image is segmented whole, the cameras in
+  // turn (default 25: once a second at 25 fps), so that what enters from
+  // outside is found.
   bool track_regions = false;
   int region_refresh_frames = 25;
   void Check() const;  // InputError naming the field

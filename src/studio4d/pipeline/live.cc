@@ -152,7 +152,7 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
   std::vector<int> triangles;
   int64_t camera_images = 0, within_region = 0;
   std::map<std::string, int> warnings;
-  LiveClock::time_point first_arrival{}, last_done{};
+  LiveClock::time_point first_arrival{}, first_done{}, last_done{};
   bool any_arrival = false;
 
   // This thread works in the arena (waiting for the graph), the source's
@@ -203,6 +203,7 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
         sink(output);
       }
       last_done = LiveClock::now();
+      if (report.frames_done == 0) first_done = last_done;
       ++report.frames_done;
       latency.push_back(MsBetween(job->arrival, last_done));
       segment.push_back(r.times.segment_ms);
@@ -297,7 +298,17 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
             ? std::chrono::duration<double>(last_done - first_arrival).count()
             : 0.0;
     report.seconds = std::max(offered_s, done_s);
-    report.fps_achieved = report.frames_done / std::max(report.seconds, 1e-9);
+    // Models delivered per second: the intervals between the first model and
+    // the last, over that span, but never a span shorter than the arrivals'
+    // (a burst of models followed by silence is no rate). The frames' own
+    // delay is the latency, not a cost to the rate: a take offered at 25 fps
+    // whose every frame is done reads 25.
+    if (report.frames_done >= 2) {
+      const double span =
+          std::max(std::chrono::duration<double>(last_done - first_done).count(),
+                   (report.frames_offered - 1) / report.fps_offered);
+      report.fps_achieved = (report.frames_done - 1) / std::max(span, 1e-9);
+    }
   }
   report.latency = Summarize(latency);
   report.stages = {{"segment", Summarize(segment)}, {"hull", Summarize(hull)},

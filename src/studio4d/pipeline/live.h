@@ -108,7 +108,10 @@ struct LiveSummary {
 
 struct LiveReport {
   double fps_offered = 0;
-  double fps_achieved = 0;  // frames done / the time they took to arrive and be done
+  // Models delivered per second: (frames_done - 1) over the span from the
+  // first model to the last, that span at least the arrivals' (offered - 1
+  // periods); 0 below two models.
+  double fps_achieved = 0;
   int frames_offered = 0;
   int frames_done = 0;     // reached the sink with a model
   int frames_dropped = 0;  // arrived while the graph was full

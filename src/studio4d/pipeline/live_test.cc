@@ -187,7 +187,8 @@ class WrongSizeSource : public LiveSource {
 TEST(LiveTest, TrackedRegionsSegmentLessAndKeepTheMasks) {
   // Full-size images (320x240), where a region around the actor is about a
   // third of the image: the frames after the first are segmented there only,
-  // every third is segmented whole, and the masks are the whole images'.
+  // each camera's every third image whole (the cameras in turn), and the
+  // masks are the whole images'.
   FrameProcessorOptions tracked = TinyLive();
   tracked.downscale = 1;
   tracked.keep_masks = true;
@@ -211,9 +212,14 @@ TEST(LiveTest, TrackedRegionsSegmentLessAndKeepTheMasks) {
   std::printf("cameras segmented within a region, frame by frame: %s; worst F1 against "
               "whole images %.5f\n",
               fmt::format("{}", fmt::join(within, " ")).c_str(), worst_f1);
-  // Frames 0, 3 and 6 are whole (the first, then every third).
-  for (int k : {0, 3, 6}) EXPECT_EQ(within[k], 0) << k;
-  for (int k : {1, 2, 4, 5, 7}) EXPECT_GE(within[k], nc - 1) << k;
+  // Frame 0 whole (no silhouette yet); then frame k segments camera c whole
+  // when k - c is a multiple of 3.
+  EXPECT_EQ(within[0], 0);
+  for (int k = 1; k < 8; ++k) {
+    int whole_cameras = 0;
+    for (int c = 0; c < nc; ++c) whole_cameras += (k - c) % 3 == 0;
+    EXPECT_EQ(within[k], nc - whole_cameras) << k;
+  }
   EXPECT_GE(worst_f1, 0.995);
 }
 

@@ -100,38 +100,49 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
   // twice, so the region is cleaned with that margin around it, where the
   // raw mask is 0 as it is outside.
   const int reach = 2 * (clean_.open_radius + clean_.close_radius) + 2;
-  const cv::Rect region = region_in & image;
-  const cv::Rect padded =
-      cv::Rect(region.x - reach, region.y - reach, region.width + 2 * reach,
-               region.height + 2 * reach) &
-      image;
-  if (region.empty() || 2 * padded.area() > image.area()) return Segment(frame, info);
   SegmentInfo local;
   SegmentInfo* out = info ? info : &local;
-  *out = SegmentInfo{};
-  const cv::Mat raw = RawMaskWithin(frame, region, sample_row_step, out);
-  if (raw.empty()) return Segment(frame, info);
-  cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
-  raw.copyTo(mask(region));
-  cv::Mat cleaned = mask(padded).clone();
-  CleanMask(clean_, &cleaned, static_cast<int64_t>(image.area()));
-  cleaned.copyTo(mask(padded));
-  // Foreground on an edge of the region that is not the image's, once the
-  // noise is cleaned away: the silhouette may go on outside it.
-  const cv::Mat kept = mask(region);
-  const auto any = [&](const cv::Rect& r) { return cv::countNonZero(kept(r)) > 0; };
-  const bool overflow =
-      (region.x > 0 && any({0, 0, 1, kept.rows})) ||
-      (region.y > 0 && any({0, 0, kept.cols, 1})) ||
-      (region.br().x < frame.cols && any({kept.cols - 1, 0, 1, kept.rows})) ||
-      (region.br().y < frame.rows && any({0, kept.rows - 1, kept.cols, 1}));
-  if (overflow) {
-    mask = Segment(frame, out);
-    out->region_overflow = true;
-    return mask;
+  bool overflowed = false;
+  cv::Rect region = region_in & image;
+  // A silhouette that reaches an edge of the region that is not the
+  // image's may go on outside it: the region grows on that side by its own
+  // size, twice at most, before the whole image is segmented.
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const cv::Rect padded =
+        cv::Rect(region.x - reach, region.y - reach, region.width + 2 * reach,
+                 region.height + 2 * reach) &
+        image;
+    if (region.empty() || 2 * padded.area() > image.area()) break;
+    *out = SegmentInfo{};
+    const cv::Mat raw = RawMaskWithin(frame, region, sample_row_step, out);
+    if (raw.empty()) break;
+    cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
+    raw.copyTo(mask(region));
+    cv::Mat cleaned = mask(padded).clone();
+    CleanMask(clean_, &cleaned, static_cast<int64_t>(image.area()));
+    cleaned.copyTo(mask(padded));
+    // Foreground on the region's edges, once the noise is cleaned away.
+    const cv::Mat kept = mask(region);
+    const auto any = [&](const cv::Rect& r) { return cv::countNonZero(kept(r)) > 0; };
+    const bool left = region.x > 0 && any({0, 0, 1, kept.rows});
+    const bool top = region.y > 0 && any({0, 0, kept.cols, 1});
+    const bool right = region.br().x < frame.cols && any({kept.cols - 1, 0, 1, kept.rows});
+    const bool bottom = region.br().y < frame.rows && any({0, kept.rows - 1, kept.cols, 1});
+    if (!(left || top || right || bottom)) {
+      out->within_region = true;
+      out->region_overflow = overflowed;
+      Summarize(mask, out);
+      return mask;
+    }
+    overflowed = true;
+    const int x0 = region.x - (left ? region.width : 0);
+    const int y0 = region.y - (top ? region.height : 0);
+    const int x1 = region.br().x + (right ? region.width : 0);
+    const int y1 = region.br().y + (bottom ? region.height : 0);
+    region = cv::Rect(x0, y0, x1 - x0, y1 - y0) & image;
   }
-  out->within_region = true;
-  Summarize(mask, out);
+  cv::Mat mask = Segment(frame, out);
+  out->region_overflow = overflowed;
   return mask;
 }
 

@@ -75,8 +75,8 @@ struct SegmentInfo {
   // SegmentWithin: only the region was segmented (the threshold from a
   // sample of the whole image's rows); false when the whole image was.
   bool within_region = false;
-  // SegmentWithin: the foreground reached the region's edge, so the whole
-  // image was segmented after all.
+  // SegmentWithin: the foreground reached the region's edge, so a larger
+  // region (within_region) or the whole image was segmented after all.
   bool region_overflow = false;
 };
 
@@ -91,10 +91,11 @@ class Segmenter {
   // previous frame's silhouette, widened): only the region's pixels are
   // segmented, the mask is 0 outside it, and the robust threshold comes from
   // every `sample_row_step`-th row of the whole image, so that it is the
-  // whole image's statistic. Where the foreground reaches the region's edge
-  // (inside the image) the whole image is segmented instead, and
-  // info->region_overflow says so. Outside the spherical method, and for a
-  // region of most of the image, this is Segment().
+  // whole image's statistic. Where the foreground reaches an edge of the
+  // region (inside the image) the region grows there, up to twice, then the
+  // whole image is segmented; info->region_overflow says so. Outside the
+  // spherical method, and for a region of most of the image, this is
+  // Segment().
   cv::Mat SegmentWithin(const cv::Mat& frame, const cv::Rect& region,
                         int sample_row_step, SegmentInfo* info = nullptr);
   // The mask before cleaning (for tests and the benchmark).

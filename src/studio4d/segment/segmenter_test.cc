@@ -108,7 +108,8 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   // A figure in a wide image: segmented within a region around its
   // silhouette, the mask is the whole image's (the threshold from every
   // 8th row is the whole image's statistic to a level or two) and nothing
-  // outside; a region that cuts the figure falls back to the whole image.
+  // outside; a region that cuts the figure grows, or gives way to the whole
+  // image.
   testing::SceneOptions so;
   so.width = 812;
   so.height = 618;
@@ -138,9 +139,16 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   EXPECT_NEAR(CompareMasks(within, scene.truth).f1,
               CompareMasks(whole, scene.truth).f1, 0.002);
 
-  // The figure's top half only: it reaches the region's lower edge.
-  const cv::Rect cut(region.x, region.y, region.width, region.height / 2);
-  const cv::Mat fallback = segmenter->SegmentWithin(scene.frame, cut, 8, &info);
+  // The figure's top half only: it reaches the region's lower edge, and the
+  // region grows there once.
+  const cv::Rect half(region.x, region.y, region.width, region.height / 2);
+  const cv::Mat grown = segmenter->SegmentWithin(scene.frame, half, 8, &info);
+  EXPECT_TRUE(info.region_overflow);
+  EXPECT_TRUE(info.within_region);
+  EXPECT_GE(CompareMasks(grown, whole).f1, 0.999);
+  // A tenth of it: twice grown, still too small: the whole image.
+  const cv::Rect tenth(region.x, region.y, region.width, region.height / 10);
+  const cv::Mat fallback = segmenter->SegmentWithin(scene.frame, tenth, 8, &info);
   EXPECT_TRUE(info.region_overflow);
   EXPECT_FALSE(info.within_region);
   EXPECT_EQ(cv::countNonZero(fallback != whole), 0);
