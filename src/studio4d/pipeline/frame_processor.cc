@@ -138,9 +138,9 @@ struct FrameProcessor::Impl {
       if (box.empty()) continue;  // nothing seen: whole next time
       const int mx = kRegionMarginPx + static_cast<int>(kRegionMargin * box.width);
       const int my = kRegionMarginPx + static_cast<int>(kRegionMargin * box.height);
-      next[c] = cv::Rect(box.x - mx, box.y - my, box.width + 2 * mx,
-                         box.height + 2 * my) &
-                cv::Rect(0, 0, masks[c].cols, masks[c].rows);
+      next[c] =
+          cv::Rect(box.x - mx, box.y - my, box.width + 2 * mx, box.height + 2 * my) &
+          cv::Rect(0, 0, masks[c].cols, masks[c].rows);
     }
     std::lock_guard<std::mutex> lock(regions_mutex);
     regions = std::move(next);
@@ -288,11 +288,10 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
       try {
         segmented = segmenter->Segment(
             *images,
-            options.downscale > 1 ? segment::FrameSegmenter::Prepare(
-                                        [this](int c, const cv::Mat& image) {
-                                          return Shrink(image, c);
-                                        })
-                                  : nullptr,
+            options.downscale > 1
+                ? segment::FrameSegmenter::Prepare(
+                      [this](int c, const cv::Mat& image) { return Shrink(image, c); })
+                : nullptr,
             TakeRegions());
       } catch (const InputError& e) {
         ThrowInputError("frame {}: {}", index, e.what());

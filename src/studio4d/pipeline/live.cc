@@ -11,8 +11,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <tbb/flow_graph.h>
-#include <tbb/parallel_for.h>
 #include <tbb/info.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <nlohmann/json.hpp>
 
@@ -330,25 +330,25 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
 std::string LiveReport::ToJson(const std::string& options_json) const {
   nlohmann::json stages_json = nlohmann::json::object();
   for (const auto& [name, s] : stages) stages_json[name] = SummaryJson(s);
-  nlohmann::json j = {{"format", "studio4d-live"},
-                      {"version", 1},
-                      {"fps_offered", fps_offered},
-                      {"fps_achieved", fps_achieved},
-                      {"frames_offered", frames_offered},
-                      {"frames_done", frames_done},
-                      {"frames_dropped", frames_dropped},
-                      {"frames_failed", frames_failed},
-                      {"seconds", seconds},
-                      {"latency_ms", SummaryJson(latency)},
-                      {"stage_ms", stages_json},
-                      {"cpu_ms_per_frame", cpu_ms_per_frame},
-                      {"triangles_median", triangles_median},
-                      {"segment_regions",
-                       {{"share", region_share}, {"overflows", region_overflows}}},
-                      {"threads", threads},
-                      {"max_in_flight", max_in_flight},
-                      {"peak_rss_mb", peak_rss_bytes / 1048576.0},
-                      {"warnings", warnings}};
+  nlohmann::json j = {
+      {"format", "studio4d-live"},
+      {"version", 1},
+      {"fps_offered", fps_offered},
+      {"fps_achieved", fps_achieved},
+      {"frames_offered", frames_offered},
+      {"frames_done", frames_done},
+      {"frames_dropped", frames_dropped},
+      {"frames_failed", frames_failed},
+      {"seconds", seconds},
+      {"latency_ms", SummaryJson(latency)},
+      {"stage_ms", stages_json},
+      {"cpu_ms_per_frame", cpu_ms_per_frame},
+      {"triangles_median", triangles_median},
+      {"segment_regions", {{"share", region_share}, {"overflows", region_overflows}}},
+      {"threads", threads},
+      {"max_in_flight", max_in_flight},
+      {"peak_rss_mb", peak_rss_bytes / 1048576.0},
+      {"warnings", warnings}};
   j["options"] = options_json.empty() ? nlohmann::json::object()
                                       : nlohmann::json::parse(options_json);
   return j.dump(2) + "\n";

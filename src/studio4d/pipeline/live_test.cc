@@ -209,9 +209,10 @@ TEST(LiveTest, TrackedRegionsSegmentLessAndKeepTheMasks) {
     for (int c = 0; c < nc; ++c)
       worst_f1 = std::min(worst_f1, segment::CompareMasks(ra.masks[c], rb.masks[c]).f1);
   }
-  std::printf("cameras segmented within a region, frame by frame: %s; worst F1 against "
-              "whole images %.5f\n",
-              fmt::format("{}", fmt::join(within, " ")).c_str(), worst_f1);
+  std::printf(
+      "cameras segmented within a region, frame by frame: %s; worst F1 against "
+      "whole images %.5f\n",
+      fmt::format("{}", fmt::join(within, " ")).c_str(), worst_f1);
   // Frame 0 whole (no silhouette yet); then frame k segments camera c whole
   // when k - c is a multiple of 3.
   EXPECT_EQ(within[0], 0);

@@ -430,8 +430,9 @@ float Rasterizer::Splat(const mesh::Mesh& mesh, const RenderOptions& options,
   result.depth.setTo(std::numeric_limits<float>::infinity());
   result.triangle_id.release();
   result.color.release();
-  S4D_CHECK(!skip || skip->size() == mesh.positions.size(), "{} skip flags for {} vertices",
-            skip ? skip->size() : 0, mesh.positions.size());
+  S4D_CHECK(!skip || skip->size() == mesh.positions.size(),
+            "{} skip flags for {} vertices", skip ? skip->size() : 0,
+            mesh.positions.size());
   ProjectVertices(mesh, options, &result, skip);
   const std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
   for (const ProjectedVertex& v : vertices) {

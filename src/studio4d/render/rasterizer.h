@@ -17,8 +17,8 @@
 // so tiles run in parallel (TBB) without locks.
 #pragma once
 
-#include <memory>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>

@@ -77,10 +77,10 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
     try {
       const cv::Mat& image =
           prepare ? (out.images[c] = prepare(c, images[c])) : images[c];
-      out.masks[c] = regions.empty() || regions[c].empty()
-                         ? set[c]->Segment(image, &out.infos[c])
-                         : set[c]->SegmentWithin(image, regions[c], sample_row_step,
-                                                 &out.infos[c]);
+      out.masks[c] =
+          regions.empty() || regions[c].empty()
+              ? set[c]->Segment(image, &out.infos[c])
+              : set[c]->SegmentWithin(image, regions[c], sample_row_step, &out.infos[c]);
     } catch (const InputError& e) {
       errors[c] = e.what();
     }

@@ -126,8 +126,10 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
     const auto any = [&](const cv::Rect& r) { return cv::countNonZero(kept(r)) > 0; };
     const bool left = region.x > 0 && any({0, 0, 1, kept.rows});
     const bool top = region.y > 0 && any({0, 0, kept.cols, 1});
-    const bool right = region.br().x < frame.cols && any({kept.cols - 1, 0, 1, kept.rows});
-    const bool bottom = region.br().y < frame.rows && any({0, kept.rows - 1, kept.cols, 1});
+    const bool right =
+        region.br().x < frame.cols && any({kept.cols - 1, 0, 1, kept.rows});
+    const bool bottom =
+        region.br().y < frame.rows && any({0, kept.rows - 1, kept.cols, 1});
     if (!(left || top || right || bottom)) {
       out->within_region = true;
       out->region_overflow = overflowed;
@@ -174,8 +176,8 @@ class SphericalSegmenter : public Segmenter {
   }
 
  protected:
-  cv::Mat RawMaskWithin(const cv::Mat& frame, const cv::Rect& region,
-                        int sample_row_step, SegmentInfo* info) override {
+  cv::Mat RawMaskWithin(const cv::Mat& frame, const cv::Rect& region, int sample_row_step,
+                        SegmentInfo* info) override {
     CheckFrameMatchesBackground(frame, background_, "frame");
     const std::optional<ChannelGains> gains = Gains(frame);
     // The threshold: the whole image's statistic, from every step-th row.
@@ -191,10 +193,10 @@ class SphericalSegmenter : public Segmenter {
     const RobustThreshold t = RobustThresholdFromHistogram(histogram_, options_);
     Report(t, info);
     // The region's pixels against the same background, cut to the region.
-    const SphericalBackground within{{background_planes_.planes.rho(region),
-                                      background_planes_.planes.theta(region),
-                                      background_planes_.planes.phi(region)},
-                                     background_planes_.median_rho};
+    const SphericalBackground within{
+        {background_planes_.planes.rho(region), background_planes_.planes.theta(region),
+         background_planes_.planes.phi(region)},
+        background_planes_.median_rho};
     cv::Mat region_frame = frame(region);
     if (gains) {
       CompensateFrame(region_frame, background_.median()(region), *gains, &compensated_);

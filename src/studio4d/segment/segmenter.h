@@ -96,8 +96,8 @@ class Segmenter {
   // whole image is segmented; info->region_overflow says so. Outside the
   // spherical method, and for a region of most of the image, this is
   // Segment().
-  cv::Mat SegmentWithin(const cv::Mat& frame, const cv::Rect& region,
-                        int sample_row_step, SegmentInfo* info = nullptr);
+  cv::Mat SegmentWithin(const cv::Mat& frame, const cv::Rect& region, int sample_row_step,
+                        SegmentInfo* info = nullptr);
   // The mask before cleaning (for tests and the benchmark).
   virtual cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) = 0;
 

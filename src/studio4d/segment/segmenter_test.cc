@@ -132,12 +132,13 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   outside(region).setTo(0);
   EXPECT_EQ(cv::countNonZero(outside), 0);
   const MaskScore agreement = CompareMasks(within, whole);
-  std::printf("within a region: threshold %.0f (whole image %.0f), F1 against the whole "
-              "image's mask %.5f\n",
-              info.threshold, whole_info.threshold, agreement.f1);
+  std::printf(
+      "within a region: threshold %.0f (whole image %.0f), F1 against the whole "
+      "image's mask %.5f\n",
+      info.threshold, whole_info.threshold, agreement.f1);
   EXPECT_GE(agreement.f1, 0.999);
-  EXPECT_NEAR(CompareMasks(within, scene.truth).f1,
-              CompareMasks(whole, scene.truth).f1, 0.002);
+  EXPECT_NEAR(CompareMasks(within, scene.truth).f1, CompareMasks(whole, scene.truth).f1,
+              0.002);
 
   // The figure's top half only: it reaches the region's lower edge, and the
   // region grows there once.

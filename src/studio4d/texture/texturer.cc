@@ -31,7 +31,7 @@ constexpr double kCostScale = 1000.0;
 // One camera's view of one mesh.
 struct CameraView {
   bool available = false;
-  bool splatted = false;  // visibility from splatted vertices (vertex mode)
+  bool splatted = false;                // visibility from splatted vertices (vertex mode)
   std::vector<Eigen::Vector2f> pixels;  // per vertex, in the full-resolution image
   std::vector<float> depth;             // per vertex, z in the camera
   std::vector<uint8_t> vertex_ok;       // visible and inside the shrunk mask
@@ -355,9 +355,9 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   }
   // Vertex mode against given masks may splat (TextureOptions); a mesh too
   // coarse for it in this camera is rasterized after all.
-  bool splat = per_vertex && options.splat_visibility && !mask.empty() &&
-               raster.Splat(mesh, render_options, &rendered, &away) <=
-                   options.splat_max_edge_px;
+  bool splat =
+      per_vertex && options.splat_visibility && !mask.empty() &&
+      raster.Splat(mesh, render_options, &rendered, &away) <= options.splat_max_edge_px;
   if (!splat) raster.Render(mesh, render_options, &rendered);
   view.splatted = splat;
   const cv::Mat& depth = rendered.depth;
@@ -427,7 +427,8 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   // centre, so a visible vertex on a slanted surface may lie behind it by
   // the depth run of half a pixel: z / f per pixel, times the tangent of
   // the viewing angle (capped where min_cos rejects the vertex anyway).
-  const float half_pixel_per_m = splat ? 0.5f / static_cast<float>(raster.camera().fx()) : 0;
+  const float half_pixel_per_m =
+      splat ? 0.5f / static_cast<float>(raster.camera().fx()) : 0;
   const float min_facing = static_cast<float>(std::max(options.min_cos, 0.05));
   for (int v = 0; v < nv; ++v) {
     if (!in_front[v]) continue;
@@ -439,8 +440,7 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
       if (!(facing >= options.min_cos)) continue;
       if (splat) {
         const float f = std::max(facing, min_facing);
-        vertex_tolerance +=
-            half_pixel_per_m * view.depth[v] * std::sqrt(1 - f * f) / f;
+        vertex_tolerance += half_pixel_per_m * view.depth[v] * std::sqrt(1 - f * f) / f;
       }
     }
     const Eigen::Vector2f& px = view.pixels[v];

@@ -99,8 +99,8 @@ TEST(TexturerTest, SplattedVisibilityColoursLikeTheRasterizedOne) {
   splat.mode = Mode::kVertex;
   TextureOptions raster = splat;
   raster.splat_visibility = false;
-  const TextureResult splatted = Texturer(s.rig, splat).Texture(s.hull, s.frame.images,
-                                                                 s.frame.masks);
+  const TextureResult splatted =
+      Texturer(s.rig, splat).Texture(s.hull, s.frame.images, s.frame.masks);
   const TextureResult rasterized =
       Texturer(s.rig, raster).Texture(s.hull, s.frame.images, s.frame.masks);
   EXPECT_EQ(splatted.summary.splatted_views, s.rig.size());
