@@ -230,10 +230,7 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
   processor.Reserve(options.max_in_flight);
   if (const capture::FrameSet* warm = source.WarmUpFrame()) {
     arena.execute([&] {
-      tbb::parallel_for(0, options.max_in_flight, [&](int) {
-        const FrameResult r = processor.Process(*warm);
-        (void)r;
-      });
+      tbb::parallel_for(0, options.max_in_flight, [&](int) { processor.Process(*warm); });
     });
   }
 

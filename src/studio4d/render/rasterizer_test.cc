@@ -50,6 +50,15 @@ mesh::Mesh Grid(const Vector3f& origin, const Vector3f& a, const Vector3f& b, in
   return m;
 }
 
+// `more`'s vertices and triangles added to `scene` (two meshes as one).
+void Append(const mesh::Mesh& more, mesh::Mesh* scene) {
+  const int offset = scene->num_vertices();
+  scene->positions.insert(scene->positions.end(), more.positions.begin(),
+                          more.positions.end());
+  for (const auto& t : more.triangles)
+    scene->triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+}
+
 core::Camera StudioCamera(bool distorted) {
   core::Camera c;
   c.name = "cam";
@@ -186,11 +195,7 @@ TEST(Rasterizer, NearerSurfaceWinsAndIdsAgreeWithDepth) {
   mesh::Mesh scene = Box({-0.1f, -0.1f, 0.8f}, {0.1f, 0.1f, 1.0f});
   const mesh::Mesh behind = Box({-0.8f, -0.8f, 0.0f}, {-0.5f, 0.8f, 1.8f});
   const int first_behind = scene.num_triangles();
-  const int offset = scene.num_vertices();
-  scene.positions.insert(scene.positions.end(), behind.positions.begin(),
-                         behind.positions.end());
-  for (const auto& t : behind.triangles)
-    scene.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  Append(behind, &scene);
   RenderOptions options;
   options.shade = false;
   const RenderResult result = rasterizer.Render(scene, options);
@@ -218,11 +223,7 @@ TEST(Rasterizer, SplattedVerticesGiveTheDepthOfADenseSurface) {
   const Vector3f origin = Vector3f(0.0f, 0.0f, 0.9f) - 0.5f * a - 0.5f * b;
   mesh::Mesh scene = Grid(origin, a, b, 400);
   const mesh::Mesh behind = Box({-1.2f, -1.2f, 0.2f}, {-0.9f, 0.3f, 1.6f});
-  const int offset = scene.num_vertices();
-  scene.positions.insert(scene.positions.end(), behind.positions.begin(),
-                         behind.positions.end());
-  for (const auto& t : behind.triangles)
-    scene.triangles.push_back(t + Eigen::Vector3i::Constant(offset));
+  Append(behind, &scene);
   RenderOptions options;
   options.shade = false;
   options.cull_back_faces = false;

@@ -355,7 +355,7 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   }
   // Vertex mode against given masks may splat (TextureOptions); a mesh too
   // coarse for it in this camera is rasterized after all.
-  bool splat =
+  const bool splat =
       per_vertex && options.splat_visibility && !mask.empty() &&
       raster.Splat(mesh, render_options, &rendered, &away) <= options.splat_max_edge_px;
   if (!splat) raster.Render(mesh, render_options, &rendered);
