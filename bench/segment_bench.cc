@@ -6,7 +6,9 @@
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "studio4d/core/shrink.h"
 #include "studio4d/segment/background_model.h"
 #include "studio4d/segment/morphology.h"
 #include "studio4d/segment/photometric.h"
@@ -134,6 +136,34 @@ void BM_WholeUncompensated(benchmark::State& state) {
   SetPerPixel(state);
 }
 BENCHMARK(BM_WholeUncompensated)->Unit(benchmark::kMillisecond);
+
+// The live path's half-size images: a full frame shrunk by 2x2 block means
+// (ours), by OpenCV's area resize, and ours over what a camera segmented
+// within its region reads (a box of a fifth of the image and every 8th row).
+void BM_ShrinkHalf(benchmark::State& state, int variant) {
+  const cv::Mat& frame = StudioScene().frame;
+  const cv::Size half(frame.cols / 2, frame.rows / 2);
+  cv::Mat shrunk(half, frame.type());
+  const cv::Rect box(half.width / 3, half.height / 5, half.width / 3,
+                     half.height * 3 / 5);
+  for (auto _ : state) {
+    if (variant == 0) {
+      core::ShrinkByBlocks(frame, 2, cv::Rect(cv::Point(), half), &shrunk);
+    } else if (variant == 1) {
+      cv::resize(frame, shrunk, half, 0, 0, cv::INTER_AREA);
+    } else {
+      for (int y = 4; y < half.height; y += 8)
+        core::ShrinkByBlocks(frame, 2, cv::Rect(0, y, half.width, 1), &shrunk);
+      core::ShrinkByBlocks(frame, 2, box, &shrunk);
+    }
+    benchmark::DoNotOptimize(shrunk.data);
+  }
+  SetPerPixel(state);
+}
+BENCHMARK_CAPTURE(BM_ShrinkHalf, blocks, 0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ShrinkHalf, opencv_area, 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ShrinkHalf, blocks_region_and_rows, 2)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_GainEstimate(benchmark::State& state) {
   const cv::Mat background =

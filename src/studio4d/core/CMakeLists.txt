@@ -1,5 +1,6 @@
 studio4d_add_library(NAME core
   SRCS camera.cc error.cc file_io.cc fingerprint.cc logging.cc memory.cc rig.cc rig_formats.cc
+    shrink.cc
   PUBLIC_DEPS Eigen3::Eigen fmt::fmt spdlog::spdlog
   PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_imgproc PNG::PNG nlohmann_json::nlohmann_json
 )
@@ -11,3 +12,4 @@ studio4d_add_test(core rig_test DEPS studio4d::core opencv_core)
 studio4d_add_test(core rig_formats_test DEPS studio4d::core opencv_core)
 studio4d_add_test(core file_io_test DEPS studio4d::core opencv_core opencv_imgcodecs ZLIB::ZLIB)
 studio4d_add_test(core fingerprint_test DEPS studio4d::core)
+studio4d_add_test(core shrink_test DEPS studio4d::core opencv_core opencv_imgproc)

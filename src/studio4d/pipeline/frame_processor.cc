@@ -13,6 +13,7 @@
 
 #include "studio4d/core/error.h"
 #include "studio4d/core/object_pool.h"
+#include "studio4d/core/shrink.h"
 #include "studio4d/hull/smooth.h"
 #include "studio4d/mesh/cleanup.h"
 
@@ -159,10 +160,35 @@ struct FrameProcessor::Impl {
   // binning would give).
   cv::Mat Shrink(const cv::Mat& image, int c) const {
     if (options.downscale == 1 || image.empty()) return image;
+    if (core::ShrinksByBlocks(image.size(), options.downscale))
+      return core::ShrinkByBlocks(image, options.downscale);
     const core::Camera& small = processing_rig.cameras[c];
     cv::Mat shrunk;
     cv::resize(image, shrunk, cv::Size(small.width, small.height), 0, 0, cv::INTER_AREA);
     return shrunk;
+  }
+  // How the segmenter gets its images: shrunk, and in parts (only what a
+  // camera segmented within its region reads) where each shrunk pixel is
+  // its own block's mean and only the masks and vertex colours read the
+  // images (the colours read within the silhouettes; an atlas around them).
+  segment::FrameSegmenter::Prepare MakePrepare() const {
+    segment::FrameSegmenter::Prepare prepare;
+    if (options.downscale == 1) return prepare;
+    prepare.whole = [this](int c, const cv::Mat& image) { return Shrink(image, c); };
+    bool in_parts = options.texture != TextureChoice::kAtlas;
+    for (const core::Camera& camera : rig.cameras) {
+      in_parts &=
+          core::ShrinksByBlocks(cv::Size(camera.width, camera.height), options.downscale);
+    }
+    if (!in_parts) return prepare;
+    prepare.size = [this](int c) {
+      return cv::Size(processing_rig.cameras[c].width, processing_rig.cameras[c].height);
+    };
+    prepare.fill = [this](int, const cv::Mat& image, const cv::Rect& rect,
+                          cv::Mat* shrunk) {
+      core::ShrinkByBlocks(image, options.downscale, rect, shrunk);
+    };
+    return prepare;
   }
   // The stages from `images` (segmented first) or from `given` masks.
   FrameResult Run(int index, const std::vector<cv::Mat>* images,
@@ -286,13 +312,7 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
       masks = std::move(*given);
     } else {
       try {
-        segmented = segmenter->Segment(
-            *images,
-            options.downscale > 1
-                ? segment::FrameSegmenter::Prepare(
-                      [this](int c, const cv::Mat& image) { return Shrink(image, c); })
-                : nullptr,
-            TakeRegions());
+        segmented = segmenter->Segment(*images, MakePrepare(), TakeRegions());
       } catch (const InputError& e) {
         ThrowInputError("frame {}: {}", index, e.what());
       }

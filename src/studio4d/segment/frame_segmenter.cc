@@ -69,18 +69,28 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
   FrameMasks out;
   out.masks.resize(nc);
   out.infos.resize(nc);
-  if (prepare) out.images.resize(nc);
+  const bool prepared = static_cast<bool>(prepare.whole);
+  S4D_CHECK(!prepare.fill || prepare.size, "FrameSegmenter: Prepare::fill needs size");
+  if (prepared) out.images.resize(nc);
   // A camera's error is kept, not thrown from inside the loop, so that the
   // first camera's error is the one said.
   std::vector<std::string> errors(nc);
   tbb::parallel_for(0, nc, [&](int c) {
     try {
+      const bool within = !regions.empty() && !regions[c].empty();
+      if (within && prepare.fill && !images[c].empty()) {
+        cv::Mat& image = out.images[c];
+        image.create(prepare.size(c), images[c].type());
+        out.masks[c] = set[c]->SegmentWithin(
+            image, regions[c], sample_row_step, &out.infos[c],
+            [&](const cv::Rect& rect) { prepare.fill(c, images[c], rect, &image); });
+        return;
+      }
       const cv::Mat& image =
-          prepare ? (out.images[c] = prepare(c, images[c])) : images[c];
-      out.masks[c] =
-          regions.empty() || regions[c].empty()
-              ? set[c]->Segment(image, &out.infos[c])
-              : set[c]->SegmentWithin(image, regions[c], sample_row_step, &out.infos[c]);
+          prepared ? (out.images[c] = prepare.whole(c, images[c])) : images[c];
+      out.masks[c] = within ? set[c]->SegmentWithin(image, regions[c], sample_row_step,
+                                                    &out.infos[c])
+                            : set[c]->Segment(image, &out.infos[c]);
     } catch (const InputError& e) {
       errors[c] = e.what();
     }

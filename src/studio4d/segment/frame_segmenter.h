@@ -22,7 +22,11 @@ namespace studio4d::segment {
 struct FrameMasks {
   std::vector<cv::Mat> masks;      // CV_8UC1 0/255, per camera
   std::vector<SegmentInfo> infos;  // per camera
-  std::vector<cv::Mat> images;     // what was segmented, when prepared
+  // What was segmented, when prepared. A camera segmented within its region
+  // from an image prepared in parts (Prepare::fill) has only the parts read
+  // made: its region (with the rows of its threshold sample); the other
+  // pixels are undefined.
+  std::vector<cv::Mat> images;
   double mean_foreground_fraction = 0;
 };
 
@@ -47,8 +51,18 @@ class FrameSegmenter {
   void Reserve(int frames) const;
 
   // Turns camera c's image into the one to segment (e.g. shrinks it); the
-  // results land in FrameMasks::images.
-  using Prepare = std::function<cv::Mat(int camera, const cv::Mat& image)>;
+  // results land in FrameMasks::images. `whole(c, image)` makes all of it;
+  // `fill` (optional), where a part can be made alone and alike (an area
+  // shrink by a whole factor), makes only `rect` (in the prepared image's
+  // pixels) of `*prepared`, which is already `size(c)`: then a camera
+  // segmented within a region has only what it reads made.
+  struct Prepare {
+    std::function<cv::Mat(int camera, const cv::Mat& image)> whole;
+    std::function<cv::Size(int camera)> size;
+    std::function<void(int camera, const cv::Mat& image, const cv::Rect& rect,
+                       cv::Mat* prepared)>
+        fill;
+  };
 
   // The masks of one frame, cameras in parallel (on the caller's TBB arena).
   // Safe to call from several threads at once. InputError naming the camera
@@ -58,7 +72,7 @@ class FrameSegmenter {
   // each camera's foreground is known to lie; a camera with a non-empty
   // region is segmented there only (Segmenter::SegmentWithin, the threshold
   // from every `sample_row_step`-th row), one with an empty region whole.
-  FrameMasks Segment(const std::vector<cv::Mat>& images, const Prepare& prepare = nullptr,
+  FrameMasks Segment(const std::vector<cv::Mat>& images, const Prepare& prepare = {},
                      const std::vector<cv::Rect>& regions = {},
                      int sample_row_step = 8) const;
 

@@ -65,15 +65,86 @@ TEST(FrameSegmenter, PreparesEachImageFirst) {
     }
   }
   const FrameSegmenter segmenter(rig.names, halves, {});
-  const FrameMasks masks = segmenter.Segment(rig.frame, [](int, const cv::Mat& image) {
+  FrameSegmenter::Prepare prepare;
+  prepare.whole = [](int, const cv::Mat& image) {
     cv::Mat half;
     cv::resize(image, half, cv::Size(80, 60), 0, 0, cv::INTER_AREA);
     return half;
-  });
+  };
+  const FrameMasks masks = segmenter.Segment(rig.frame, prepare);
   ASSERT_EQ(masks.images.size(), 3u);
   for (int c = 0; c < 3; ++c) {
     EXPECT_EQ(masks.images[c].size(), cv::Size(80, 60));
     EXPECT_EQ(masks.masks[c].size(), cv::Size(80, 60));
+  }
+}
+
+TEST(FrameSegmenter, PreparesOnlyTheSampleRowsAndTheRegionInParts) {
+  // Two cameras shrunk to half size: whole, or in parts where each is
+  // segmented within a region around its figure. In parts, only the
+  // threshold's sample rows and the region are made, and the masks are the
+  // same bit for bit.
+  std::vector<std::string> names = {"cam00", "cam01"};
+  std::vector<cv::Mat> frame;
+  std::vector<std::vector<cv::Mat>> halves(2);
+  const cv::Size half_size(800, 300);
+  const auto shrink = [&](const cv::Mat& image) {
+    cv::Mat half;
+    cv::resize(image, half, half_size, 0, 0, cv::INTER_AREA);
+    return half;
+  };
+  for (int c = 0; c < 2; ++c) {
+    testing::SceneOptions o;
+    o.width = 1600;  // wide, so that a region is a small part of it
+    o.height = 600;
+    o.seed = 11 + c;
+    const testing::Scene scene = testing::MakeScene(o);
+    for (const cv::Mat& b : scene.background) halves[c].push_back(shrink(b));
+    frame.push_back(scene.frame);
+  }
+  const FrameSegmenter segmenter(names, halves, {});
+  FrameSegmenter::Prepare whole;
+  whole.whole = [&](int, const cv::Mat& image) { return shrink(image); };
+  const FrameMasks first = segmenter.Segment(frame, whole);
+  std::vector<cv::Rect> regions;
+  for (int c = 0; c < 2; ++c) {
+    const cv::Rect box = cv::boundingRect(first.masks[c]);
+    ASSERT_FALSE(box.empty());
+    regions.push_back(cv::Rect(box.x - 20, box.y - 20, box.width + 40, box.height + 40) &
+                      cv::Rect(cv::Point(), half_size));
+    ASSERT_LT(3 * regions[c].area(), half_size.area()) << "the figure fills the image";
+  }
+  const FrameMasks reference = segmenter.Segment(frame, whole, regions);
+
+  std::vector<cv::Mat> made(2);
+  for (cv::Mat& m : made) m = cv::Mat::zeros(half_size, CV_8UC1);
+  std::vector<int> calls(2, 0);
+  FrameSegmenter::Prepare parts = whole;
+  parts.size = [&](int) { return half_size; };
+  parts.fill = [&](int c, const cv::Mat& image, const cv::Rect& rect, cv::Mat* prepared) {
+    ASSERT_EQ(prepared->size(), half_size);
+    cv::Mat out = (*prepared)(rect);
+    cv::resize(image(cv::Rect(2 * rect.x, 2 * rect.y, 2 * rect.width, 2 * rect.height)),
+               out, rect.size(), 0, 0, cv::INTER_AREA);
+    made[c](rect).setTo(255);
+    ++calls[c];
+  };
+  const FrameMasks masks = segmenter.Segment(frame, parts, regions);
+  for (int c = 0; c < 2; ++c) {
+    SCOPED_TRACE(names[c]);
+    EXPECT_TRUE(masks.infos[c].within_region);
+    EXPECT_DOUBLE_EQ(masks.infos[c].threshold, reference.infos[c].threshold);
+    EXPECT_EQ(Differing(masks.masks[c], reference.masks[c]), 0);
+    EXPECT_GT(cv::countNonZero(masks.masks[c]), 0);
+    // What was made: the region and every 8th row, as in the whole image.
+    cv::Mat expected = cv::Mat::zeros(half_size, CV_8UC1);
+    expected(regions[c]).setTo(255);
+    for (int y = 4; y < half_size.height; y += 8) expected.row(y).setTo(255);
+    EXPECT_EQ(Differing(made[c], expected), 0);
+    EXPECT_EQ(calls[c], 1 + (half_size.height + 3) / 8);  // rows 4, 12, ...
+    EXPECT_EQ(cv::norm(masks.images[c](regions[c]), reference.images[c](regions[c]),
+                       cv::NORM_INF),
+              0);
   }
 }
 

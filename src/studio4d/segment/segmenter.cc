@@ -92,7 +92,8 @@ void Segmenter::Summarize(const cv::Mat& mask, SegmentInfo* info) const {
 }
 
 cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in,
-                                 int sample_row_step, SegmentInfo* info) {
+                                 int sample_row_step, SegmentInfo* info,
+                                 const Materialize& materialize) {
   S4D_CHECK(sample_row_step >= 1, "sample_row_step must be >= 1, got {}",
             sample_row_step);
   const cv::Rect image(0, 0, frame.cols, frame.rows);
@@ -114,7 +115,7 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
         image;
     if (region.empty() || 2 * padded.area() > image.area()) break;
     *out = SegmentInfo{};
-    const cv::Mat raw = RawMaskWithin(frame, region, sample_row_step, out);
+    const cv::Mat raw = RawMaskWithin(frame, region, sample_row_step, materialize, out);
     if (raw.empty()) break;
     cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
     raw.copyTo(mask(region));
@@ -143,12 +144,16 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
     const int y1 = region.br().y + (bottom ? region.height : 0);
     region = cv::Rect(x0, y0, x1 - x0, y1 - y0) & image;
   }
+  if (materialize) materialize(image);
   cv::Mat mask = Segment(frame, out);
   out->region_overflow = overflowed;
   return mask;
 }
 
 namespace {
+
+// EstimateChannelGains' default: its median's error near 0.1%.
+constexpr int kGainSamples = 8000;
 
 class SphericalSegmenter : public Segmenter {
  public:
@@ -161,7 +166,8 @@ class SphericalSegmenter : public Segmenter {
 
   cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) override {
     CheckFrameMatchesBackground(frame, background_, "frame");
-    const std::optional<ChannelGains> gains = Gains(frame);
+    const std::optional<ChannelGains> gains =
+        Gains(frame, background_.median(), kGainSamples);
     const cv::Mat* input = &frame;
     if (gains) {
       CompensateFrame(frame, background_.median(), *gains, &compensated_);
@@ -177,13 +183,21 @@ class SphericalSegmenter : public Segmenter {
 
  protected:
   cv::Mat RawMaskWithin(const cv::Mat& frame, const cv::Rect& region, int sample_row_step,
-                        SegmentInfo* info) override {
+                        const Materialize& materialize, SegmentInfo* info) override {
     CheckFrameMatchesBackground(frame, background_, "frame");
-    const std::optional<ChannelGains> gains = Gains(frame);
-    // The threshold: the whole image's statistic, from every step-th row.
+    // The threshold and the exposure gains: the whole image's statistics,
+    // from every step-th row.
     const Sample& sample = RowSample(frame.rows, sample_row_step);
-    for (size_t i = 0; i < sample.rows.size(); ++i)
+    for (size_t i = 0; i < sample.rows.size(); ++i) {
+      if (materialize) materialize(cv::Rect(0, sample.rows[i], frame.cols, 1));
       frame.row(sample.rows[i]).copyTo(sampled_.row(static_cast<int>(i)));
+    }
+    if (materialize) materialize(region);
+    // Asked for half of the whole image's 8000 samples, the grid's step
+    // (rounded down) over the eighth of the rows gives about as many (7k
+    // on a half-size studio image, against 10k from the whole one).
+    const std::optional<ChannelGains> gains =
+        Gains(sampled_, sample.background_bgr, kGainSamples / 2);
     const cv::Mat* input = &sampled_;
     if (gains) {
       CompensateFrame(sampled_, sample.background_bgr, *gains, &compensated_);
@@ -209,10 +223,12 @@ class SphericalSegmenter : public Segmenter {
   }
 
  private:
-  // The exposure gains to compensate, or none.
-  std::optional<ChannelGains> Gains(const cv::Mat& frame) const {
+  // The exposure gains of `frame` against `background` (the median, or the
+  // same rows of it) to compensate, or none.
+  std::optional<ChannelGains> Gains(const cv::Mat& frame, const cv::Mat& background,
+                                    int max_samples) const {
     if (!options_.photometric_compensation) return std::nullopt;
-    const ChannelGains gains = EstimateChannelGains(frame, background_.median());
+    const ChannelGains gains = EstimateChannelGains(frame, background, max_samples);
     // Below half a percent the gain is noise; leave the frame bit for bit.
     if (PlausibleCameraGains(gains) &&
         std::any_of(gains.bgr.begin(), gains.bgr.end(),

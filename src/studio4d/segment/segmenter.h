@@ -5,6 +5,7 @@
 // cleaning of morphology.h, so a comparison measures the classifiers.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -96,17 +97,29 @@ class Segmenter {
   // whole image is segmented; info->region_overflow says so. Outside the
   // spherical method, and for a region of most of the image, this is
   // Segment().
+  //
+  // `materialize` (optional): for a frame whose pixels are made on demand (a
+  // shrunk image of which only what is read is shrunk), called with each
+  // rectangle of `frame` before it is read: for each region tried, the
+  // sample rows one by one and the region; or the whole image. Nothing else
+  // of `frame` is read.
+  using Materialize = std::function<void(const cv::Rect& rect)>;
   cv::Mat SegmentWithin(const cv::Mat& frame, const cv::Rect& region, int sample_row_step,
-                        SegmentInfo* info = nullptr);
+                        SegmentInfo* info = nullptr,
+                        const Materialize& materialize = nullptr);
   // The mask before cleaning (for tests and the benchmark).
   virtual cv::Mat RawMask(const cv::Mat& frame, SegmentInfo* info) = 0;
 
  protected:
   explicit Segmenter(const CleanOptions& clean) : clean_(clean) {}
   // The raw mask of `region` only (CV_8UC1 of the region's size), or empty
-  // when the method segments whole images only.
+  // when the method segments whole images only (then before reading any
+  // pixel). Reads the sample rows and the region only, each after
+  // `materialize` (non-null) was called for it.
   virtual cv::Mat RawMaskWithin(const cv::Mat& /*frame*/, const cv::Rect& /*region*/,
-                                int /*sample_row_step*/, SegmentInfo* /*info*/) {
+                                int /*sample_row_step*/,
+                                const Materialize& /*materialize*/,
+                                SegmentInfo* /*info*/) {
     return {};
   }
 

@@ -1,0 +1,123 @@
+// Block-mean shrinking (see shrink.h).
+#include "studio4d/core/shrink.h"
+
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "studio4d/core/error.h"
+
+namespace studio4d::core {
+namespace {
+
+// Below this many rows a part is halved here rather than by OpenCV.
+constexpr int kRowsForOpenCv = 8;
+
+// One output row of `width` pixels of CN channels, factor 2 (the live path's
+// half-size images): the few rows of a threshold sample.
+template <int CN>
+void HalveRow(const uint8_t* __restrict r0, const uint8_t* __restrict r1,
+              uint8_t* __restrict out, int width) {
+  for (int x = 0; x < width; ++x) {
+    for (int c = 0; c < CN; ++c) {
+      const int i = 2 * CN * x + c;
+      out[CN * x + c] =
+          static_cast<uint8_t>((r0[i] + r0[i + CN] + r1[i] + r1[i + CN] + 2) >> 2);
+    }
+  }
+}
+
+// The same for colour rows in three passes that GCC vectorises (the one
+// above, with its stride of two pixels, runs at about 3 ns a pixel): each
+// input byte's block sum with its right neighbour pixel's, rounded and
+// shifted for every byte, then every other pixel kept.
+// Not inlined: the loops vectorise only with their own restrict pointers.
+[[gnu::noinline]] void HalveRowBgr(const uint8_t* __restrict r0,
+                                   const uint8_t* __restrict r1, uint8_t* __restrict out,
+                                   int width, uint16_t* __restrict a,
+                                   uint8_t* __restrict b) {
+  const int n = 6 * width;  // input bytes; a has n + 3, b n + 1
+  for (int i = 0; i < n; ++i) a[i] = static_cast<uint16_t>(r0[i] + r1[i]);
+  a[n] = a[n + 1] = a[n + 2] = 0;
+  for (int i = 0; i < n; ++i) b[i] = static_cast<uint8_t>((a[i] + a[i + 3] + 2) >> 2);
+  // Pixel x is bytes 6x .. 6x+2 of b; copied 4 at a time, the 4th byte is
+  // overwritten by the next pixel (the last pixel is copied alone).
+  for (int x = 0; x + 1 < width; ++x) std::memcpy(out + 3 * x, b + 6 * x, 4);
+  if (width > 0) std::memcpy(out + 3 * (width - 1), b + 6 * (width - 1), 3);
+}
+
+}  // namespace
+
+bool ShrinksByBlocks(const cv::Size& size, int factor) {
+  return factor >= 1 && size.width % factor == 0 && size.height % factor == 0;
+}
+
+void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
+                    cv::Mat* shrunk) {
+  S4D_CHECK(image.depth() == CV_8U && image.channels() <= 4,
+            "ShrinkByBlocks: 8-bit images of 1 to 4 channels, got type {}", image.type());
+  S4D_CHECK(ShrinksByBlocks(image.size(), factor),
+            "ShrinkByBlocks: {}x{} is not a whole number of {}-pixel blocks", image.cols,
+            image.rows, factor);
+  const cv::Size size(image.cols / factor, image.rows / factor);
+  S4D_CHECK(shrunk->size() == size && shrunk->type() == image.type(),
+            "ShrinkByBlocks: the output must be {}x{} of the image's type", size.width,
+            size.height);
+  S4D_CHECK((rect & cv::Rect(cv::Point(), size)) == rect,
+            "ShrinkByBlocks: the rectangle is outside the shrunk image");
+  const int cn = image.channels();
+  if (factor == 2 && rect.height >= kRowsForOpenCv) {
+    // OpenCV's area resize halves with the same rounding (shrink_test holds
+    // it to every pixel) and with vector code for every machine; a call
+    // costs a table over the width, which a few rows do not repay.
+    cv::Mat part = (*shrunk)(rect);
+    cv::resize(image(cv::Rect(2 * rect.x, 2 * rect.y, 2 * rect.width, 2 * rect.height)),
+               part, rect.size(), 0, 0, cv::INTER_AREA);
+    S4D_CHECK(part.data == shrunk->ptr(rect.y, rect.x), "ShrinkByBlocks: resize moved");
+    return;
+  }
+  if (factor == 2) {
+    // HalveRowBgr's scratch: the 2x1 column sums and the means, a row's.
+    std::vector<uint16_t> column_sums(cn == 3 ? 6 * rect.width + 3 : 0);
+    std::vector<uint8_t> means(cn == 3 ? 6 * rect.width + 1 : 0);
+    for (int y = rect.y; y < rect.br().y; ++y) {
+      const uint8_t* r0 = image.ptr<uint8_t>(2 * y) + 2 * cn * rect.x;
+      const uint8_t* r1 = image.ptr<uint8_t>(2 * y + 1) + 2 * cn * rect.x;
+      uint8_t* out = shrunk->ptr<uint8_t>(y) + cn * rect.x;
+      switch (cn) {
+        case 1: HalveRow<1>(r0, r1, out, rect.width); break;
+        case 2: HalveRow<2>(r0, r1, out, rect.width); break;
+        case 3:
+          HalveRowBgr(r0, r1, out, rect.width, column_sums.data(), means.data());
+          break;
+        default: HalveRow<4>(r0, r1, out, rect.width); break;
+      }
+    }
+    return;
+  }
+  const int area = factor * factor;
+  for (int y = rect.y; y < rect.br().y; ++y) {
+    uint8_t* out = shrunk->ptr<uint8_t>(y);
+    for (int x = rect.x; x < rect.br().x; ++x) {
+      for (int c = 0; c < cn; ++c) {
+        int sum = 0;
+        for (int dy = 0; dy < factor; ++dy) {
+          const uint8_t* row = image.ptr<uint8_t>(factor * y + dy) + factor * cn * x + c;
+          for (int dx = 0; dx < factor; ++dx) sum += row[cn * dx];
+        }
+        out[cn * x + c] = static_cast<uint8_t>((sum + area / 2) / area);
+      }
+    }
+  }
+}
+
+cv::Mat ShrinkByBlocks(const cv::Mat& image, int factor) {
+  if (factor == 1) return image;
+  cv::Mat shrunk(image.rows / factor, image.cols / factor, image.type());
+  ShrinkByBlocks(image, factor, cv::Rect(0, 0, shrunk.cols, shrunk.rows), &shrunk);
+  return shrunk;
+}
+
+}  // namespace studio4d::core

@@ -1,0 +1,98 @@
+// Block-mean shrinking: each pixel the rounded mean of its block, parts made
+// alone equal to the whole, and OpenCV's area resize to within its rounding.
+#include "studio4d/core/shrink.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "studio4d/core/error.h"
+
+namespace studio4d::core {
+namespace {
+
+cv::Mat Noise(int rows, int cols, int type, uint64_t seed) {
+  cv::Mat image(rows, cols, type);
+  cv::RNG rng(seed);
+  rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+  return image;
+}
+
+TEST(Shrink, EachPixelIsItsBlocksRoundedMean) {
+  for (int factor : {2, 3}) {
+    for (int type : {CV_8UC1, CV_8UC3, CV_8UC4}) {
+      SCOPED_TRACE(::testing::Message() << "factor " << factor << " type " << type);
+      const cv::Mat image = Noise(6 * factor, 10 * factor, type, 7);
+      const cv::Mat shrunk = ShrinkByBlocks(image, factor);
+      ASSERT_EQ(shrunk.size(), cv::Size(10, 6));
+      ASSERT_EQ(shrunk.type(), type);
+      const int cn = image.channels(), area = factor * factor;
+      for (int y = 0; y < shrunk.rows; ++y) {
+        for (int x = 0; x < shrunk.cols; ++x) {
+          for (int c = 0; c < cn; ++c) {
+            int sum = 0;
+            for (int dy = 0; dy < factor; ++dy) {
+              for (int dx = 0; dx < factor; ++dx)
+                sum += image.ptr<uint8_t>(factor * y + dy)[cn * (factor * x + dx) + c];
+            }
+            // Halves round up: 2 * sum / area rounded down, plus one, halved.
+            const int expected = (2 * sum + area) / (2 * area);
+            ASSERT_EQ(shrunk.ptr<uint8_t>(y)[cn * x + c], expected)
+                << "at " << x << "," << y << " channel " << c;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(Shrink, APartMadeAloneIsThatPartOfTheWhole) {
+  const cv::Mat image = Noise(1236, 1624, CV_8UC3, 3);
+  const cv::Mat whole = ShrinkByBlocks(image, 2);
+  // Odd offsets and widths, a single row, the last column.
+  cv::Mat parts(whole.size(), whole.type(), cv::Scalar::all(17));
+  const cv::Rect rects[] = {{101, 37, 333, 211}, {0, 404, whole.cols, 1}, {811, 0, 1, 618}};
+  cv::Mat made = cv::Mat::zeros(whole.size(), CV_8UC1);
+  for (const cv::Rect& r : rects) {
+    ShrinkByBlocks(image, 2, r, &parts);
+    made(r).setTo(255);
+  }
+  for (const cv::Rect& r : rects) EXPECT_EQ(cv::norm(parts(r), whole(r), cv::NORM_INF), 0);
+  // Nothing else was written.
+  cv::Mat untouched;
+  cv::compare(made, 0, untouched, cv::CMP_EQ);
+  cv::Mat other;
+  parts.copyTo(other);
+  EXPECT_EQ(cv::norm(other, cv::Mat(whole.size(), whole.type(), cv::Scalar::all(17)),
+                     cv::NORM_INF, untouched),
+            0);
+}
+
+TEST(Shrink, HalvesAsOpenCvsAreaResizeDoes) {
+  // Large parts are OpenCV's, rows are ours: the two must agree to the bit,
+  // at the studio's size and at widths whose vector loops leave tails.
+  for (const cv::Size half : {cv::Size(812, 618), cv::Size(401, 37), cv::Size(7, 9)}) {
+    SCOPED_TRACE(::testing::Message() << half.width << "x" << half.height);
+    for (int type : {CV_8UC1, CV_8UC3}) {
+      const cv::Mat image = Noise(2 * half.height, 2 * half.width, type, 5);
+      cv::Mat theirs;
+      cv::resize(image, theirs, half, 0, 0, cv::INTER_AREA);
+      cv::Mat rows(half, type);
+      for (int y = 0; y < half.height; ++y)
+        ShrinkByBlocks(image, 2, cv::Rect(0, y, half.width, 1), &rows);
+      EXPECT_EQ(cv::norm(rows, theirs, cv::NORM_INF), 0);
+      EXPECT_EQ(cv::norm(ShrinkByBlocks(image, 2), theirs, cv::NORM_INF), 0);
+    }
+  }
+}
+
+TEST(Shrink, RefusesImagesThatAreNotWholeBlocks) {
+  const cv::Mat image(11, 10, CV_8UC1, cv::Scalar(0));
+  EXPECT_FALSE(ShrinksByBlocks(image.size(), 2));
+  EXPECT_TRUE(ShrinksByBlocks(image.size(), 1));
+  EXPECT_THROW(ShrinkByBlocks(image, 2), CheckError);
+  EXPECT_EQ(ShrinkByBlocks(image, 1).data, image.data);
+}
+
+}  // namespace
+}  // namespace studio4d::core
