@@ -87,12 +87,18 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
       const uint8_t* r1 = image.ptr<uint8_t>(2 * y + 1) + 2 * cn * rect.x;
       uint8_t* out = shrunk->ptr<uint8_t>(y) + cn * rect.x;
       switch (cn) {
-        case 1: HalveRow<1>(r0, r1, out, rect.width); break;
-        case 2: HalveRow<2>(r0, r1, out, rect.width); break;
+        case 1:
+          HalveRow<1>(r0, r1, out, rect.width);
+          break;
+        case 2:
+          HalveRow<2>(r0, r1, out, rect.width);
+          break;
         case 3:
           HalveRowBgr(r0, r1, out, rect.width, column_sums.data(), means.data());
           break;
-        default: HalveRow<4>(r0, r1, out, rect.width); break;
+        default:
+          HalveRow<4>(r0, r1, out, rect.width);
+          break;
       }
     }
     return;

@@ -51,13 +51,15 @@ TEST(Shrink, APartMadeAloneIsThatPartOfTheWhole) {
   const cv::Mat whole = ShrinkByBlocks(image, 2);
   // Odd offsets and widths, a single row, the last column.
   cv::Mat parts(whole.size(), whole.type(), cv::Scalar::all(17));
-  const cv::Rect rects[] = {{101, 37, 333, 211}, {0, 404, whole.cols, 1}, {811, 0, 1, 618}};
+  const cv::Rect rects[] = {
+      {101, 37, 333, 211}, {0, 404, whole.cols, 1}, {811, 0, 1, 618}};
   cv::Mat made = cv::Mat::zeros(whole.size(), CV_8UC1);
   for (const cv::Rect& r : rects) {
     ShrinkByBlocks(image, 2, r, &parts);
     made(r).setTo(255);
   }
-  for (const cv::Rect& r : rects) EXPECT_EQ(cv::norm(parts(r), whole(r), cv::NORM_INF), 0);
+  for (const cv::Rect& r : rects)
+    EXPECT_EQ(cv::norm(parts(r), whole(r), cv::NORM_INF), 0);
   // Nothing else was written.
   cv::Mat untouched;
   cv::compare(made, 0, untouched, cv::CMP_EQ);

@@ -75,6 +75,9 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
   // A camera's error is kept, not thrown from inside the loop, so that the
   // first camera's error is the one said.
   std::vector<std::string> errors(nc);
+  const auto step = [&](const cv::Mat& image) {
+    return sample_row_step > 0 ? sample_row_step : SampleRowStep(image.size());
+  };
   tbb::parallel_for(0, nc, [&](int c) {
     try {
       const bool within = !regions.empty() && !regions[c].empty();
@@ -82,15 +85,15 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
         cv::Mat& image = out.images[c];
         image.create(prepare.size(c), images[c].type());
         out.masks[c] = set[c]->SegmentWithin(
-            image, regions[c], sample_row_step, &out.infos[c],
+            image, regions[c], step(image), &out.infos[c],
             [&](const cv::Rect& rect) { prepare.fill(c, images[c], rect, &image); });
         return;
       }
       const cv::Mat& image =
           prepared ? (out.images[c] = prepare.whole(c, images[c])) : images[c];
-      out.masks[c] = within ? set[c]->SegmentWithin(image, regions[c], sample_row_step,
-                                                    &out.infos[c])
-                            : set[c]->Segment(image, &out.infos[c]);
+      out.masks[c] =
+          within ? set[c]->SegmentWithin(image, regions[c], step(image), &out.infos[c])
+                 : set[c]->Segment(image, &out.infos[c]);
     } catch (const InputError& e) {
       errors[c] = e.what();
     }

@@ -71,10 +71,11 @@ class FrameSegmenter {
   // `regions` (optional, one per camera, at the prepared images' size): where
   // each camera's foreground is known to lie; a camera with a non-empty
   // region is segmented there only (Segmenter::SegmentWithin, the threshold
-  // from every `sample_row_step`-th row), one with an empty region whole.
+  // from every `sample_row_step`-th row; 0: SampleRowStep of the image's
+  // size), one with an empty region whole.
   FrameMasks Segment(const std::vector<cv::Mat>& images, const Prepare& prepare = {},
                      const std::vector<cv::Rect>& regions = {},
-                     int sample_row_step = 8) const;
+                     int sample_row_step = 0) const;
 
  private:
   struct Impl;

@@ -136,12 +136,16 @@ TEST(FrameSegmenter, PreparesOnlyTheSampleRowsAndTheRegionInParts) {
     EXPECT_DOUBLE_EQ(masks.infos[c].threshold, reference.infos[c].threshold);
     EXPECT_EQ(Differing(masks.masks[c], reference.masks[c]), 0);
     EXPECT_GT(cv::countNonZero(masks.masks[c]), 0);
-    // What was made: the region and every 8th row, as in the whole image.
+    // What was made: the region and the sample rows (step / 2, then every
+    // step-th), as in the whole image.
+    const int step = SampleRowStep(half_size);
     cv::Mat expected = cv::Mat::zeros(half_size, CV_8UC1);
     expected(regions[c]).setTo(255);
-    for (int y = 4; y < half_size.height; y += 8) expected.row(y).setTo(255);
+    int rows = 0;
+    for (int y = step / 2; y < half_size.height; y += step, ++rows)
+      expected.row(y).setTo(255);
     EXPECT_EQ(Differing(made[c], expected), 0);
-    EXPECT_EQ(calls[c], 1 + (half_size.height + 3) / 8);  // rows 4, 12, ...
+    EXPECT_EQ(calls[c], 1 + rows);
     EXPECT_EQ(cv::norm(masks.images[c](regions[c]), reference.images[c](regions[c]),
                        cv::NORM_INF),
               0);

@@ -91,6 +91,13 @@ void Segmenter::Summarize(const cv::Mat& mask, SegmentInfo* info) const {
   }
 }
 
+int SampleRowStep(const cv::Size& size) {
+  constexpr int kPixels = 32768, kMaxStep = 16;
+  if (size.width <= 0 || size.height <= 0) return 1;
+  const int rows = (kPixels + size.width - 1) / size.width;
+  return std::clamp(size.height / rows, 1, kMaxStep);
+}
+
 cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in,
                                  int sample_row_step, SegmentInfo* info,
                                  const Materialize& materialize) {
@@ -194,8 +201,8 @@ class SphericalSegmenter : public Segmenter {
     }
     if (materialize) materialize(region);
     // Asked for half of the whole image's 8000 samples, the grid's step
-    // (rounded down) over the eighth of the rows gives about as many (7k
-    // on a half-size studio image, against 10k from the whole one).
+    // (rounded down) gives about as many from the sample rows (8k from
+    // SampleRowStep's rows of a half-size studio image, 10k from the whole).
     const std::optional<ChannelGains> gains =
         Gains(sampled_, sample.background_bgr, kGainSamples / 2);
     const cv::Mat* input = &sampled_;

@@ -129,6 +129,14 @@ class Segmenter {
   CleanOptions clean_;
 };
 
+// The row step of SegmentWithin's threshold sample that the frame path uses
+// for an image of `size`: rows enough for 32k pixels (the whole image's
+// threshold to a level), at most every 16th row, so that the sample spans
+// the image. A half-size studio image (812x618) gets every 15th row: masks,
+// hull and colours as good as from every 8th (docs/BENCHMARKS.md), at half
+// the sample's cost.
+int SampleRowStep(const cv::Size& size);
+
 // A segmenter for one camera from its background frames (BGR 8-bit, one
 // size). InputError if there are none or they disagree (background_model.h);
 // kChroma and kDark ignore them (there may be none).

@@ -159,6 +159,23 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   EXPECT_FALSE(info.region_overflow);
 }
 
+TEST(Segmenter, SampleRowStepKeeps32kPixelsSpreadOverTheImage) {
+  // Half-size studio images: 41 rows needed, every 15th gives 41.
+  EXPECT_EQ(SampleRowStep(cv::Size(812, 618)), 15);
+  // Full size: 21 rows would do, but no step is above 16.
+  EXPECT_EQ(SampleRowStep(cv::Size(1624, 1236)), 16);
+  // Small images need most of their rows; tiny ones all.
+  EXPECT_EQ(SampleRowStep(cv::Size(320, 240)), 2);
+  EXPECT_EQ(SampleRowStep(cv::Size(160, 120)), 1);
+  EXPECT_EQ(SampleRowStep(cv::Size(0, 0)), 1);
+  for (const cv::Size size :
+       {cv::Size(812, 618), cv::Size(320, 240), cv::Size(640, 480)}) {
+    const int step = SampleRowStep(size);
+    const int rows = (size.height - step / 2 + step - 1) / step;
+    EXPECT_GE(static_cast<int64_t>(rows) * size.width, 32768) << size;
+  }
+}
+
 TEST(MaskMetrics, CountsAndRatios) {
   cv::Mat mask = cv::Mat::zeros(10, 10, CV_8U), truth = cv::Mat::zeros(10, 10, CV_8U);
   mask(cv::Rect(0, 0, 5, 4)).setTo(255);   // 20 px
