@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <unordered_map>
 
@@ -13,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/vector_clones.h"
 #include "studio4d/render/rasterizer.h"
 #include "studio4d/texture/atlas.h"
 
@@ -27,6 +29,30 @@ double MsSince(Clock::time_point start) {
 
 // The data term's range: a candidate's cost is kCostScale * (1 - area / best).
 constexpr double kCostScale = 1000.0;
+
+// Each vertex's cosine between its normal and the direction to the camera
+// centre (0 at the centre itself), and whether it faces away by more than a
+// little (below -0.1). The arithmetic of Eigen's normalized() and dot(), in
+// a plain loop over the float triplets that the AVX2 clone vectorises: per
+// vertex it was a fifth of a camera's visibility pass.
+S4D_VECTOR_CLONES void VertexFacing(const float* __restrict positions,
+                                    const float* __restrict normals, int n,
+                                    const Eigen::Vector3f& centre,
+                                    float* __restrict facing, uint8_t* __restrict away) {
+  const float cx = centre.x(), cy = centre.y(), cz = centre.z();
+  for (int v = 0; v < n; ++v) {
+    const float dx = cx - positions[3 * v], dy = cy - positions[3 * v + 1],
+                dz = cz - positions[3 * v + 2];
+    // At the centre itself d is 0 and so is the cosine (0 / FLT_MIN), with
+    // no branch to keep the loop scalar.
+    const float length = std::max(std::sqrt(dx * dx + dy * dy + dz * dz),
+                                  std::numeric_limits<float>::min());
+    const float f = normals[3 * v] * (dx / length) + normals[3 * v + 1] * (dy / length) +
+                    normals[3 * v + 2] * (dz / length);
+    facing[v] = f;
+    away[v] = f < -0.1f;
+  }
+}
 
 // One camera's view of one mesh.
 struct CameraView {
@@ -347,11 +373,9 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   if (per_vertex) {
     view.facing.resize(nv);
     away.resize(nv);
-    for (int v = 0; v < nv; ++v) {
-      const Eigen::Vector3f to_camera = (centre - mesh.positions[v]).normalized();
-      view.facing[v] = vertex_normals[v].dot(to_camera);
-      away[v] = view.facing[v] < -0.1f;
-    }
+    static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float));
+    VertexFacing(mesh.positions.data()->data(), vertex_normals.data()->data(), nv, centre,
+                 view.facing.data(), away.data());
   }
   // Vertex mode against given masks may splat (TextureOptions); a mesh too
   // coarse for it in this camera is rasterized after all.
