@@ -160,22 +160,25 @@ struct FrameProcessor::Impl {
   // binning would give).
   cv::Mat Shrink(const cv::Mat& image, int c) const {
     if (options.downscale == 1 || image.empty()) return image;
-    if (core::ShrinksByBlocks(image.size(), options.downscale))
-      return core::ShrinkByBlocks(image, options.downscale);
+    // Halving by blocks is OpenCV's area resize to the bit (core/shrink.h);
+    // other factors stay OpenCV's.
+    if (options.downscale == 2 && core::ShrinksByBlocks(image.size(), 2))
+      return core::ShrinkByBlocks(image, 2);
     const core::Camera& small = processing_rig.cameras[c];
     cv::Mat shrunk;
     cv::resize(image, shrunk, cv::Size(small.width, small.height), 0, 0, cv::INTER_AREA);
     return shrunk;
   }
   // How the segmenter gets its images: shrunk, and in parts (only what a
-  // camera segmented within its region reads) where each shrunk pixel is
-  // its own block's mean and only the masks and vertex colours read the
-  // images (the colours read within the silhouettes; an atlas around them).
+  // camera segmented within its region reads) where the images are halved
+  // by blocks, so that a part is as in the whole, and only the masks and
+  // vertex colours read them (the colours read within the silhouettes; an
+  // atlas around them).
   segment::FrameSegmenter::Prepare MakePrepare() const {
     segment::FrameSegmenter::Prepare prepare;
     if (options.downscale == 1) return prepare;
     prepare.whole = [this](int c, const cv::Mat& image) { return Shrink(image, c); };
-    bool in_parts = options.texture != TextureChoice::kAtlas;
+    bool in_parts = options.downscale == 2 && options.texture != TextureChoice::kAtlas;
     for (const core::Camera& camera : rig.cameras) {
       in_parts &=
           core::ShrinksByBlocks(cv::Size(camera.width, camera.height), options.downscale);
