@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/vector_clones.h"
 
 namespace studio4d::render {
 
@@ -130,67 +131,119 @@ int LastCentre(float x, int last) {
 // Working memory of Render(), kept with the result it renders into.
 struct RenderResult::Scratch {
   std::vector<ProjectedVertex> vertices;
+  std::vector<float> projected;  // ProjectPoints' five arrays, one after another
   std::vector<SetupTriangle> setups;
   std::vector<std::vector<int>> bins;
 };
 
+namespace {
+
+// The pinhole-and-lens projection of ProjectVertices in float, for a run of
+// points (x, y, z triplets), into separate arrays: a plain loop without
+// branches that the AVX2 clone vectorises (it was a fifth of the vertex
+// colours' cost). The arithmetic is the scalar code's, operation for
+// operation (no contraction into fused multiply-adds in any clone), so
+// every clone gives the same pixels.
+struct LensModel {
+  float r[9], t[3];
+  float k1, k2, p1, p2, k3, fx, fy, cx, cy, skew;
+};
+
+S4D_VECTOR_CLONES void ProjectPoints(const LensModel& m, const float* __restrict points,
+                                     int n, float* __restrict u, float* __restrict v,
+                                     float* __restrict z, float* __restrict px,
+                                     float* __restrict py) {
+  for (int i = 0; i < n; ++i) {
+    const float wx = points[3 * i], wy = points[3 * i + 1], wz = points[3 * i + 2];
+    // Eigen's R * p + t for 3x3 float: each row's sum unrolled as Eigen
+    // splits it, the first term plus the sum of the other two.
+    const float cxw = m.r[0] * wx + (m.r[1] * wy + m.r[2] * wz) + m.t[0];
+    const float cyw = m.r[3] * wx + (m.r[4] * wy + m.r[5] * wz) + m.t[1];
+    const float czw = m.r[6] * wx + (m.r[7] * wy + m.r[8] * wz) + m.t[2];
+    const float inv_z = 1.0f / czw;
+    const float x = cxw * inv_z, y = cyw * inv_z;
+    const float r2 = x * x + y * y;
+    const float radial = 1.0f + r2 * (m.k1 + r2 * (m.k2 + r2 * m.k3));
+    const float xd = x * radial + 2.0f * m.p1 * x * y + m.p2 * (r2 + 2.0f * x * x);
+    const float yd = y * radial + m.p1 * (r2 + 2.0f * y * y) + 2.0f * m.p2 * x * y;
+    u[i] = x;
+    v[i] = y;
+    z[i] = czw;
+    px[i] = m.fx * xd + m.skew * yd + m.cx;
+    py[i] = m.fy * yd + m.cy;
+  }
+}
+
+}  // namespace
+
 void Rasterizer::ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& options,
                                  RenderResult* result,
                                  const std::vector<uint8_t>* skip) const {
-  const Eigen::Matrix3f R = camera_.R.cast<float>();
-  const Eigen::Vector3f t = camera_.t.cast<float>();
   if (!result->scratch) result->scratch = std::make_shared<RenderResult::Scratch>();
-  std::vector<ProjectedVertex>& vertices = result->scratch->vertices;
-  vertices.resize(mesh.positions.size());
-  result->vertex_pixels.resize(mesh.positions.size());
-  result->vertex_depth.resize(mesh.positions.size());
+  RenderResult::Scratch& scratch = *result->scratch;
+  std::vector<ProjectedVertex>& vertices = scratch.vertices;
+  const size_t count = mesh.positions.size();
+  vertices.resize(count);
+  result->vertex_pixels.resize(count);
+  result->vertex_depth.resize(count);
   // The lens model in float: pixel positions only bound the triangles' pixel
   // boxes (which allow 1e-3 px for rounding) and seed texture lookups.
-  const float k1 = static_cast<float>(camera_.dist[0]),
-              k2 = static_cast<float>(camera_.dist[1]);
-  const float p1 = static_cast<float>(camera_.dist[2]),
-              p2 = static_cast<float>(camera_.dist[3]);
-  const float k3 = static_cast<float>(camera_.dist[4]);
-  const float fx = static_cast<float>(camera_.fx()),
-              fy = static_cast<float>(camera_.fy());
-  const float cx = static_cast<float>(camera_.cx()),
-              cy = static_cast<float>(camera_.cy());
-  const float skew = static_cast<float>(camera_.skew());
+  LensModel m;
+  for (int row = 0; row < 3; ++row) {
+    for (int col = 0; col < 3; ++col)
+      m.r[3 * row + col] = static_cast<float>(camera_.R(row, col));
+    m.t[row] = static_cast<float>(camera_.t[row]);
+  }
+  m.k1 = static_cast<float>(camera_.dist[0]);
+  m.k2 = static_cast<float>(camera_.dist[1]);
+  m.p1 = static_cast<float>(camera_.dist[2]);
+  m.p2 = static_cast<float>(camera_.dist[3]);
+  m.k3 = static_cast<float>(camera_.dist[4]);
+  m.fx = static_cast<float>(camera_.fx());
+  m.fy = static_cast<float>(camera_.fy());
+  m.cx = static_cast<float>(camera_.cx());
+  m.cy = static_cast<float>(camera_.cy());
+  m.skew = static_cast<float>(camera_.skew());
+  static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  scratch.projected.resize(5 * count);
+  float* const arrays = scratch.projected.data();
   auto project_range = [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      ProjectedVertex& v = vertices[i];
+    // The projection of the range into the arrays, then each vertex's
+    // record: skipped ones and those nearer than near_m have no pixel.
+    const int n = static_cast<int>(end - begin);
+    float *u = arrays + begin, *v = u + count, *z = v + count, *px = z + count,
+          *py = px + count;
+    ProjectPoints(m, mesh.positions[begin].data(), n, u, v, z, px, py);
+    for (int k = 0; k < n; ++k) {
+      const size_t i = begin + k;
+      ProjectedVertex& out = vertices[i];
       if (skip && (*skip)[i]) {
-        v.valid = false;
-        result->vertex_depth[i] = std::numeric_limits<float>::quiet_NaN();
-        result->vertex_pixels[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+        out.valid = false;
+        result->vertex_depth[i] = nan;
+        result->vertex_pixels[i].setConstant(nan);
         continue;
       }
-      const Eigen::Vector3f p = R * mesh.positions[i] + t;
-      v.valid = p.z() >= options.near_m;
-      v.z = p.z();
-      result->vertex_depth[i] = v.z;
-      if (!v.valid) {
-        result->vertex_pixels[i].setConstant(std::numeric_limits<float>::quiet_NaN());
+      out.valid = z[k] >= options.near_m;
+      out.z = z[k];
+      result->vertex_depth[i] = z[k];
+      if (!out.valid) {
+        result->vertex_pixels[i].setConstant(nan);
         continue;
       }
-      const float inv_z = 1.0f / p.z();
-      const float x = p.x() * inv_z, y = p.y() * inv_z;
-      v.u = x;
-      v.v = y;
-      const float r2 = x * x + y * y;
-      const float radial = 1.0f + r2 * (k1 + r2 * (k2 + r2 * k3));
-      const float xd = x * radial + 2.0f * p1 * x * y + p2 * (r2 + 2.0f * x * x);
-      const float yd = y * radial + p1 * (r2 + 2.0f * y * y) + 2.0f * p2 * x * y;
-      v.px = fx * xd + skew * yd + cx;
-      v.py = fy * yd + cy;
-      result->vertex_pixels[i] = Eigen::Vector2f(v.px, v.py);
+      out.u = u[k];
+      out.v = v[k];
+      out.px = px[k];
+      out.py = py[k];
+      result->vertex_pixels[i] = Eigen::Vector2f(px[k], py[k]);
     }
   };
+  if (count == 0) return;
   if (options.parallel) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, vertices.size(), 4096),
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 4096),
                       [&](const auto& r) { project_range(r.begin(), r.end()); });
   } else {
-    project_range(0, vertices.size());
+    project_range(0, count);
   }
 }
 

@@ -10,8 +10,9 @@ studio4d_add_library(NAME texture
   PRIVATE_DEPS studio4d::render opencv_imgproc PkgConfig::MAXFLOW TBB::tbb
 )
 # The per-vertex facing loop takes square roots; without errno handling GCC
-# vectorises it (no argument is negative).
-target_compile_options(studio4d_texture PRIVATE -fno-math-errno)
+# vectorises it (no argument is negative). Its clones round as the scalar
+# code does only without fused multiply-adds.
+target_compile_options(studio4d_texture PRIVATE -fno-math-errno -ffp-contract=off)
 
 studio4d_add_test(texture labeling_test DEPS studio4d::texture)
 studio4d_add_test(texture atlas_test DEPS studio4d::texture)

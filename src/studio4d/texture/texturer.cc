@@ -45,10 +45,11 @@ S4D_VECTOR_CLONES void VertexFacing(const float* __restrict positions,
                 dz = cz - positions[3 * v + 2];
     // At the centre itself d is 0 and so is the cosine (0 / FLT_MIN), with
     // no branch to keep the loop scalar.
-    const float length = std::max(std::sqrt(dx * dx + dy * dy + dz * dz),
+    // Sums of three as Eigen unrolls them: the first term plus the other two.
+    const float length = std::max(std::sqrt(dx * dx + (dy * dy + dz * dz)),
                                   std::numeric_limits<float>::min());
-    const float f = normals[3 * v] * (dx / length) + normals[3 * v + 1] * (dy / length) +
-                    normals[3 * v + 2] * (dz / length);
+    const float f = normals[3 * v] * (dx / length) + (normals[3 * v + 1] * (dy / length) +
+                                                      normals[3 * v + 2] * (dz / length));
     facing[v] = f;
     away[v] = f < -0.1f;
   }
