@@ -152,7 +152,7 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
   std::vector<int> triangles;
   int64_t camera_images = 0, within_region = 0;
   std::map<std::string, int> warnings;
-  LiveClock::time_point first_arrival{}, first_done{}, last_done{};
+  LiveClock::time_point first_arrival{}, last_arrival{}, last_done{};
   bool any_arrival = false;
 
   // This thread works in the arena (waiting for the graph), the source's
@@ -203,7 +203,6 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
         sink(output);
       }
       last_done = LiveClock::now();
-      if (report.frames_done == 0) first_done = last_done;
       ++report.frames_done;
       latency.push_back(MsBetween(job->arrival, last_done));
       segment.push_back(r.times.segment_ms);
@@ -241,6 +240,7 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
       first_arrival = arrival;
       any_arrival = true;
     }
+    last_arrival = arrival;
     ++report.frames_offered;
     auto job = std::make_shared<Job>();
     job->sequence = accepted;
@@ -295,16 +295,18 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
             ? std::chrono::duration<double>(last_done - first_arrival).count()
             : 0.0;
     report.seconds = std::max(offered_s, done_s);
-    // Models delivered per second: the intervals between the first model and
-    // the last, over that span, but never a span shorter than the arrivals'
-    // (a burst of models followed by silence is no rate). The frames' own
-    // delay is the latency, not a cost to the rate: a take offered at 25 fps
-    // whose every frame is done reads 25.
-    if (report.frames_done >= 2) {
-      const double span =
-          std::max(std::chrono::duration<double>(last_done - first_done).count(),
-                   (report.frames_offered - 1) / report.fps_offered);
-      report.fps_achieved = (report.frames_done - 1) / std::max(span, 1e-9);
+    // Models per second of the take: the arrivals' rate (their intervals
+    // over their span) times the share of them that became models. The
+    // frames' own delay is the latency, not a cost to the rate: a take
+    // offered at 25 fps whose every frame is done reads 25 whatever the
+    // first and the last frame's latencies (the span from the first model
+    // to the last read 24.97 so, its ends a few ms apart in latency).
+    const double arrivals_s =
+        std::chrono::duration<double>(last_arrival - first_arrival).count();
+    if (report.frames_offered >= 2 && arrivals_s > 0) {
+      const double arrival_fps = (report.frames_offered - 1) / arrivals_s;
+      report.fps_achieved =
+          arrival_fps * report.frames_done / static_cast<double>(report.frames_offered);
     }
   }
   report.latency = Summarize(latency);

@@ -108,9 +108,10 @@ struct LiveSummary {
 
 struct LiveReport {
   double fps_offered = 0;
-  // Models delivered per second: (frames_done - 1) over the span from the
-  // first model to the last, that span at least the arrivals' (offered - 1
-  // periods); 0 below two models.
+  // Models per second of the take: the arrivals' rate ((offered - 1) over
+  // the first to the last arrival) times frames_done / frames_offered, so
+  // a take whose every frame is done reads the offered rate; 0 below two
+  // arrivals.
   double fps_achieved = 0;
   int frames_offered = 0;
   int frames_done = 0;     // reached the sink with a model
