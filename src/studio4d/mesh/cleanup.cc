@@ -191,23 +191,44 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
   const int n = mesh->num_vertices();
   if (n == 0 || options.iterations == 0) return;
 
-  // Edge neighbours in compressed rows: each edge once per direction, even
-  // where two triangles share it.
-  std::vector<std::pair<int, int>> edges;
-  edges.reserve(6 * mesh->triangles.size());
+  // Edge neighbours in compressed rows, each row ascending with each edge
+  // once, even where two triangles share it: bucketed by vertex, then each
+  // short row sorted (a sort of all the edges was a sixth of the smoothing
+  // of a 250k-triangle hull).
+  std::vector<int> row(n + 1, 0);
   for (const Eigen::Vector3i& t : mesh->triangles) {
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
       if (a == b) continue;
-      edges.emplace_back(a, b);
-      edges.emplace_back(b, a);
+      ++row[a + 1];
+      ++row[b + 1];
     }
   }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  std::vector<int> row(n + 1, 0);
-  for (const auto& e : edges) ++row[e.first + 1];
   std::partial_sum(row.begin(), row.end(), row.begin());
+  std::vector<int> neighbours(row[n]);
+  {
+    std::vector<int> fill(row.begin(), row.end() - 1);
+    for (const Eigen::Vector3i& t : mesh->triangles) {
+      for (int k = 0; k < 3; ++k) {
+        const int a = t[k], b = t[(k + 1) % 3];
+        if (a == b) continue;
+        neighbours[fill[a]++] = b;
+        neighbours[fill[b]++] = a;
+      }
+    }
+  }
+  // Sorted and made unique row by row, compacted in place.
+  int kept = 0;
+  for (int v = 0; v < n; ++v) {
+    const auto first = neighbours.begin() + row[v],
+               last = neighbours.begin() + row[v + 1];
+    std::sort(first, last);
+    const auto end = std::unique(first, last);
+    row[v] = kept;
+    for (auto it = first; it != end; ++it) neighbours[kept++] = *it;  // kept <= it
+  }
+  row[n] = kept;
+  neighbours.resize(kept);
 
   // Double precision: the two steps nearly cancel, and float round-off over
   // many iterations would drift the volume.
@@ -223,7 +244,7 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
           continue;
         }
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        for (int i = begin; i < end; ++i) mean += p[edges[i].second];
+        for (int i = begin; i < end; ++i) mean += p[neighbours[i]];
         mean /= end - begin;
         next[v] = p[v] + factor * (mean - p[v]);
       }
