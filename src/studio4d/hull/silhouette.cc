@@ -606,6 +606,83 @@ float CameraSilhouette::FirstBackground(float ua, float va, float za, float ub, 
   return s * za / (s * za + (1.0f - s) * zb);
 }
 
+namespace {
+
+// TestPoint's projection for a run of points, as plain loops for the AVX2
+// clone: pixel (u, v) of every point, and whether it is in front and in
+// the trusted region (`region`: xmin, ymin, xmax, ymax). The arithmetic is
+// TestPoint's, operation for operation (this library is built without
+// contraction into fused multiply-adds).
+struct PointModel {
+  float r[9], t[3];
+  float fx, fy, cx, cy, skew, k1, k2, p1, p2, k3;
+  float region[4];
+};
+
+template <bool kDistorted>
+inline void ProjectPointsBody(const PointModel& m, const float* __restrict points, int n,
+                              float* __restrict u, float* __restrict v,
+                              uint8_t* __restrict ok) {
+  for (int i = 0; i < n; ++i) {
+    const float px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
+    const float x = m.r[0] * px + m.r[1] * py + m.r[2] * pz + m.t[0];
+    const float y = m.r[3] * px + m.r[4] * py + m.r[5] * pz + m.t[1];
+    const float z = m.r[6] * px + m.r[7] * py + m.r[8] * pz + m.t[2];
+    const float inv = 1.0f / z;
+    const float xn = x * inv, yn = y * inv;
+    ok[i] = (z > kNearZ) & (xn >= m.region[0]) & (xn <= m.region[2]) &
+            (yn >= m.region[1]) & (yn <= m.region[3]);
+    float xd = xn, yd = yn;
+    if (kDistorted) {
+      const float r2 = xn * xn + yn * yn;
+      const float radial = 1.0f + r2 * (m.k1 + r2 * (m.k2 + r2 * m.k3));
+      xd = xn * radial + 2.0f * m.p1 * xn * yn + m.p2 * (r2 + 2.0f * xn * xn);
+      yd = yn * radial + m.p1 * (r2 + 2.0f * yn * yn) + 2.0f * m.p2 * xn * yn;
+    }
+    u[i] = m.fx * xd + m.skew * yd + m.cx;
+    v[i] = m.fy * yd + m.cy;
+  }
+}
+
+S4D_VECTOR_CLONES void ProjectPointsDistorted(const PointModel& m, const float* points,
+                                              int n, float* u, float* v, uint8_t* ok) {
+  ProjectPointsBody<true>(m, points, n, u, v, ok);
+}
+S4D_VECTOR_CLONES void ProjectPointsPinhole(const PointModel& m, const float* points,
+                                            int n, float* u, float* v, uint8_t* ok) {
+  ProjectPointsBody<false>(m, points, n, u, v, ok);
+}
+
+}  // namespace
+
+void CameraSilhouette::TestPoints(const float* points, int count,
+                                  PointView* views) const {
+  PointModel m;
+  std::copy(r_, r_ + 9, m.r);
+  std::copy(t_, t_ + 3, m.t);
+  m.fx = fx_;
+  m.fy = fy_;
+  m.cx = cx_;
+  m.cy = cy_;
+  m.skew = skew_;
+  m.k1 = k1_;
+  m.k2 = k2_;
+  m.p1 = p1_;
+  m.p2 = p2_;
+  m.k3 = k3_;
+  std::copy(region_, region_ + 4, m.region);
+  constexpr int kChunk = 512;
+  alignas(64) float u[kChunk], v[kChunk];
+  alignas(64) uint8_t ok[kChunk];
+  for (int begin = 0; begin < count; begin += kChunk) {
+    const int n = std::min(kChunk, count - begin);
+    (distorted_ ? ProjectPointsDistorted : ProjectPointsPinhole)(m, points + 3 * begin, n,
+                                                                 u, v, ok);
+    for (int i = 0; i < n; ++i)
+      views[begin + i] = ok[i] ? ViewOfPixel(u[i], v[i]) : PointView::kUnseen;
+  }
+}
+
 PointView CameraSilhouette::TestPoint(const Eigen::Vector3f& p) const {
   const float x = r_[0] * p.x() + r_[1] * p.y() + r_[2] * p.z() + t_[0];
   const float y = r_[3] * p.x() + r_[4] * p.y() + r_[5] * p.z() + t_[1];

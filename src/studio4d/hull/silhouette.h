@@ -105,6 +105,9 @@ class CameraSilhouette {
                 int32_t* background, uint64_t* carvers) const;
 
   PointView TestPoint(const Eigen::Vector3f& point) const;
+  // TestPoint of `count` points (x, y, z triplets) into views[0..count), the
+  // projections vectorised over the points: the same verdicts.
+  void TestPoints(const float* points, int count, PointView* views) const;
   // The parameter t in [0, 1] of the first point of the segment a -> b that
   // this camera sees as background (1 if none), found by walking the pixels
   // that the segment's image crosses (Amanatides & Woo, "A fast voxel

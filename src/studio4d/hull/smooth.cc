@@ -174,9 +174,20 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
     const int n = static_cast<int>(before.size());
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 1024), [&](const auto& range) {
       int64_t local = 0;
+      // Most vertices stay inside: their points are tested together
+      // (VisualHull::AreInside, the projections vectorised), the few that
+      // left are bisected point by point.
+      const int count = range.end() - range.begin();
+      std::vector<Eigen::Vector3f> shifted(count);
+      std::vector<uint8_t> stayed(count);
+      for (int v = range.begin(); v < range.end(); ++v) {
+        shifted[v - range.begin()] =
+            ((*after)[v] - tolerance * normals[v].cast<double>()).cast<float>();
+      }
+      hull.AreInside(shifted.data(), count, stayed.data());
       for (int v = range.begin(); v < range.end(); ++v) {
         Eigen::Vector3d& p = (*after)[v];
-        if (inside(p, v)) continue;
+        if (stayed[v - range.begin()]) continue;
         // The last point inside along before -> after (before itself when
         // none is found).
         const Eigen::Vector3d from = before[v], move = p - from;

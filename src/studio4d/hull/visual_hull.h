@@ -160,6 +160,10 @@ class VisualHull {
   // The exact point test of the hull, as Compute() applies it (for tests and
   // evaluation); masks must have been set by Compute() or AutoBoundingBox().
   bool IsInside(const Eigen::Vector3f& point) const;
+  // IsInside of `count` points into inside[0..count) (1 or 0), camera by
+  // camera with the projections vectorised over the points: the same
+  // verdicts, several times faster for many points.
+  void AreInside(const Eigen::Vector3f* points, int count, uint8_t* inside) const;
 
  private:
   struct Impl;

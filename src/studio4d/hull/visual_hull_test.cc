@@ -210,6 +210,51 @@ TEST(VisualHullTest, ACameraDoesNotCarveWhatItDoesNotSee) {
   EXPECT_LE(mesh::SignedVolume(rb.mesh), mesh::SignedVolume(ra.mesh) * 1.001);
 }
 
+TEST(VisualHullTest, PointsTestedTogetherGetEachPointsVerdict) {
+  // AreInside against IsInside, point by point: random points in the box
+  // and points within a voxel of the hull's surface, through distorted
+  // lenses and a pinhole rig, strict and tolerant.
+  const CapsuleScene scene = HumanLikeScene();
+  for (const bool distorted : {true, false}) {
+    RingRigOptions ro = SmallStudio();
+    if (!distorted) ro.k1 = ro.k2 = 0;
+    const core::Rig rig = MakeRingRig(ro);
+    const std::vector<cv::Mat> masks = RenderMasks(rig, scene);
+    for (const int max_missing : {0, 1}) {
+      SCOPED_TRACE(::testing::Message()
+                   << "distorted " << distorted << " max_missing " << max_missing);
+      HullOptions options;
+      options.voxel_size = 0.02;
+      options.bbox = Around(scene, 0.05);
+      options.max_missing = max_missing;
+      VisualHull hull(rig, options);
+      const HullResult r = hull.Compute(masks);
+      ASSERT_GT(r.mesh.num_vertices(), 100);
+      std::mt19937 rng(5);
+      std::uniform_real_distribution<float> unit(0.0f, 1.0f), offset(-0.02f, 0.02f);
+      const Box& box = *options.bbox;
+      std::vector<Eigen::Vector3f> points;
+      for (int i = 0; i < 6000; ++i) {
+        points.emplace_back(static_cast<float>(box.min.x() + unit(rng) * box.size().x()),
+                            static_cast<float>(box.min.y() + unit(rng) * box.size().y()),
+                            static_cast<float>(box.min.z() + unit(rng) * box.size().z()));
+      }
+      for (const Eigen::Vector3f& v : r.mesh.positions)
+        points.push_back(v + Eigen::Vector3f(offset(rng), offset(rng), offset(rng)));
+      points.emplace_back(0.0f, 0.0f, 50.0f);  // behind no camera, outside all images
+      std::vector<uint8_t> together(points.size(), 7);
+      hull.AreInside(points.data(), static_cast<int>(points.size()), together.data());
+      int inside = 0;
+      for (size_t i = 0; i < points.size(); ++i) {
+        ASSERT_EQ(together[i], hull.IsInside(points[i]) ? 1 : 0) << points[i].transpose();
+        inside += together[i];
+      }
+      EXPECT_GT(inside, 1000);
+      EXPECT_LT(inside, static_cast<int>(points.size()) - 1000);
+    }
+  }
+}
+
 TEST(VisualHullTest, RingHasGenusOne) {
   CapsuleScene ring;
   constexpr int kPieces = 16;
