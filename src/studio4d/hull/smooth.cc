@@ -159,8 +159,13 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
   oriented.ComputeNormals();
   const std::vector<Eigen::Vector3f>& normals = oriented.normals;
   const double tolerance = options.tolerance_voxels * voxel_size;
+  // The point tested for vertex v at p: the tolerance inwards, along the
+  // hull's own normal.
+  auto tested = [&](const Eigen::Vector3d& p, int v) {
+    return (p - tolerance * normals[v].cast<double>()).cast<float>().eval();
+  };
   auto inside = [&](const Eigen::Vector3d& p, int v) {
-    return hull.IsInside((p - tolerance * normals[v].cast<double>()).cast<float>());
+    return hull.IsInside(tested(p, v));
   };
 
   std::atomic<int64_t> held{0};
@@ -180,10 +185,8 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
       const int count = range.end() - range.begin();
       std::vector<Eigen::Vector3f> shifted(count);
       std::vector<uint8_t> stayed(count);
-      for (int v = range.begin(); v < range.end(); ++v) {
-        shifted[v - range.begin()] =
-            ((*after)[v] - tolerance * normals[v].cast<double>()).cast<float>();
-      }
+      for (int v = range.begin(); v < range.end(); ++v)
+        shifted[v - range.begin()] = tested((*after)[v], v);
       hull.AreInside(shifted.data(), count, stayed.data());
       for (int v = range.begin(); v < range.end(); ++v) {
         Eigen::Vector3d& p = (*after)[v];

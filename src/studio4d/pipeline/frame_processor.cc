@@ -160,20 +160,18 @@ struct FrameProcessor::Impl {
   // binning would give).
   cv::Mat Shrink(const cv::Mat& image, int c) const {
     if (options.downscale == 1 || image.empty()) return image;
-    // Halving by blocks is OpenCV's area resize to the bit (core/shrink.h);
-    // other factors stay OpenCV's.
-    if (options.downscale == 2 && core::ShrinksByBlocks(image.size(), 2))
-      return core::ShrinkByBlocks(image, 2);
     const core::Camera& small = processing_rig.cameras[c];
     cv::Mat shrunk;
     cv::resize(image, shrunk, cv::Size(small.width, small.height), 0, 0, cv::INTER_AREA);
     return shrunk;
   }
-  // How the segmenter gets its images: shrunk, and in parts (only what a
-  // camera segmented within its region reads) where the images are halved
-  // by blocks, so that a part is as in the whole, and only the masks and
+  // How the segmenter gets its images (made once, in Init): shrunk, and in
+  // parts (only what a camera segmented within its region reads) where the
+  // images are halved, since OpenCV's area halving is core::ShrinkByBlocks
+  // to the bit, so that a part is as in the whole, and only the masks and
   // vertex colours read them (the colours read within the silhouettes; an
   // atlas around them).
+  segment::FrameSegmenter::Prepare prepare_images;
   segment::FrameSegmenter::Prepare MakePrepare() const {
     segment::FrameSegmenter::Prepare prepare;
     if (options.downscale == 1) return prepare;
@@ -214,6 +212,7 @@ void FrameProcessor::Impl::Init(const core::Rig& rig_in,
                                                        : texture::Mode::kAtlas;
     texturer = std::make_unique<texture::Texturer>(processing_rig, t);
   }
+  prepare_images = MakePrepare();
   // One state now, so that a hull that cannot be made fails before the
   // first frame.
   pool.Release(MakeState());
@@ -315,7 +314,7 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
       masks = std::move(*given);
     } else {
       try {
-        segmented = segmenter->Segment(*images, MakePrepare(), TakeRegions());
+        segmented = segmenter->Segment(*images, prepare_images, TakeRegions());
       } catch (const InputError& e) {
         ThrowInputError("frame {}: {}", index, e.what());
       }

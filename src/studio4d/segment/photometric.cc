@@ -39,8 +39,6 @@ float MedianOfRatios(const std::vector<float>& values) {
 
 ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
                                   int max_samples) {
-  // 8000 samples put the median's standard error near 0.1% for a background
-  // whose ratios spread by 5%; more cost time for nothing.
   S4D_CHECK(frame.type() == CV_8UC3 && background.type() == CV_8UC3 &&
                 frame.size() == background.size(),
             "EstimateChannelGains needs two BGR 8-bit images of one size");

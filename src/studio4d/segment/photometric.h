@@ -24,8 +24,11 @@ struct ChannelGains {
 // about `max_samples` pixels on a regular grid whose background and frame
 // values are in [16, 240] (away from noise floor and clipping). Gains of 1
 // when fewer than 100 pixels qualify.
+// 8000 samples put the median's standard error near 0.1% for a background
+// whose ratios spread by 5%; more cost time for nothing.
+constexpr int kGainSamples = 8000;
 ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& background,
-                                  int max_samples = 8000);
+                                  int max_samples = kGainSamples);
 
 // The median EstimateChannelGains takes of each channel's ratios (all >= 0;
 // non-empty): the value std::nth_element puts at size / 2, found in linear

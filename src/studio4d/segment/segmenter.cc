@@ -159,9 +159,6 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
 
 namespace {
 
-// EstimateChannelGains' default: its median's error near 0.1%.
-constexpr int kGainSamples = 8000;
-
 class SphericalSegmenter : public Segmenter {
  public:
   SphericalSegmenter(const std::vector<cv::Mat>& frames, const SegmentOptions& options)

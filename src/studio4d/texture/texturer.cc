@@ -43,9 +43,9 @@ S4D_VECTOR_CLONES void VertexFacing(const float* __restrict positions,
   for (int v = 0; v < n; ++v) {
     const float dx = cx - positions[3 * v], dy = cy - positions[3 * v + 1],
                 dz = cz - positions[3 * v + 2];
+    // Sums of three as Eigen unrolls them: the first term plus the other two.
     // At the centre itself d is 0 and so is the cosine (0 / FLT_MIN), with
     // no branch to keep the loop scalar.
-    // Sums of three as Eigen unrolls them: the first term plus the other two.
     const float length = std::max(std::sqrt(dx * dx + (dy * dy + dz * dz)),
                                   std::numeric_limits<float>::min());
     const float f = normals[3 * v] * (dx / length) + (normals[3 * v + 1] * (dy / length) +
