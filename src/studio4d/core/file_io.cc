@@ -25,6 +25,7 @@
 
 #include "studio4d/core/durable_writes.h"
 #include "studio4d/core/error.h"
+#include "studio4d/core/png_decode.h"
 
 namespace fs = std::filesystem;
 
@@ -263,6 +264,8 @@ bool ReadPng(png_structp png, png_infop info, cv::Mat* image,
 }
 
 cv::Mat DecodePng(const std::string& bytes, const std::string& source) {
+  cv::Mat image;
+  if (DecodeCommonPng(bytes, &image)) return image;
   PngSource src;
   src.bytes = &bytes;
   png_structp png =
@@ -276,7 +279,6 @@ cv::Mat DecodePng(const std::string& bytes, const std::string& source) {
   // Headers claiming more than the budget never get their rows allocated.
   png_set_user_limits(png, 1u << 17, 1u << 17);
   png_set_read_fn(png, &src, PngRead);
-  cv::Mat image;
   std::vector<png_bytep> rows;
   const bool ok = ReadPng(png, info, &image, &rows);
   png_destroy_read_struct(&png, &info, nullptr);
