@@ -1,6 +1,7 @@
 // Texturing one frame of the reference studio: the synthetic studio's studio
 // preset (13 cameras at 1624x1236, wide-angle lenses), frame 0, its visual
-// hull at 7.8 mm (about 100k triangles), truth masks. The timed loop is
+// hull at 7.8 mm (about 100k triangles; `BM_TextureAtlas5mm` the 5 mm hull,
+// 248k), truth masks. The timed loop is
 // Texturer::Texture (depth buffers, visibility, labelling, seam levelling,
 // atlas) on all cores TBB sees; the atlas' JPEG encoding is timed apart.
 // Counters give the time per phase (ms) and the atlas size.
@@ -25,28 +26,36 @@ struct Frame {
   mesh::Mesh mesh;
 };
 
+// Frame 0 of the studio preset with its hull at `voxel` metres.
+Frame MakeStudioFrame(double voxel) {
+  synth::SynthOptions options;
+  options.preset = synth::Preset::kStudio;
+  options.frames = 1;
+  options.calibration_frames = 1;
+  options.background_frames = 1;
+  const synth::SyntheticStudio studio(options);
+  synth::FrameImages images = studio.RenderFrame(0);
+  Frame f;
+  f.rig = studio.rig();
+  f.images = std::move(images.images);
+  f.masks = std::move(images.masks);
+  hull::HullOptions hull;
+  hull.voxel_size = voxel;
+  f.mesh = hull::ComputeVisualHull(f.rig, f.masks, hull).mesh;
+  f.mesh.ComputeNormals();
+  return f;
+}
+
+// The hull at 7.8 mm is a closed mesh of about 100k triangles as it comes
+// (decimating the 5 mm hull's 249k keeps it closed only down to 131k).
 const Frame& StudioFrame() {
-  static const Frame frame = [] {
-    synth::SynthOptions options;
-    options.preset = synth::Preset::kStudio;
-    options.frames = 1;
-    options.calibration_frames = 1;
-    options.background_frames = 1;
-    const synth::SyntheticStudio studio(options);
-    synth::FrameImages images = studio.RenderFrame(0);
-    Frame f;
-    f.rig = studio.rig();
-    f.images = std::move(images.images);
-    f.masks = std::move(images.masks);
-    // The hull at 7.8 mm is a closed mesh of about 100k triangles as it
-    // comes (decimating the 5 mm hull's 249k keeps it closed only down to
-    // 131k).
-    hull::HullOptions hull;
-    hull.voxel_size = 0.0078;
-    f.mesh = hull::ComputeVisualHull(f.rig, f.masks, hull).mesh;
-    f.mesh.ComputeNormals();
-    return f;
-  }();
+  static const Frame frame = MakeStudioFrame(0.0078);
+  return frame;
+}
+
+// The 5 mm hull of `run`'s quality workload: 248k triangles.
+const Frame& StudioFrame5mm() {
+  static const Frame frame = MakeStudioFrame(0.005);
   return frame;
 }
 
@@ -65,8 +74,8 @@ double PeakRssMb() {
   return usage.ru_maxrss / 1024.0;
 }
 
-void BM_Texture(benchmark::State& state, Mode mode, bool splat = true) {
-  const Frame& f = StudioFrame();
+void BM_Texture(benchmark::State& state, Mode mode, bool splat = true,
+                const Frame& f = StudioFrame()) {
   TextureOptions options;
   options.mode = mode;
   options.splat_visibility = splat;
@@ -118,6 +127,9 @@ void BM_Texture(benchmark::State& state, Mode mode, bool splat = true) {
 
 void BM_TextureAtlas(benchmark::State& state) { BM_Texture(state, Mode::kAtlas); }
 void BM_TextureVertex(benchmark::State& state) { BM_Texture(state, Mode::kVertex); }
+void BM_TextureAtlas5mm(benchmark::State& state) {
+  BM_Texture(state, Mode::kAtlas, true, StudioFrame5mm());
+}
 // Vertex mode with its visibility from rasterized triangles instead of
 // splatted vertices: the ratio to BM_TextureVertex is what splatting saves.
 void BM_TextureVertexRasterized(benchmark::State& state) {
@@ -136,6 +148,7 @@ void BM_AtlasJpeg(benchmark::State& state) {
 }
 
 BENCHMARK(BM_TextureAtlas)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TextureAtlas5mm)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TextureVertex)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TextureVertexRasterized)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AtlasJpeg)->Unit(benchmark::kMillisecond)->UseRealTime();

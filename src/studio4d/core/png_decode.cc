@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "studio4d/core/file_io.h"
@@ -86,20 +87,17 @@ bool UnfilterAll(unsigned char* rows, const unsigned char* zeros, int height,
   const unsigned char* up = zeros;
   for (int y = 0; y < height; ++y) {
     unsigned char* row = rows + static_cast<size_t>(y) * (stride + 1);
-    if (!Unfilter<kBpp>(row[0], row + 1, up, stride)) return false;
-    up = row + 1;
-    // RGB(A) to OpenCV's BGR(A) while the row is in cache.
-    unsigned char* dst = out->ptr(y);
-    if constexpr (kBpp == 1) {
-      std::memcpy(dst, up, stride);
-    } else {
-      for (size_t i = 0; i < stride; i += kBpp) {
-        dst[i] = up[i + 2];
-        dst[i + 1] = up[i + 1];
-        dst[i + 2] = up[i];
-        if constexpr (kBpp == 4) dst[i + 3] = up[i + 3];
-      }
+    const int filter = row[0];
+    ++row;
+    // RGB(A) to OpenCV's BGR(A) first, in the row buffer: the filters
+    // predict each byte from the same channel of its neighbours, so they
+    // undo the same in either order, and the row is then copied out whole.
+    if constexpr (kBpp > 1) {
+      for (size_t i = 0; i < stride; i += kBpp) std::swap(row[i], row[i + 2]);
     }
+    if (!Unfilter<kBpp>(filter, row, up, stride)) return false;
+    std::memcpy(out->ptr(y), row, stride);
+    up = row;
   }
   return true;
 }
