@@ -52,7 +52,8 @@ bool Unfilter(int filter, unsigned char* row, const unsigned char* up, size_t n)
     case 0:
       return true;
     case 1:  // Sub
-      for (size_t i = kBpp; i < n; ++i) row[i] = static_cast<unsigned char>(row[i] + row[i - kBpp]);
+      for (size_t i = kBpp; i < n; ++i)
+        row[i] = static_cast<unsigned char>(row[i] + row[i - kBpp]);
       return true;
     case 2:  // Up
       for (size_t i = 0; i < n; ++i) row[i] = static_cast<unsigned char>(row[i] + up[i]);
@@ -71,7 +72,8 @@ bool Unfilter(int filter, unsigned char* row, const unsigned char* up, size_t n)
       }
       for (size_t i = kBpp; i < n; ++i) {
         const int a = row[i - kBpp], b = up[i], c = up[i - kBpp];
-        const int pa = std::abs(b - c), pb = std::abs(a - c), pc = std::abs(a + b - 2 * c);
+        const int pa = std::abs(b - c), pb = std::abs(a - c),
+                  pc = std::abs(a + b - 2 * c);
         const int predicted = (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c);
         row[i] = static_cast<unsigned char>(row[i] + predicted);
       }
@@ -109,7 +111,8 @@ void Release(std::vector<unsigned char>* buffer) {
 }  // namespace
 
 bool DecodeCommonPng(const std::string& bytes, cv::Mat* image) {
-  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  static constexpr unsigned char kSignature[8] = {0x89, 'P',  'N',  'G',
+                                                  '\r', '\n', 0x1a, '\n'};
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
   const size_t size = bytes.size();
   if (size < 8 + 25 || std::memcmp(data, kSignature, 8) != 0) return false;
@@ -131,8 +134,7 @@ bool DecodeCommonPng(const std::string& bytes, cv::Mat* image) {
     const unsigned char* type = data + p + 4;
     const unsigned char* body = data + p + 8;
     const bool critical = (type[0] & 0x20) == 0;
-    if (critical &&
-        libdeflate_crc32(0, type, length + 4) != Big32(body + length)) {
+    if (critical && libdeflate_crc32(0, type, length + 4) != Big32(body + length)) {
       return false;
     }
     const bool is_idat = std::memcmp(type, "IDAT", 4) == 0;
@@ -184,16 +186,18 @@ bool DecodeCommonPng(const std::string& bytes, cv::Mat* image) {
   scratch.zeros.assign(stride, 0);
   const unsigned char* in = idat_chunks == 1 ? single_idat : scratch.zlib.data();
   size_t used_in = 0, used_out = 0;
-  const libdeflate_result result = libdeflate_zlib_decompress_ex(
-      scratch.decompressor.get(), in, idat_bytes, scratch.rows.data(), inflated,
-      &used_in, &used_out);
+  const libdeflate_result result =
+      libdeflate_zlib_decompress_ex(scratch.decompressor.get(), in, idat_bytes,
+                                    scratch.rows.data(), inflated, &used_in, &used_out);
   bool ok = result == LIBDEFLATE_SUCCESS && used_in == idat_bytes && used_out == inflated;
   if (ok) {
     cv::Mat out(static_cast<int>(height), static_cast<int>(width), CV_8UC(channels));
     const int h = static_cast<int>(height);
-    ok = channels == 1   ? UnfilterAll<1>(scratch.rows.data(), scratch.zeros.data(), h, stride, &out)
-         : channels == 3 ? UnfilterAll<3>(scratch.rows.data(), scratch.zeros.data(), h, stride, &out)
-                         : UnfilterAll<4>(scratch.rows.data(), scratch.zeros.data(), h, stride, &out);
+    ok = channels == 1
+             ? UnfilterAll<1>(scratch.rows.data(), scratch.zeros.data(), h, stride, &out)
+         : channels == 3
+             ? UnfilterAll<3>(scratch.rows.data(), scratch.zeros.data(), h, stride, &out)
+             : UnfilterAll<4>(scratch.rows.data(), scratch.zeros.data(), h, stride, &out);
     if (ok) *image = out;
   }
   Release(&scratch.zlib);

@@ -19,14 +19,16 @@ namespace studio4d::core {
 namespace {
 
 void Append(png_structp png, png_bytep data, size_t length) {
-  static_cast<std::string*>(png_get_io_ptr(png))->append(reinterpret_cast<char*>(data), length);
+  static_cast<std::string*>(png_get_io_ptr(png))
+      ->append(reinterpret_cast<char*>(data), length);
 }
 
 // A PNG written by libpng with one filter choice and IDAT chunks of at most
 // `chunk` bytes; `image` is grey, BGR or BGRA (written as RGB(A)).
 bool WritePng(const cv::Mat& image, int filters, size_t chunk, bool interlaced,
               std::string* out) {
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_structp png =
+      png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png_create_info_struct(png);
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_write_struct(&png, &info);
@@ -117,8 +119,8 @@ std::string Chunk(const char* type, const std::string& body) {
   put32(static_cast<uint32_t>(body.size()));
   const std::string typed = std::string(type, 4) + body;
   c += typed;
-  put32(static_cast<uint32_t>(
-      crc32(0, reinterpret_cast<const Bytef*>(typed.data()), static_cast<uInt>(typed.size()))));
+  put32(static_cast<uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(typed.data()),
+                                    static_cast<uInt>(typed.size()))));
   return c;
 }
 
@@ -134,8 +136,8 @@ std::string Header(uint32_t w, uint32_t h, int depth, int colour) {
 std::string Deflate(const std::string& raw) {
   uLongf n = compressBound(static_cast<uLong>(raw.size()));
   std::string z(n, '\0');
-  compress(reinterpret_cast<Bytef*>(z.data()), &n, reinterpret_cast<const Bytef*>(raw.data()),
-           static_cast<uLong>(raw.size()));
+  compress(reinterpret_cast<Bytef*>(z.data()), &n,
+           reinterpret_cast<const Bytef*>(raw.data()), static_cast<uLong>(raw.size()));
   z.resize(n);
   return z;
 }
@@ -144,7 +146,8 @@ const std::string kSignature("\x89PNG\r\n\x1a\n", 8);
 
 // A 4x2 grey image: its rows with filter byte `filter` (0 leaves them plain).
 std::string GreyRows(char filter) {
-  return std::string(1, filter) + "\x10\x20\x30\x40" + std::string(1, '\0') + "\x50\x60\x70\x80";
+  return std::string(1, filter) + "\x10\x20\x30\x40" + std::string(1, '\0') +
+         "\x50\x60\x70\x80";
 }
 
 TEST(PngDecode, HandMadeFilesAreDecodedOrLeftToLibpng) {
@@ -158,7 +161,8 @@ TEST(PngDecode, HandMadeFilesAreDecodedOrLeftToLibpng) {
   std::string text = Chunk("tEXt", std::string("Comment\0hello", 13));
   text[text.size() - 1] ^= 1;
   ASSERT_TRUE(DecodeCommonPng(
-      kSignature + header + text + Chunk("IDAT", Deflate(GreyRows(0))) + text + end, &ours));
+      kSignature + header + text + Chunk("IDAT", Deflate(GreyRows(0))) + text + end,
+      &ours));
 
   const cv::Mat untouched(3, 3, CV_8UC1, cv::Scalar(7));
   const auto refused = [&](const std::string& png, const char* why) {
@@ -168,19 +172,22 @@ TEST(PngDecode, HandMadeFilesAreDecodedOrLeftToLibpng) {
     EXPECT_EQ(image.size(), untouched.size());  // left as it was
   };
   const std::string z = Deflate(GreyRows(0));
-  refused(kSignature + header + Chunk("IDAT", Deflate(GreyRows(5))) + end, "filter byte 5");
+  refused(kSignature + header + Chunk("IDAT", Deflate(GreyRows(5))) + end,
+          "filter byte 5");
   refused(kSignature + header + Chunk("IDAT", z + "xx") + end, "data after the stream");
   refused(kSignature + header + Chunk("IDAT", z.substr(0, z.size() - 3)) + end,
           "short stream");
   refused(kSignature + header + Chunk("IDAT", Deflate(GreyRows(0) + "\x01")) + end,
           "a byte too many");
-  refused(kSignature + header + Chunk("IDAT", z.substr(0, 5)) + Chunk("tEXt", std::string("a\0b", 3)) +
-              Chunk("IDAT", z.substr(5)) + end,
+  refused(kSignature + header + Chunk("IDAT", z.substr(0, 5)) +
+              Chunk("tEXt", std::string("a\0b", 3)) + Chunk("IDAT", z.substr(5)) + end,
           "IDATs split by another chunk");
-  refused(kSignature + header + Chunk("tRNS", std::string(2, '\0')) + Chunk("IDAT", z) + end,
-          "transparency");
-  refused(kSignature + header + Chunk("PLTE", std::string(3, '\0')) + Chunk("IDAT", z) + end,
-          "palette with grey");
+  refused(
+      kSignature + header + Chunk("tRNS", std::string(2, '\0')) + Chunk("IDAT", z) + end,
+      "transparency");
+  refused(
+      kSignature + header + Chunk("PLTE", std::string(3, '\0')) + Chunk("IDAT", z) + end,
+      "palette with grey");
   refused(kSignature + header + Chunk("XXXX", "") + Chunk("IDAT", z) + end,
           "unknown critical chunk");
   refused(kSignature + header + Chunk("IDAT", z), "no IEND");

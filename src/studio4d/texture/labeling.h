@@ -38,10 +38,12 @@ struct LabelingProblem {
 
 struct AlphaExpansionOptions {
   // Passes over all labels; stops earlier when a whole pass lowers the
-  // energy by less than `min_relative_decrease`. Default 2: on the
-  // synthetic studio the first pass gives 98.5% of the energy drop, the
-  // second 1.4%, the third 0.1%.
-  int max_cycles = 2;
+  // energy by less than `min_relative_decrease`. Default 1: on the studio
+  // preset's 5 mm hull (248k triangles) the second pass lowers the energy
+  // by another 0.46% for 30% more labelling time, and leaves the
+  // leave-one-out PSNR where it was (29.605 against 29.602 dB over 16 held-out
+  // views).
+  int max_cycles = 1;
   // Default 1e-3: the last passes of a labelling that has settled move a
   // few triangles for no visible change.
   double min_relative_decrease = 1e-3;
