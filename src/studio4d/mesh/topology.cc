@@ -1,4 +1,4 @@
-// Topology report: half-edges sorted by undirected key, union-find for
+// Topology report: half-edges grouped by undirected key, union-find for
 // components and for the fans around each vertex.
 #include "studio4d/mesh/topology.h"
 
@@ -63,29 +63,51 @@ TopologyReport AnalyzeTopology(const Mesh& mesh) {
 
   std::vector<char> referenced(nv, 0);
   UnionFind vertex_sets(nv);
-  std::vector<HalfEdge> half_edges;
-  half_edges.reserve(3 * static_cast<size_t>(nt));
-  std::vector<std::array<int, 3>> sorted_triangles;
-  sorted_triangles.reserve(nt);
+  // Half-edges and triangles are grouped by their smallest vertex (counting
+  // sort), then each short group is sorted: the order a full sort by key
+  // gives, for a fraction of its cost (the sorts were most of this report on
+  // a 250k-triangle hull).
+  std::vector<int> edge_start(nv + 1, 0), triangle_start(nv + 1, 0);
   for (int t = 0; t < nt; ++t) {
     const Eigen::Vector3i& tri = mesh.triangles[t];
-    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2])
-      ++r.degenerate_triangles;
-    std::array<int, 3> s = {tri[0], tri[1], tri[2]};
-    std::sort(s.begin(), s.end());
-    sorted_triangles.push_back(s);
     for (int k = 0; k < 3; ++k) {
-      referenced[tri[k]] = 1;
-      vertex_sets.Union(tri[k], tri[(k + 1) % 3]);
       const int a = tri[k], b = tri[(k + 1) % 3];
-      if (a == b) continue;
-      const int lo = std::min(a, b), hi = std::max(a, b);
-      half_edges.push_back({static_cast<uint64_t>(lo) * static_cast<uint64_t>(nv) + hi, t,
-                            static_cast<int8_t>(k), static_cast<int8_t>((k + 1) % 3),
-                            a == lo});
+      if (a != b) ++edge_start[std::min(a, b) + 1];
+    }
+    ++triangle_start[tri.minCoeff() + 1];
+  }
+  std::partial_sum(edge_start.begin(), edge_start.end(), edge_start.begin());
+  std::partial_sum(triangle_start.begin(), triangle_start.end(), triangle_start.begin());
+  std::vector<HalfEdge> half_edges(edge_start[nv]);
+  std::vector<std::array<int, 3>> sorted_triangles(nt);
+  {
+    std::vector<int> edge_fill(edge_start.begin(), edge_start.end() - 1);
+    std::vector<int> triangle_fill(triangle_start.begin(), triangle_start.end() - 1);
+    for (int t = 0; t < nt; ++t) {
+      const Eigen::Vector3i& tri = mesh.triangles[t];
+      if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2])
+        ++r.degenerate_triangles;
+      std::array<int, 3> s = {tri[0], tri[1], tri[2]};
+      std::sort(s.begin(), s.end());
+      sorted_triangles[triangle_fill[s[0]]++] = s;
+      for (int k = 0; k < 3; ++k) {
+        referenced[tri[k]] = 1;
+        vertex_sets.Union(tri[k], tri[(k + 1) % 3]);
+        const int a = tri[k], b = tri[(k + 1) % 3];
+        if (a == b) continue;
+        const int lo = std::min(a, b), hi = std::max(a, b);
+        half_edges[edge_fill[lo]++] = {
+            static_cast<uint64_t>(lo) * static_cast<uint64_t>(nv) + hi, t,
+            static_cast<int8_t>(k), static_cast<int8_t>((k + 1) % 3), a == lo};
+      }
     }
   }
-  std::sort(sorted_triangles.begin(), sorted_triangles.end());
+  for (int v = 0; v < nv; ++v) {
+    std::sort(sorted_triangles.begin() + triangle_start[v],
+              sorted_triangles.begin() + triangle_start[v + 1]);
+    std::sort(half_edges.begin() + edge_start[v], half_edges.begin() + edge_start[v + 1],
+              [](const HalfEdge& a, const HalfEdge& b) { return a.key < b.key; });
+  }
   for (size_t i = 1; i < sorted_triangles.size(); ++i) {
     if (sorted_triangles[i] == sorted_triangles[i - 1]) ++r.duplicate_triangles;
   }
@@ -93,8 +115,6 @@ TopologyReport AnalyzeTopology(const Mesh& mesh) {
   // Corners (triangle, slot) around a vertex are joined when their triangles
   // share a manifold edge through that vertex; more than one set = many fans.
   UnionFind corners(3 * nt);
-  std::sort(half_edges.begin(), half_edges.end(),
-            [](const HalfEdge& a, const HalfEdge& b) { return a.key < b.key; });
   for (size_t i = 0; i < half_edges.size();) {
     size_t j = i;
     while (j < half_edges.size() && half_edges[j].key == half_edges[i].key) ++j;

@@ -681,16 +681,35 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   }
   const int32_t temporal_cost =
       static_cast<int32_t>(std::lround(options_.temporal_weight * kCostScale));
+  const auto dt0 = Clock::now();
   std::vector<int> best_facing(nt, nc);
+  // Each camera's per-triangle arrays, null for a camera without them: the
+  // loop below reads every camera's for each triangle.
+  std::vector<const float*> area_of(nc, nullptr), facing_of(nc, nullptr);
+  std::vector<const Eigen::Vector3f*> color_of(nc, nullptr);
+  for (int c = 0; c < nc; ++c) {
+    if (!views[c].available || views[c].area.empty()) continue;
+    area_of[c] = views[c].area.data();
+    facing_of[c] = views[c].facing.data();
+    color_of[c] = views[c].color.data();
+  }
   tbb::parallel_for(0, nt, [&](int f) {
+    // The candidates (cameras that see some of the triangle), the first 32
+    // of them with their colours for the median.
     float best_area = 0, best_cos = -1;
+    float channel[3][32];
+    int candidates = 0;
     for (int c = 0; c < nc; ++c) {
-      if (views[c].available && !views[c].area.empty()) {
-        best_area = std::max(best_area, views[c].area[f]);
-        if (views[c].area[f] > 0 && views[c].facing[f] > best_cos) {
-          best_cos = views[c].facing[f];
-          best_facing[f] = c;
-        }
+      if (area_of[c] == nullptr) continue;
+      const float area = area_of[c][f];
+      best_area = std::max(best_area, area);
+      if (area > 0 && facing_of[c][f] > best_cos) {
+        best_cos = facing_of[c][f];
+        best_facing[f] = c;
+      }
+      if (area > 0 && candidates < 32) {
+        for (int k = 0; k < 3; ++k) channel[k][candidates] = color_of[c][f][k];
+        ++candidates;
       }
     }
     int32_t* row = &problem.data[static_cast<size_t>(f) * (nc + 1)];
@@ -698,34 +717,35 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
       row[nc] = 0;
       return;
     }
-    // The median colour over the candidates, per channel.
-    float channel[3][32];
-    int candidates = 0;
-    for (int c = 0; c < nc && candidates < 32; ++c) {
-      if (!views[c].available || views[c].area.empty() || views[c].area[f] <= 0) continue;
-      for (int k = 0; k < 3; ++k) channel[k][candidates] = views[c].color[f][k];
-      ++candidates;
-    }
+    // The median colour over the candidates, per channel: a dozen values,
+    // sorted by insertion (nth_element's set-up cost more than the sort).
     Eigen::Vector3f median;
     for (int k = 0; k < 3; ++k) {
-      std::nth_element(channel[k], channel[k] + candidates / 2, channel[k] + candidates);
-      median[k] = channel[k][candidates / 2];
+      float* v = channel[k];
+      for (int i = 1; i < candidates; ++i) {
+        const float x = v[i];
+        int j = i;
+        for (; j > 0 && v[j - 1] > x; --j) v[j] = v[j - 1];
+        v[j] = x;
+      }
+      median[k] = v[candidates / 2];
     }
     const bool reject = options_.outlier_distance > 0 && candidates >= 3;
     bool any = false;
     for (int c = 0; c < nc; ++c) {
-      if (!views[c].available || views[c].area.empty() || views[c].area[f] <= 0) continue;
-      const double distance = (views[c].color[f] - median).norm();
+      if (area_of[c] == nullptr || area_of[c][f] <= 0) continue;
+      const double distance = (color_of[c][f] - median).norm();
       if (reject && distance > options_.outlier_distance) continue;
       any = true;
       int32_t cost = static_cast<int32_t>(
-          std::lround(kCostScale * (1.0 - views[c].area[f] / best_area +
+          std::lround(kCostScale * (1.0 - area_of[c][f] / best_area +
                                     options_.photo_consistency * distance / 100.0)));
       if (previous_label[f] >= 0 && previous_label[f] != c) cost += temporal_cost;
       row[c] = cost;
     }
     if (!any) row[nc] = 0;
   });
+  if (std::getenv("S4D_T")) fprintf(stderr, "data %.1f ms\n", MsSince(dt0));
   problem.edges = adjacency.triangle_pairs;
   problem.weights.assign(
       problem.edges.size(),
