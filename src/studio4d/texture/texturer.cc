@@ -492,6 +492,13 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   view.area.assign(nt, 0.0f);
   view.facing.assign(nt, 0.0f);
   view.color.assign(nt, Eigen::Vector3f::Zero());
+  // Each seen vertex's colour, sampled once rather than once for each of the
+  // six or so triangles around it.
+  std::vector<Eigen::Vector3f> vertex_color(nv);
+  for (int v = 0; v < nv; ++v) {
+    if (view.vertex_ok[v])
+      vertex_color[v] = SampleBgr(image, view.pixels[v].x(), view.pixels[v].y());
+  }
   for (int f = 0; f < nt; ++f) {
     const Eigen::Vector3i& tri = mesh.triangles[f];
     if (!(view.vertex_ok[tri[0]] && view.vertex_ok[tri[1]] && view.vertex_ok[tri[2]]))
@@ -503,10 +510,8 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
     const Eigen::Vector2f a = view.pixels[tri[1]] - view.pixels[tri[0]];
     const Eigen::Vector2f b = view.pixels[tri[2]] - view.pixels[tri[0]];
     view.facing[f] = facing;
-    view.color[f] = (SampleBgr(image, view.pixels[tri[0]].x(), view.pixels[tri[0]].y()) +
-                     SampleBgr(image, view.pixels[tri[1]].x(), view.pixels[tri[1]].y()) +
-                     SampleBgr(image, view.pixels[tri[2]].x(), view.pixels[tri[2]].y())) /
-                    3.0f;
+    view.color[f] =
+        (vertex_color[tri[0]] + vertex_color[tri[1]] + vertex_color[tri[2]]) / 3.0f;
     // A minimum keeps sub-pixel candidates distinguishable from "none".
     view.area[f] = std::max(0.5f * std::abs(a.x() * b.y() - a.y() * b.x()), 1e-6f);
   }
