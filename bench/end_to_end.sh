@@ -2,17 +2,22 @@
 # End-to-end workloads on the studio preset (13 cameras at 1624x1236), the
 # truth calibration given, on every core of this machine:
 #   quality  `studio4d run`: full-resolution masks, 5 mm voxels, graph-cut
-#            atlas texture, GLBs written
+#            atlas texture, GLBs written, over a take of QUALITY_FRAMES
+#            frames (the rendered frames looped, bench/loop_take.sh: the
+#            first frames of a run pay for the pages its buffers fault in,
+#            a second a frame on this VM, and a take of a few seconds is
+#            what a studio runs)
 #   live     `studio4d live`: the take replayed at 25 fps for 20 s (looped),
 #            half-resolution masks, 1 cm voxels, vertex colours, nothing written
 # Prints per-stage ms per frame (median, p95), frames per second, peak RSS
 # and the core count. The synthetic take is rendered once into
 # BUILD/bench-data/ and reused.
-# Usage: bench/end_to_end.sh [BUILD_DIR] [FRAMES] [LIVE_SECONDS]
+# Usage: bench/end_to_end.sh [BUILD_DIR] [FRAMES] [LIVE_SECONDS] [QUALITY_FRAMES]
 set -euo pipefail
 build=${1:-build}
 frames=${2:-6}
 live_seconds=${3:-20}
+quality_frames=${4:-100}
 bin=$build/bin/studio4d
 data=$build/bench-data/studio-$frames
 if [ ! -f "$data/capture.json" ]; then
@@ -28,16 +33,17 @@ trap 'rm -rf "$tmp"' EXIT
 export STUDIO4D_LOG_LEVEL=warn
 
 echo "== end-to-end, studio preset ($frames frames, 13 x 1624x1236), $(nproc) cores"
+bash "$(dirname "$0")/loop_take.sh" "$data" "$quality_frames" "$tmp/take"
 /usr/bin/time -f '%e %M' -o "$tmp/quality.time" \
-  "$bin" run --capture "$data" --calib "$data/truth/calib.json" --out "$tmp/quality" \
+  "$bin" run --capture "$tmp/take" --calib "$data/truth/calib.json" --out "$tmp/quality" \
   --voxel 0.005 --texture atlas >/dev/null
 /usr/bin/time -f '%e %M' -o "$tmp/live.time" \
   "$bin" live --capture "$data" --calib "$data/truth/calib.json" --paced 25 --loop \
   --seconds "$live_seconds" --report "$tmp/live.json" >/dev/null
 
-python3 - "$tmp" <<'EOF'
+python3 - "$tmp" "$frames" <<'EOF'
 import json, os, statistics, sys
-tmp = sys.argv[1]
+tmp, rendered = sys.argv[1], int(sys.argv[2])
 def pct(values, q):
     v = sorted(values)
     return v[min(len(v) - 1, int(q * (len(v) - 1) + 0.5))] if v else 0.0
@@ -47,8 +53,8 @@ def time_file(name):
 run = json.load(open(os.path.join(tmp, 'quality', 'report.json')))
 frames = [f for f in run['frames'] if f['ok'] and not f['empty']]
 wall, rss = time_file('quality.time')
-print(f"quality (run: masks at full size, 5 mm, atlas): {len(frames)} frames, "
-      f"{wall:.1f} s wall in all, peak RSS {rss:.0f} MiB")
+print(f"quality (run: masks at full size, 5 mm, atlas): {len(frames)} frames "
+      f"({rendered} rendered, looped), {wall:.1f} s wall in all, peak RSS {rss:.0f} MiB")
 for stage in ['segment', 'hull', 'cleanup', 'texture', 'write', 'total']:
     values = [f['ms'].get(stage, 0) for f in frames]
     print(f"  {stage:8s} median {statistics.median(values):7.1f} ms  "
@@ -56,7 +62,8 @@ for stage in ['segment', 'hull', 'cleanup', 'texture', 'write', 'total']:
 frames_s = run.get('frames_seconds', 0)
 if frames_s:
     print(f"  frames   {frames_s / len(frames):.3f} s a frame wall once set up "
-          f"({len(frames) / frames_s:.2f} fps)")
+          f"({len(frames) / frames_s:.2f} fps), {run['seconds'] / len(frames):.3f} s "
+          f"with the set-up ({run['setup_seconds']:.1f} s)")
 live = json.load(open(os.path.join(tmp, 'live.json')))
 wall, rss = time_file('live.time')
 lat = live['latency_ms']

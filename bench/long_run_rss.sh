@@ -4,10 +4,8 @@
 # into OUT/rss.csv (seconds, VmRSS KiB, frames done), then peak and the RSS
 # after each tenth of the frames, to see whether memory grows with frames.
 #
-# A take of FRAMES frames made from the RENDERED frames of CAPTURE looped
-# (frame i is rendered frame i mod RENDERED, as symlinks: rendering 250
-# studio-preset frames takes longer than running them); background,
-# calibration and truth are the capture's own.
+# A take of FRAMES frames made from the rendered frames of CAPTURE looped
+# (bench/loop_take.sh).
 #   bench/long_run_rss.sh STUDIO4D CAPTURE FRAMES OUT [run options...]
 set -euo pipefail
 bin=${1:?studio4d binary}
@@ -17,20 +15,8 @@ out=${4:?output folder}
 shift 4
 mkdir -p "$out"
 take=$out/take
-rm -rf "$take" "$out/result"
-mkdir -p "$take/frames"
-for f in capture.json background calibration truth; do
-  [ -e "$capture/$f" ] && ln -s "$capture/$f" "$take/$f"
-done
-for camera_dir in "$capture/frames"/*/; do
-  camera=$(basename "$camera_dir")
-  mapfile -t rendered < <(cd "$camera_dir" && ls)
-  mkdir -p "$take/frames/$camera"
-  for ((i = 0; i < frames; i++)); do
-    ln -s "$camera_dir${rendered[i % ${#rendered[@]}]}" \
-      "$take/frames/$camera/$(printf '%06d' "$i").${rendered[0]##*.}"
-  done
-done
+rm -rf "$out/result"
+bash "$(dirname "$0")/loop_take.sh" "$capture" "$frames" "$take"
 
 STUDIO4D_LOG_LEVEL=info nice -n 10 "$bin" run --capture "$take" \
   --calib "$capture/truth/calib.json" --out "$out/result" "$@" >"$out/run.log" 2>&1 &
