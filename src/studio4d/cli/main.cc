@@ -99,7 +99,11 @@ int main(int argc, char** argv) {
   // default glibc maps such blocks fresh and unmaps them at free, so each
   // frame faults its pages in again: on a VM that costs a fifth of a live
   // frame's work. Kept on the heap instead, they are reused frame after frame.
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  // 32 MiB is the largest threshold glibc accepts (half its 64 MiB arena
+  // heaps; mallopt refuses more and leaves the threshold moving with each
+  // free, which made a 5 mm run fault twice the pages); blocks beyond it
+  // (a fine hull's grids) are still mapped.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   spdlog::set_default_logger(spdlog::stderr_color_mt("studio4d"));
   spdlog::set_pattern("[%H:%M:%S.%e] %^%l%$ %v");

@@ -560,12 +560,6 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     // With temporal stability a frame needs the one before: one at a time.
     const size_t tokens =
         temporal ? 1 : static_cast<size_t>(threads * options.frames_per_thread);
-    // Frames are written as they finish: in order, a frame done before the
-    // one ahead of it would hold its token idle until that one is written,
-    // and with one token a thread the other core waits. Each frame's files
-    // and record stand alone, so resume does not need the order.
-    const tbb::filter_mode write_mode = temporal ? tbb::filter_mode::serial_in_order
-                                                 : tbb::filter_mode::serial_out_of_order;
     tbb::parallel_pipeline(
         tokens,
         tbb::make_filter<void, Item*>(tbb::filter_mode::serial_in_order,
@@ -582,10 +576,11 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
             tbb::make_filter<Item*, Item*>(
                 temporal ? tbb::filter_mode::serial_in_order : tbb::filter_mode::parallel,
                 process) &
-            tbb::make_filter<Item*, void>(write_mode, [&](Item* item) {
-              write(*item);
-              in_flight[item->slot].reset();
-            }));
+            tbb::make_filter<Item*, void>(tbb::filter_mode::serial_in_order,
+                                          [&](Item* item) {
+                                            write(*item);
+                                            in_flight[item->slot].reset();
+                                          }));
   });
   report.frames_seconds = SecondsSince(frames_start);
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f),
