@@ -277,7 +277,7 @@ cv::Mat DecodePng(const std::string& bytes, const std::string& source) {
     ThrowInputError("{}: cannot decode PNG (out of memory)", source);
   }
   // Headers claiming more than the budget never get their rows allocated.
-  png_set_user_limits(png, 1u << 17, 1u << 17);
+  png_set_user_limits(png, kMaxPngSide, kMaxPngSide);
   png_set_read_fn(png, &src, PngRead);
   std::vector<png_bytep> rows;
   const bool ok = ReadPng(png, info, &image, &rows);

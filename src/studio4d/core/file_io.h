@@ -3,6 +3,7 @@
 // rename), so a failed run never leaves a partial file behind.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -49,6 +50,8 @@ cv::Mat ReadImageAsGray(const std::filesystem::path& path);
 cv::Mat DecodeImage(const std::string& bytes, const std::string& source);
 // Largest decoded image accepted, in bytes (a corrupt header can claim any size).
 inline constexpr double kMaxDecodedImageBytes = 1024.0 * 1024 * 1024;
+// Largest width or height of a PNG accepted (libpng's user limits).
+inline constexpr uint32_t kMaxPngSide = 1u << 17;
 // Writes an image atomically (format from the extension: png, jpg, ppm, ...).
 void WriteImage(const std::filesystem::path& path, const cv::Mat& image);
 

@@ -15,9 +15,6 @@
 namespace studio4d::core {
 namespace {
 
-// libpng's limits in DecodeImage (png_set_user_limits): larger headers go
-// to libpng, which refuses them.
-constexpr uint32_t kMaxSide = 1u << 17;
 // Scratch buffers larger than this are freed after the call rather than
 // kept for the thread's next image.
 constexpr size_t kKeptScratchBytes = size_t{64} << 20;
@@ -145,8 +142,9 @@ bool DecodeCommonPng(const std::string& bytes, cv::Mat* image) {
       const int depth = body[8], colour = body[9];
       if (depth != 8 || body[10] != 0 || body[11] != 0 || body[12] != 0) return false;
       channels = colour == 0 ? 1 : colour == 2 ? 3 : colour == 6 ? 4 : 0;
-      if (channels == 0 || width == 0 || height == 0 || width > kMaxSide ||
-          height > kMaxSide ||
+      // Beyond DecodeImage's limits: libpng refuses it, with its message.
+      if (channels == 0 || width == 0 || height == 0 || width > kMaxPngSide ||
+          height > kMaxPngSide ||
           static_cast<double>(width) * height * channels > kMaxDecodedImageBytes) {
         return false;
       }
