@@ -106,7 +106,7 @@ void AddCleanupFlags(CLI::App& app, pipeline::CleanupOptions* options) {
       ->capture_default_str();
   app.add_option("--normal-rounds", options->normal_rounds,
                  "after --smooth: rounds fitting the faces to smoothed normals, inside "
-                 "the cones (0: off; 3 with --voxel 0.005 for the smoothest shading)")
+                 "the cones (0: off; 5 with --voxel 0.005 for the smoothest shading)")
       ->capture_default_str();
   app.add_option("--decimate", options->target_triangles,
                  "decimate to at most this many triangles (0: off)")

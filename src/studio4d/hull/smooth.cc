@@ -2,6 +2,7 @@
 // hull (see smooth.h).
 #include "studio4d/hull/smooth.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -27,8 +28,11 @@ void HullSmoothingOptions::Check() const {
     ThrowInputError("smoothing mu must be in (-1, -lambda), got {}", mu);
   }
   if (!(tolerance_voxels >= 0 && tolerance_voxels <= 1)) {
-    ThrowInputError("smoothing tolerance must be in [0, 1] voxels, got {}",
+    ThrowInputError("smoothing tolerance_voxels must be in [0, 1], got {}",
                     tolerance_voxels);
+  }
+  if (!(tolerance_px >= 0 && tolerance_px <= 10)) {
+    ThrowInputError("smoothing tolerance_px must be in [0, 10], got {}", tolerance_px);
   }
   if (check_every < 1)
     ThrowInputError("smoothing check_every must be >= 1, got {}", check_every);
@@ -50,11 +54,18 @@ void HullSmoothingOptions::Check() const {
 
 std::string HullSmoothingStats::ToString() const {
   return fmt::format(
-      "smoothed {} vertices inside the hull ({} moves held back, {:.0f} ms)", vertices,
-      held_back, ms);
+      "smoothed {} vertices inside the hull ({:.2f} mm tolerance, {} moves held back, "
+      "{:.0f} ms)",
+      vertices, 1e3 * tolerance_m, held_back, ms);
 }
 
 namespace {
+
+// Bisection steps of the projection back onto the hull: to 1/512 of a voxel.
+// It lands inside by up to that much, and at 1 cm the 1/32 of the pull-back
+// along a move (0.3 mm, a tenth of a pixel there) left the face normals 0.1
+// degrees further from the truth.
+constexpr int kProjectionSteps = 9;
 
 // The faces around each vertex, compressed rows.
 struct VertexFaces {
@@ -142,8 +153,8 @@ void FitToSmoothedNormals(
 }  // namespace
 
 HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
-                                    const HullSmoothingOptions& options,
-                                    mesh::Mesh* mesh) {
+                                    const HullSmoothingOptions& options, mesh::Mesh* mesh,
+                                    std::vector<Eigen::Vector3f>* after_pairs) {
   options.Check();
   S4D_CHECK(mesh != nullptr, "mesh is null");
   S4D_CHECK(voxel_size > 0, "voxel_size must be > 0");
@@ -158,7 +169,17 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
   oriented.triangles = mesh->triangles;
   oriented.ComputeNormals();
   const std::vector<Eigen::Vector3f>& normals = oriented.normals;
-  const double tolerance = options.tolerance_voxels * voxel_size;
+  Eigen::Vector3f box_min = mesh->positions[0], box_max = box_min;
+  for (const Eigen::Vector3f& p : mesh->positions) {
+    box_min = box_min.cwiseMin(p);
+    box_max = box_max.cwiseMax(p);
+  }
+  const double pixel =
+      PixelFootprint(hull.rig(), (0.5f * (box_min + box_max)).cast<double>());
+  const double tolerance =
+      std::min(options.tolerance_voxels * voxel_size,
+               pixel > 0 ? options.tolerance_px * pixel : voxel_size);
+  stats.tolerance_m = tolerance;
   // The point tested for vertex v at p: the tolerance inwards, along the
   // hull's own normal.
   auto tested = [&](const Eigen::Vector3d& p, int v) {
@@ -191,8 +212,22 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
       for (int v = range.begin(); v < range.end(); ++v) {
         Eigen::Vector3d& p = (*after)[v];
         if (stayed[v - range.begin()]) continue;
-        // The last point inside along before -> after (before itself when
-        // none is found).
+        ++local;
+        // Projected back onto the hull along its normal, up to a voxel in:
+        // the move's slide along the surface, which flattens the facets, is
+        // kept.
+        const Eigen::Vector3d inward = voxel_size * normals[v].cast<double>();
+        if (inside(p - inward, v)) {
+          double out = 0, in = 1;  // fractions of `inward`
+          for (int s = 0; s < kProjectionSteps; ++s) {
+            const double mid = 0.5 * (out + in);
+            (inside(p - mid * inward, v) ? in : out) = mid;
+          }
+          p -= in * inward;
+          continue;
+        }
+        // Else the last point inside along before -> after (before itself
+        // when none is found).
         const Eigen::Vector3d from = before[v], move = p - from;
         double lo = 0, hi = 1;
         for (int s = 0; s < options.bisection_steps; ++s) {
@@ -200,12 +235,12 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
           (inside(from + mid * move, v) ? lo : hi) = mid;
         }
         p = from + lo * move;
-        ++local;
       }
       held += local;
     });
   };
   mesh::TaubinSmooth(mesh, taubin);
+  if (after_pairs != nullptr) *after_pairs = mesh->positions;
   if (options.normal_rounds > 0) {
     FitToSmoothedNormals(options, taubin.constrain, mesh);
     if (mesh->has_normals()) mesh->ComputeNormals();

@@ -56,13 +56,12 @@ SmoothInsideHullTest::Scene* SmoothInsideHullTest::scene_ = nullptr;
 // Vertices of `smoothed` whose point 1.5 tolerances in along its (smoothed)
 // normal fails the hull's point test.
 int VerticesOutside(const VisualHull& hull, const mesh::Mesh& smoothed,
-                    const HullSmoothingOptions& smoothing, double voxel) {
+                    const HullSmoothingStats& stats) {
   int outside = 0;
   for (int v = 0; v < smoothed.num_vertices(); ++v) {
     const Eigen::Vector3f p =
         smoothed.positions[v] -
-        static_cast<float>(smoothing.tolerance_voxels * voxel * 1.5) *
-            smoothed.normals[v];
+        static_cast<float>(stats.tolerance_m * 1.5) * smoothed.normals[v];
     outside += !hull.IsInside(p);
   }
   return outside;
@@ -75,8 +74,10 @@ TEST_F(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
   const HullResult& raw = scene_->raw;
   ASSERT_FALSE(raw.summary.empty);
 
+  // The pairs alone: the normal rounds have their own test below.
   mesh::Mesh smoothed = raw.mesh;
-  const HullSmoothingOptions smoothing;
+  HullSmoothingOptions smoothing;
+  smoothing.normal_rounds = 0;
   const HullSmoothingStats stats = SmoothInsideHull(hull, kVoxel, smoothing, &smoothed);
   EXPECT_EQ(stats.vertices, raw.mesh.num_vertices());
   EXPECT_GT(stats.held_back, 0);  // the constraint did something
@@ -93,10 +94,11 @@ TEST_F(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
       "1 cm hull: %s -> %s; distance to truth %.2f -> %.2f mm; IoU %.4f -> %.4f\n",
       before.ToString().c_str(), after.ToString().c_str(), 1e3 * d_before.mean(),
       1e3 * d_after.mean(), iou_before, iou_after);
-  // Measured: median 19.0 -> 10.6 degrees, distance 4.50 -> 4.30 mm, IoU
-  // 0.9927 -> 0.9891: at 406 px a 1 cm voxel is under a pixel, and the
-  // half-voxel tolerance lets thin limbs lose a little of their outline (on
-  // the studio preset at 5 mm the IoU rises instead, docs/BENCHMARKS.md).
+  // Measured: median 19.0 -> 10.6 degrees, distance 4.50 -> 4.28 mm, IoU
+  // 0.9927 -> 0.9890: at 406 px a 1 cm voxel is under a pixel, and the
+  // tolerance (half a voxel here, less than a third of a pixel) lets thin
+  // limbs lose a little of their outline (on the studio preset the IoU rises
+  // instead, the test below).
   EXPECT_LT(after.median_deg, 0.7 * before.median_deg);
   EXPECT_LT(after.mean_deg, before.mean_deg);
   EXPECT_GE(iou_after, iou_before - 0.005);
@@ -105,7 +107,7 @@ TEST_F(SmoothInsideHullTest, FacetsGoSilhouettesStay) {
   // Inside the hull up to the tolerance: each vertex's point half a voxel in
   // along the smoothed surface's normal passes the hull's point test, for
   // all but a few (the normal here is the smoothed one, not the original).
-  const int outside = VerticesOutside(hull, smoothed, smoothing, kVoxel);
+  const int outside = VerticesOutside(hull, smoothed, stats);
   EXPECT_LT(outside, smoothed.num_vertices() / 100) << outside << " vertices outside";
 }
 
@@ -118,9 +120,10 @@ TEST_F(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
   ASSERT_FALSE(raw.summary.empty);
   mesh::Mesh pairs = raw.mesh, fitted = raw.mesh;
   HullSmoothingOptions smoothing;
+  smoothing.normal_rounds = 0;
   SmoothInsideHull(hull, kVoxel, smoothing, &pairs);
   smoothing.normal_rounds = 3;
-  SmoothInsideHull(hull, kVoxel, smoothing, &fitted);
+  const HullSmoothingStats stats = SmoothInsideHull(hull, kVoxel, smoothing, &fitted);
   EXPECT_TRUE(mesh::AnalyzeTopology(fitted).IsClosedManifold());
   const eval::NormalErrorReport after_pairs = eval::NormalError(pairs, images.mesh);
   const eval::NormalErrorReport after_fit = eval::NormalError(fitted, images.mesh);
@@ -132,8 +135,50 @@ TEST_F(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
   // Measured: median 10.6 -> 8.0 degrees, 4.30 -> 4.16 mm.
   EXPECT_LT(after_fit.median_deg, 0.9 * after_pairs.median_deg);
   EXPECT_LE(d_fit, 1.01 * d_pairs);
-  const int outside = VerticesOutside(hull, fitted, smoothing, kVoxel);
+  const int outside = VerticesOutside(hull, fitted, stats);
   EXPECT_LT(outside, fitted.num_vertices() / 100) << outside << " vertices outside";
+}
+
+// The defaults on the reference studio (13 cameras at 1624x1236), frame 0,
+// at `run`'s 1 cm: the faceting mostly gone (a median face-normal error of
+// at most 6 degrees) with the silhouettes and the distance to the true
+// surface no worse than the unsmoothed hull's.
+TEST(SmoothInsideHullStudio, DefaultsAtOneCentimetreKeepTheOutline) {
+  synth::SynthOptions so;
+  so.preset = synth::Preset::kStudio;
+  so.frames = 1;
+  so.calibration_frames = 1;
+  so.background_frames = 1;
+  const synth::SyntheticStudio studio(so);
+  const synth::FrameImages images = studio.RenderFrame(0);
+  HullOptions options;
+  options.voxel_size = 0.01;
+  VisualHull hull(studio.rig(), options);
+  const HullResult raw = hull.Compute(images.masks);
+  ASSERT_FALSE(raw.summary.empty);
+  mesh::Mesh smoothed = raw.mesh;
+  const HullSmoothingStats stats =
+      SmoothInsideHull(hull, options.voxel_size, HullSmoothingOptions(), &smoothed);
+  EXPECT_TRUE(mesh::AnalyzeTopology(smoothed).IsClosedManifold());
+  // A third of a pixel at the actor's 3 m (a 2.9 mm pixel), not half a voxel.
+  EXPECT_NEAR(stats.tolerance_m, 0.35 * 0.0029, 0.0002);
+
+  const eval::NormalErrorReport before = eval::NormalError(raw.mesh, images.mesh);
+  const eval::NormalErrorReport after = eval::NormalError(smoothed, images.mesh);
+  const double d_before = eval::Chamfer(raw.mesh, images.mesh).mean();
+  const double d_after = eval::Chamfer(smoothed, images.mesh).mean();
+  const eval::SilhouetteScorer scorer(studio.rig());
+  const double iou_before = eval::MeanIoU(scorer.Score(raw.mesh, images.masks));
+  const double iou_after = eval::MeanIoU(scorer.Score(smoothed, images.masks));
+  std::printf(
+      "studio, 1 cm: %s -> %s; distance to truth %.2f -> %.2f mm; IoU %.5f -> %.5f\n",
+      before.ToString().c_str(), after.ToString().c_str(), 1e3 * d_before, 1e3 * d_after,
+      iou_before, iou_after);
+  EXPECT_LE(after.median_deg, 6.0);
+  EXPECT_GE(iou_after, iou_before);
+  EXPECT_LE(d_after, d_before);
+  const int outside = VerticesOutside(hull, smoothed, stats);
+  EXPECT_LT(outside, smoothed.num_vertices() / 100) << outside << " vertices outside";
 }
 
 TEST(SmoothInsideHullOptions, BadOptionsAreUserErrors) {
@@ -145,6 +190,9 @@ TEST(SmoothInsideHullOptions, BadOptionsAreUserErrors) {
   EXPECT_THROW(options.Check(), InputError);
   options = HullSmoothingOptions();
   options.normal_passes = 0;
+  EXPECT_THROW(options.Check(), InputError);
+  options = HullSmoothingOptions();
+  options.tolerance_px = -0.1;
   EXPECT_THROW(options.Check(), InputError);
 }
 

@@ -95,6 +95,7 @@ std::string HullSummary::ToString() const {
 }
 
 struct VisualHull::Impl {
+  core::Rig rig;
   HullOptions options;
   std::vector<CameraSilhouette> cameras;
   int num_cameras = 0;
@@ -722,6 +723,7 @@ VisualHull::VisualHull(const core::Rig& rig, const HullOptions& options)
   if (rig.size() > 64) {
     ThrowInputError("visual hull: {} cameras; at most 64 are supported", rig.size());
   }
+  impl_->rig = rig;
   impl_->options = options;
   impl_->num_cameras = rig.size();
   impl_->cameras.reserve(rig.size());
@@ -734,6 +736,19 @@ Box VisualHull::AutoBoundingBox(const std::vector<cv::Mat>& masks) {
   impl_->SetMasks(masks);
   HullSummary scratch;
   return impl_->AutoBox(&scratch);
+}
+
+const core::Rig& VisualHull::rig() const { return impl_->rig; }
+
+double PixelFootprint(const core::Rig& rig, const Eigen::Vector3d& point_in_world) {
+  std::vector<double> sizes;
+  for (const core::Camera& camera : rig.cameras) {
+    const double z = camera.CamFromWorld(point_in_world).z();
+    if (z > 0) sizes.push_back(z / std::max(camera.fx(), camera.fy()));
+  }
+  if (sizes.empty()) return 0;
+  std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
+  return sizes[sizes.size() / 2];
 }
 
 bool VisualHull::IsInside(const Eigen::Vector3f& point) const {

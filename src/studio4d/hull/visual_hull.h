@@ -165,10 +165,17 @@ class VisualHull {
   // verdicts, several times faster for many points.
   void AreInside(const Eigen::Vector3f* points, int count, uint8_t* inside) const;
 
+  const core::Rig& rig() const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// What a pixel of the images is worth at `point_in_world`: the median over
+// the cameras in front of it of the size of one pixel there (m); 0 when no
+// camera has it in front.
+double PixelFootprint(const core::Rig& rig, const Eigen::Vector3d& point_in_world);
 
 // InputError when no point could pass these counts on a rig of
 // `num_cameras`: min_views above the number of cameras (nothing is ever

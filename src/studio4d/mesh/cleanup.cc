@@ -268,14 +268,14 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
 namespace {
 
 // One meshoptimizer pass towards `target` triangles; returns the index list.
-std::vector<unsigned int> Simplify(const Mesh& mesh,
+std::vector<unsigned int> Simplify(const std::vector<Eigen::Vector3f>& positions,
                                    const std::vector<unsigned int>& indices, int target,
                                    const DecimateOptions& options,
                                    float* relative_error) {
   std::vector<unsigned int> simplified(indices.size());
   const size_t count = meshopt_simplify(
-      simplified.data(), indices.data(), indices.size(), mesh.positions[0].data(),
-      mesh.positions.size(), sizeof(Eigen::Vector3f), 3 * static_cast<size_t>(target),
+      simplified.data(), indices.data(), indices.size(), positions[0].data(),
+      positions.size(), sizeof(Eigen::Vector3f), 3 * static_cast<size_t>(target),
       static_cast<float>(options.max_relative_error),
       options.lock_border ? meshopt_SimplifyLockBorder : 0, relative_error);
   simplified.resize(count);
@@ -313,10 +313,16 @@ Mesh WithTriangles(const Mesh& mesh, const std::vector<unsigned int>& indices) {
 
 }  // namespace
 
-DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
+DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options,
+                       const std::vector<Eigen::Vector3f>* collapse_positions) {
   options.Check();
   S4D_CHECK(mesh != nullptr, "mesh is null");
   mesh->Check();
+  S4D_CHECK(collapse_positions == nullptr ||
+                collapse_positions->size() == mesh->positions.size(),
+            "Decimate: collapse_positions must hold one position per vertex");
+  const std::vector<Eigen::Vector3f>& positions =
+      collapse_positions != nullptr ? *collapse_positions : mesh->positions;
   S4D_CHECK(mesh->corner_uvs.empty(),
             "Decimate needs a mesh without corner UVs: decimate before texturing");
   DecimateStats stats;
@@ -338,7 +344,7 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
     return after.IsClosedManifold() && after.components == before.components;
   };
   float relative_error = 0;
-  Mesh best = WithTriangles(*mesh, Simplify(*mesh, indices, options.target_triangles,
+  Mesh best = WithTriangles(*mesh, Simplify(positions, indices, options.target_triangles,
                                             options, &relative_error));
   if (!keeps(best)) {
     // Collapses that pinch the surface come late, at low counts: search for
@@ -350,7 +356,8 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
     while (good - bad > std::max(16, good / 64)) {
       const int mid = bad + (good - bad) / 2;
       float error = 0;
-      Mesh trial = WithTriangles(*mesh, Simplify(*mesh, indices, mid, options, &error));
+      Mesh trial =
+          WithTriangles(*mesh, Simplify(positions, indices, mid, options, &error));
       if (keeps(trial)) {
         good = mid;
         best = std::move(trial);
@@ -362,9 +369,9 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options) {
     relative_error = best_error;
     stats.stopped_for_topology = true;
   }
-  stats.error = relative_error * meshopt_simplifyScale(mesh->positions[0].data(),
-                                                       mesh->positions.size(),
-                                                       sizeof(Eigen::Vector3f));
+  stats.error =
+      relative_error * meshopt_simplifyScale(positions[0].data(), positions.size(),
+                                             sizeof(Eigen::Vector3f));
   *mesh = std::move(best);
   stats.triangles_after = mesh->num_triangles();
   stats.vertices_after = mesh->num_vertices();

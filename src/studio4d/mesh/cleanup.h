@@ -129,7 +129,14 @@ struct DecimateStats {
 // A closed 2-manifold input stays one, with as many components (see
 // stopped_for_topology). Precondition: no corner UVs (decimate before
 // texturing; a texture atlas would not survive collapses).
-DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options = {});
+//
+// With `collapse_positions` (one per vertex), the collapses are chosen and
+// their error measured on those positions, and the mesh keeps its own: a
+// mesh fitted to smoothed normals (hull/smooth.h) has thin bridges flat
+// enough that the simplifier collapses them early and pinches the surface,
+// which its positions before the fit do not.
+DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options = {},
+                       const std::vector<Eigen::Vector3f>* collapse_positions = nullptr);
 
 // --- The chain after marching cubes --------------------------------------
 

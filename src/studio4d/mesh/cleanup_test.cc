@@ -193,6 +193,35 @@ TEST(CleanupTest, DecimateHitsTargetAndStaysNearSurface) {
   EXPECT_NEAR(Volume(mesh) / (4.0 / 3.0 * std::numbers::pi), 1.0, 0.01);
 }
 
+// Collapses chosen on other positions: the same triangles as decimating a
+// mesh at those positions, but on the mesh's own vertices, unmoved.
+TEST(CleanupTest, DecimateChoosesCollapsesOnGivenPositionsAndKeepsItsOwn) {
+  const Mesh sphere = MakeUvSphere(40, 80);
+  // A squashed copy: another quadric error, so other collapses.
+  std::vector<Eigen::Vector3f> squashed = sphere.positions;
+  for (Eigen::Vector3f& p : squashed) p.z() *= 0.3f;
+  Mesh at_squashed = sphere;
+  at_squashed.positions = squashed;
+  DecimateOptions options;
+  options.target_triangles = 800;
+  Decimate(&at_squashed, options);
+  Mesh guided = sphere;
+  Decimate(&guided, options, &squashed);
+  ASSERT_EQ(guided.triangles, at_squashed.triangles);
+  ASSERT_EQ(guided.num_vertices(), at_squashed.num_vertices());
+  for (int v = 0; v < guided.num_vertices(); ++v) {
+    // On the unit sphere, where the squashed copy's vertices are not.
+    EXPECT_NEAR(guided.positions[v].norm(), 1.0f, 1e-5f);
+    EXPECT_FLOAT_EQ(guided.positions[v].x(), at_squashed.positions[v].x());
+  }
+  Mesh plain = sphere;
+  Decimate(&plain, options);
+  EXPECT_NE(plain.triangles, guided.triangles);
+  std::vector<Eigen::Vector3f> too_few(10);
+  Mesh bad = sphere;
+  EXPECT_THROW(Decimate(&bad, options, &too_few), Error);
+}
+
 TEST(CleanupTest, DecimateLeavesSmallMeshesAndRejectsTexturedOnes) {
   Mesh cube = MakeCube();
   const DecimateStats stats = Decimate(&cube);

@@ -359,22 +359,29 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
         mesh::CleanMesh(&mesh, {cleanup.min_component_area_fraction, 0, 0}).components;
     result.components_removed = components.components_removed;
     result.triangles_removed = components.triangles_removed;
+    // Smoothed inside the hull (smooth.h), then decimated, its collapses
+    // chosen on the mesh before the normal rounds (mesh::Decimate).
+    std::vector<Eigen::Vector3f> after_pairs;
     if (cleanup.smooth_iterations > 0) {
-      // Smoothed inside the hull (smooth.h), then decimated.
       hull::HullSmoothingOptions smoothing;
       smoothing.iterations = cleanup.smooth_iterations;
       smoothing.normal_rounds = cleanup.normal_rounds;
-      result.smoothing =
-          hull::SmoothInsideHull(*state->hull, result.hull.voxel_size, smoothing, &mesh);
+      result.smoothing = hull::SmoothInsideHull(
+          *state->hull, result.hull.voxel_size, smoothing, &mesh,
+          cleanup.target_triangles > 0 && cleanup.normal_rounds > 0 ? &after_pairs
+                                                                    : nullptr);
     }
-    if (cleanup.target_triangles > 0) {
-      const mesh::CleanMeshStats cleaned =
-          mesh::CleanMesh(&mesh, {0.0, 0, cleanup.target_triangles});
-      if (cleaned.decimate.stopped_for_topology) {
+    if (cleanup.target_triangles > 0 && mesh.num_triangles() > cleanup.target_triangles) {
+      mesh::DecimateOptions decimate;
+      decimate.target_triangles = cleanup.target_triangles;
+      const mesh::DecimateStats decimated =
+          mesh::Decimate(&mesh, decimate, after_pairs.empty() ? nullptr : &after_pairs);
+      if (mesh.has_normals()) mesh.ComputeNormals();
+      if (decimated.stopped_for_topology) {
         result.warnings.push_back(
             fmt::format("--decimate {}: stopped at {} triangles, the fewest that keep "
                         "the mesh closed and in {} piece(s)",
-                        cleanup.target_triangles, cleaned.decimate.triangles_after,
+                        cleanup.target_triangles, decimated.triangles_after,
                         mesh::AnalyzeTopology(mesh).components));
       }
     }

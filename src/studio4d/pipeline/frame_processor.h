@@ -40,9 +40,10 @@ struct CleanupOptions {
   // Taubin lambda|mu pairs, kept inside the hull (hull/smooth.h; default 30:
   // a hull's creases and cut voxels smoothed away, the silhouettes kept).
   int smooth_iterations = 30;
-  // Normal-guided rounds after the pairs (hull/smooth.h; default 0: off; 3
-  // takes the studio preset at 5 mm from 7.6 to 5.6 degrees of normal error).
-  int normal_rounds = 0;
+  // Normal-guided rounds after the pairs (hull/smooth.h; default 1, which
+  // takes the studio preset at 1 cm from 5.8 to 5.4 degrees of normal error;
+  // 5 suit 5 mm voxels).
+  int normal_rounds = 1;
   // Decimate to at most this many triangles (default 0: off).
   int target_triangles = 0;
   void Check() const;  // InputError naming the field

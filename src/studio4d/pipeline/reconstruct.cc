@@ -45,17 +45,9 @@ std::string BoxText(const Box& b) {
       100 * b.size().x(), 100 * b.size().y(), 100 * b.size().z());
 }
 
-// Median over the cameras of the size of a pixel at the box's centre (m).
+// The size of a pixel at the box's centre (m).
 double PixelFootprint(const core::Rig& rig, const Box& box) {
-  const Eigen::Vector3d centre = 0.5 * (box.min + box.max);
-  std::vector<double> sizes;
-  for (const auto& c : rig.cameras) {
-    const double z = c.CamFromWorld(centre).z();
-    if (z > 0) sizes.push_back(z / std::max(c.fx(), c.fy()));
-  }
-  if (sizes.empty()) return 0;
-  std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
-  return sizes[sizes.size() / 2];
+  return hull::PixelFootprint(rig, 0.5 * (box.min + box.max));
 }
 
 // The automatic box of one frame, refined: the first carve runs at

@@ -84,8 +84,18 @@ TEST_F(ReconstructTest, FrameRangeSmoothingAndDecimation) {
   o.cleanup.target_triangles = 2000;
   const ReconstructReport report = Reconstruct(o);
   ASSERT_EQ(report.frames.size(), 1u);
-  EXPECT_EQ(report.frames[0].index, 1);
-  EXPECT_LE(report.frames[0].triangles_after_decimation, 2000);
+  const FrameReport& frame = report.frames[0];
+  EXPECT_EQ(frame.index, 1);
+  // The target, or the fewest triangles that keep the mesh closed, said so
+  // (this 3 cm hull of 7,000 triangles pinches near 2,000).
+  const int after = frame.triangles_after_decimation;
+  if (after > 2000) {
+    EXPECT_LT(after, 3000);
+    ASSERT_FALSE(frame.warnings.empty());
+    EXPECT_NE(frame.warnings[0].find("--decimate 2000: stopped at"), std::string::npos)
+        << frame.warnings[0];
+  }
+  EXPECT_TRUE(frame.topology.IsClosedManifold());
   EXPECT_FALSE(fs::exists(o.out_dir / "meshes" / "000000.ply"));
 }
 
