@@ -199,35 +199,47 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
                          std::vector<Eigen::Vector3d>* after) {
     const int n = static_cast<int>(before.size());
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 1024), [&](const auto& range) {
-      int64_t local = 0;
       // Most vertices stay inside: their points are tested together
-      // (VisualHull::AreInside, the projections vectorised), the few that
-      // left are bisected point by point.
+      // (VisualHull::AreInside, the projections vectorised). Those that left
+      // are projected back together too, one batch per bisection step.
       const int count = range.end() - range.begin();
-      std::vector<Eigen::Vector3f> shifted(count);
-      std::vector<uint8_t> stayed(count);
+      std::vector<Eigen::Vector3f> points(count);
+      std::vector<uint8_t> verdict(count);
       for (int v = range.begin(); v < range.end(); ++v)
-        shifted[v - range.begin()] = tested((*after)[v], v);
-      hull.AreInside(shifted.data(), count, stayed.data());
-      for (int v = range.begin(); v < range.end(); ++v) {
+        points[v - range.begin()] = tested((*after)[v], v);
+      hull.AreInside(points.data(), count, verdict.data());
+      std::vector<int> left;
+      for (int i = 0; i < count; ++i) {
+        if (!verdict[i]) left.push_back(range.begin() + i);
+      }
+      held += static_cast<int64_t>(left.size());
+      if (left.empty()) return;
+      // Projected back onto the hull along its normal, up to a voxel in: the
+      // move's slide along the surface, which flattens the facets, is kept.
+      const auto inward = [&](int v) { return voxel_size * normals[v].cast<double>(); };
+      const auto test = [&](const std::vector<int>& vertices, const auto& point_of) {
+        for (size_t k = 0; k < vertices.size(); ++k)
+          points[k] = tested(point_of(k, vertices[k]), vertices[k]);
+        hull.AreInside(points.data(), static_cast<int>(vertices.size()), verdict.data());
+      };
+      test(left, [&](size_t, int v) { return ((*after)[v] - inward(v)).eval(); });
+      std::vector<int> projected, pulled;
+      for (size_t k = 0; k < left.size(); ++k)
+        (verdict[k] ? projected : pulled).push_back(left[k]);
+      std::vector<double> out(projected.size(), 0), in(projected.size(), 1);  // of inward
+      for (int s = 0; s < kProjectionSteps; ++s) {
+        test(projected, [&](size_t k, int v) {
+          return ((*after)[v] - 0.5 * (out[k] + in[k]) * inward(v)).eval();
+        });
+        for (size_t k = 0; k < projected.size(); ++k)
+          (verdict[k] ? in[k] : out[k]) = 0.5 * (out[k] + in[k]);
+      }
+      for (size_t k = 0; k < projected.size(); ++k)
+        (*after)[projected[k]] -= in[k] * inward(projected[k]);
+      // The rest: the last point inside along before -> after (before itself
+      // when none is found), point by point (few).
+      for (int v : pulled) {
         Eigen::Vector3d& p = (*after)[v];
-        if (stayed[v - range.begin()]) continue;
-        ++local;
-        // Projected back onto the hull along its normal, up to a voxel in:
-        // the move's slide along the surface, which flattens the facets, is
-        // kept.
-        const Eigen::Vector3d inward = voxel_size * normals[v].cast<double>();
-        if (inside(p - inward, v)) {
-          double out = 0, in = 1;  // fractions of `inward`
-          for (int s = 0; s < kProjectionSteps; ++s) {
-            const double mid = 0.5 * (out + in);
-            (inside(p - mid * inward, v) ? in : out) = mid;
-          }
-          p -= in * inward;
-          continue;
-        }
-        // Else the last point inside along before -> after (before itself
-        // when none is found).
         const Eigen::Vector3d from = before[v], move = p - from;
         double lo = 0, hi = 1;
         for (int s = 0; s < options.bisection_steps; ++s) {
@@ -236,7 +248,6 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
         }
         p = from + lo * move;
       }
-      held += local;
     });
   };
   mesh::TaubinSmooth(mesh, taubin);
