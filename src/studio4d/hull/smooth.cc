@@ -95,8 +95,15 @@ void FitToSmoothedNormals(
   const VertexFaces around(*mesh);
   std::vector<Eigen::Vector3d> position(nv);
   for (int v = 0; v < nv; ++v) position[v] = mesh->positions[v].cast<double>();
-  std::vector<Eigen::Vector3d> normal(nt), centroid(nt), averaged(nt), next(nt);
+  std::vector<Eigen::Vector3d> normal(nt), centroid(nt), averaged(nt), next(nt),
+      weighted(nt), moved(nv);
   std::vector<double> area(nt);
+  const auto centroids = [&] {
+    tbb::parallel_for(0, nt, [&](int f) {
+      const Eigen::Vector3i& t = mesh->triangles[f];
+      centroid[f] = (position[t[0]] + position[t[1]] + position[t[2]]) / 3.0;
+    });
+  };
   const auto measure_faces = [&] {
     tbb::parallel_for(0, nt, [&](int f) {
       const Eigen::Vector3i& t = mesh->triangles[f];
@@ -105,21 +112,21 @@ void FitToSmoothedNormals(
       const double twice = cross.norm();
       area[f] = 0.5 * twice;
       normal[f] = twice > 0 ? Eigen::Vector3d(cross / twice) : Eigen::Vector3d::Zero();
-      centroid[f] = (position[t[0]] + position[t[1]] + position[t[2]]) / 3.0;
     });
   };
   measure_faces();
   for (int round = 0; round < options.normal_rounds; ++round) {
     averaged = normal;
     for (int pass = 0; pass < options.normal_passes; ++pass) {
+      // Each face's weighted normal once, not once for each of the 18 or so
+      // times it is summed below.
+      tbb::parallel_for(0, nt, [&](int f) { weighted[f] = area[f] * averaged[f]; });
       tbb::parallel_for(0, nt, [&](int f) {
         Eigen::Vector3d sum = Eigen::Vector3d::Zero();
         for (int k = 0; k < 3; ++k) {
           const int v = mesh->triangles[f][k];
-          for (int i = around.start[v]; i < around.start[v + 1]; ++i) {
-            const int g = around.faces[i];
-            sum += area[g] * averaged[g];
-          }
+          for (int i = around.start[v]; i < around.start[v + 1]; ++i)
+            sum += weighted[around.faces[i]];
         }
         const double length = sum.norm();
         next[f] = length > 0 ? Eigen::Vector3d(sum / length) : averaged[f];
@@ -128,7 +135,7 @@ void FitToSmoothedNormals(
     }
     const std::vector<Eigen::Vector3d> before = position;
     for (int update = 0; update < options.vertex_updates; ++update) {
-      std::vector<Eigen::Vector3d> moved(nv);
+      centroids();
       tbb::parallel_for(0, nv, [&](int v) {
         const int begin = around.start[v], end = around.start[v + 1];
         Eigen::Vector3d step = Eigen::Vector3d::Zero();
@@ -140,12 +147,11 @@ void FitToSmoothedNormals(
                                : position[v];
       });
       position.swap(moved);
-      measure_faces();
     }
     std::vector<Eigen::Vector3d> held = position;
     constrain(before, &held);
     position.swap(held);
-    measure_faces();
+    if (round + 1 < options.normal_rounds) measure_faces();
   }
   for (int v = 0; v < nv; ++v) mesh->positions[v] = position[v].cast<float>();
 }
