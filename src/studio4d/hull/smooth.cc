@@ -61,10 +61,10 @@ std::string HullSmoothingStats::ToString() const {
 
 namespace {
 
-// Bisection steps of the projection back onto the hull: to 1/512 of a voxel.
-// It lands inside by up to that much, and at 1 cm the 1/32 of the pull-back
-// along a move (0.3 mm, a tenth of a pixel there) left the face normals 0.1
-// degrees further from the truth.
+// Bisection steps of the projection back onto the hull: to 1/512 of a voxel,
+// which is how far inside it may land. With 5 steps (1/32 voxel, 0.3 mm at
+// 1 cm) the vertices sat that much too deep and the face normals ended 0.1
+// degrees further from the truth (docs/BENCHMARKS.md).
 constexpr int kProjectionSteps = 9;
 
 // The faces around each vertex, compressed rows.
