@@ -175,11 +175,7 @@ HullSmoothingStats SmoothInsideHull(const VisualHull& hull, double voxel_size,
   oriented.triangles = mesh->triangles;
   oriented.ComputeNormals();
   const std::vector<Eigen::Vector3f>& normals = oriented.normals;
-  Eigen::Vector3f box_min = mesh->positions[0], box_max = box_min;
-  for (const Eigen::Vector3f& p : mesh->positions) {
-    box_min = box_min.cwiseMin(p);
-    box_max = box_max.cwiseMax(p);
-  }
+  const auto [box_min, box_max] = mesh->Bounds();
   const double pixel =
       PixelFootprint(hull.rig(), (0.5f * (box_min + box_max)).cast<double>());
   const double tolerance =

@@ -15,6 +15,16 @@
 namespace studio4d::hull {
 namespace {
 
+// One frame of `preset`, no more calibration or background than needed.
+synth::SynthOptions OneFrame(synth::Preset preset) {
+  synth::SynthOptions so;
+  so.preset = preset;
+  so.frames = 1;
+  so.calibration_frames = 1;
+  so.background_frames = 1;
+  return so;
+}
+
 // The small preset's frame 0 and its 1 cm hull, rendered once for the
 // tests that smooth it (the hull keeps the frame's masks set).
 class SmoothInsideHullTest : public ::testing::Test {
@@ -24,21 +34,13 @@ class SmoothInsideHullTest : public ::testing::Test {
     synth::FrameImages images;
     VisualHull hull;
     HullResult raw;
-    static synth::SynthOptions Options() {
-      synth::SynthOptions so;
-      so.preset = synth::Preset::kSmall;
-      so.frames = 1;
-      so.calibration_frames = 1;
-      so.background_frames = 1;
-      return so;
-    }
     static HullOptions Hull() {
       HullOptions options;
       options.voxel_size = kVoxel;
       return options;
     }
     Scene()
-        : studio(Options()),
+        : studio(OneFrame(synth::Preset::kSmall)),
           images(studio.RenderFrame(0)),
           hull(studio.rig(), Hull()),
           raw(hull.Compute(images.masks)) {}
@@ -144,12 +146,7 @@ TEST_F(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
 // at most 6 degrees) with the silhouettes and the distance to the true
 // surface no worse than the unsmoothed hull's.
 TEST(SmoothInsideHullStudio, DefaultsAtOneCentimetreKeepTheOutline) {
-  synth::SynthOptions so;
-  so.preset = synth::Preset::kStudio;
-  so.frames = 1;
-  so.calibration_frames = 1;
-  so.background_frames = 1;
-  const synth::SyntheticStudio studio(so);
+  const synth::SyntheticStudio studio(OneFrame(synth::Preset::kStudio));
   const synth::FrameImages images = studio.RenderFrame(0);
   HullOptions options;
   options.voxel_size = 0.01;
