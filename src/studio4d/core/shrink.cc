@@ -8,11 +8,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/prefetch.h"
+#include "studio4d/core/vector_clones.h"
 
 namespace studio4d::core {
 namespace {
 
-// Below this many rows a part is halved here rather than by OpenCV.
+// Below this many rows a grey or 4-channel part is halved here rather than
+// by OpenCV.
 constexpr int kRowsForOpenCv = 8;
 
 // One output row of `width` pixels of CN channels, factor 2 (the live path's
@@ -29,19 +32,22 @@ void HalveRow(const uint8_t* __restrict r0, const uint8_t* __restrict r1,
   }
 }
 
-// The same for colour rows in three passes that GCC vectorises (the one
-// above, with its stride of two pixels, runs at about 3 ns a pixel): each
-// input byte's block sum with its right neighbour pixel's, rounded and
-// shifted for every byte, then every other pixel kept.
+// The same for colour rows in two passes that GCC vectorises (the one above,
+// with its stride of two pixels, runs at about 3 ns a pixel): every input
+// byte's rounded block mean with its right neighbour pixel's, then every
+// other pixel kept. The means are made from the inputs directly: made from
+// a stored row of pair sums, the loads at an offset of three bytes straddle
+// stores still in flight, which cannot be forwarded.
 // Not inlined: the loops vectorise only with their own restrict pointers.
-[[gnu::noinline]] void HalveRowBgr(const uint8_t* __restrict r0,
-                                   const uint8_t* __restrict r1, uint8_t* __restrict out,
-                                   int width, uint16_t* __restrict a,
-                                   uint8_t* __restrict b) {
-  const int n = 6 * width;  // input bytes; a has n + 3, b n + 1
-  for (int i = 0; i < n; ++i) a[i] = static_cast<uint16_t>(r0[i] + r1[i]);
-  a[n] = a[n + 1] = a[n + 2] = 0;
-  for (int i = 0; i < n; ++i) b[i] = static_cast<uint8_t>((a[i] + a[i + 3] + 2) >> 2);
+[[gnu::noinline]] S4D_VECTOR_CLONES void HalveRowBgr(const uint8_t* __restrict r0,
+                                                     const uint8_t* __restrict r1,
+                                                     uint8_t* __restrict out, int width,
+                                                     uint8_t* __restrict b) {
+  // b needs bytes 6x .. 6x+2 of every pixel x, up to 6 * width - 4: the
+  // last pixel's right neighbour is its own second half.
+  const int n = 6 * width - 3;
+  for (int i = 0; i < n; ++i)
+    b[i] = static_cast<uint8_t>((r0[i] + r1[i] + r0[i + 3] + r1[i + 3] + 2) >> 2);
   // Pixel x is bytes 6x .. 6x+2 of b; copied 4 at a time, the 4th byte is
   // overwritten by the next pixel (the last pixel is copied alone).
   for (int x = 0; x + 1 < width; ++x) std::memcpy(out + 3 * x, b + 6 * x, 4);
@@ -68,6 +74,24 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
   S4D_CHECK((rect & cv::Rect(cv::Point(), size)) == rect,
             "ShrinkByBlocks: the rectangle is outside the shrunk image");
   const int cn = image.channels();
+  if (factor == 2 && cn == 3) {
+    // HalveRowBgr's scratch: the means, a row's.
+    std::vector<uint8_t> means(6 * rect.width + 1);
+    const int bytes = 6 * rect.width;
+    for (int y = rect.y; y < rect.br().y; ++y) {
+      // A tracked region's rows are short: read cold without the prefetch,
+      // they took twice as long.
+      if (y + kPrefetchRowsAhead < rect.br().y) {
+        const int ahead = 2 * (y + kPrefetchRowsAhead);
+        PrefetchRange(image.ptr<uint8_t>(ahead) + 6 * rect.x, bytes);
+        PrefetchRange(image.ptr<uint8_t>(ahead + 1) + 6 * rect.x, bytes);
+      }
+      HalveRowBgr(image.ptr<uint8_t>(2 * y) + 6 * rect.x,
+                  image.ptr<uint8_t>(2 * y + 1) + 6 * rect.x,
+                  shrunk->ptr<uint8_t>(y) + 3 * rect.x, rect.width, means.data());
+    }
+    return;
+  }
   if (factor == 2 && rect.height >= kRowsForOpenCv) {
     // OpenCV's area resize halves with the same rounding (shrink_test holds
     // it to every pixel) and with vector code for every machine; a call
@@ -79,9 +103,6 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
     return;
   }
   if (factor == 2) {
-    // HalveRowBgr's scratch: the 2x1 column sums and the means, a row's.
-    std::vector<uint16_t> column_sums(cn == 3 ? 6 * rect.width + 3 : 0);
-    std::vector<uint8_t> means(cn == 3 ? 6 * rect.width + 1 : 0);
     for (int y = rect.y; y < rect.br().y; ++y) {
       const uint8_t* r0 = image.ptr<uint8_t>(2 * y) + 2 * cn * rect.x;
       const uint8_t* r1 = image.ptr<uint8_t>(2 * y + 1) + 2 * cn * rect.x;
@@ -92,9 +113,6 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
           break;
         case 2:
           HalveRow<2>(r0, r1, out, rect.width);
-          break;
-        case 3:
-          HalveRowBgr(r0, r1, out, rect.width, column_sums.data(), means.data());
           break;
         default:
           HalveRow<4>(r0, r1, out, rect.width);

@@ -71,8 +71,9 @@ TEST(Shrink, APartMadeAloneIsThatPartOfTheWhole) {
 }
 
 TEST(Shrink, HalvesAsOpenCvsAreaResizeDoes) {
-  // Large parts are OpenCV's, rows are ours: the two must agree to the bit,
-  // at the studio's size and at widths whose vector loops leave tails.
+  // Large grey parts are OpenCV's, colour parts and rows are ours: the two
+  // must agree to the bit, at the studio's size and at widths whose vector
+  // loops leave tails.
   for (const cv::Size half : {cv::Size(812, 618), cv::Size(401, 37), cv::Size(7, 9)}) {
     SCOPED_TRACE(::testing::Message() << half.width << "x" << half.height);
     for (int type : {CV_8UC1, CV_8UC3}) {

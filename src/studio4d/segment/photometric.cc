@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/prefetch.h"
 #include "studio4d/core/vector_clones.h"
 
 namespace studio4d::segment {
@@ -50,6 +51,10 @@ ChannelGains EstimateChannelGains(const cv::Mat& frame, const cv::Mat& backgroun
                           static_cast<size_t>((frame.cols + step - 1) / step);
   for (auto& r : ratios) r.reserve(expected);
   for (int y = step / 2; y < frame.rows; y += step) {
+    if (const int ahead = y + core::kPrefetchRowsAhead * step; ahead < frame.rows) {
+      core::PrefetchRange(frame.ptr(ahead), 3 * frame.cols);
+      core::PrefetchRange(background.ptr(ahead), 3 * frame.cols);
+    }
     const cv::Vec3b* f = frame.ptr<cv::Vec3b>(y);
     const cv::Vec3b* b = background.ptr<cv::Vec3b>(y);
     for (int x = step / 2; x < frame.cols; x += step) {
@@ -115,6 +120,10 @@ void CompensateFrame(const cv::Mat& frame, const cv::Mat& background,
     clip_from[i] = static_cast<uint8_t>(std::min(255.0, std::ceil(250.0 / g)));
   }
   for (int y = 0; y < frame.rows; ++y) {
+    if (y + core::kPrefetchRowsAhead < frame.rows) {
+      core::PrefetchRange(frame.ptr(y + core::kPrefetchRowsAhead), n);
+      core::PrefetchRange(background.ptr(y + core::kPrefetchRowsAhead), n);
+    }
     CompensateRow(frame.ptr<uint8_t>(y), background.ptr<uint8_t>(y), inverse.data(),
                   clip_from.data(), n, out->ptr<uint8_t>(y));
   }

@@ -25,6 +25,7 @@
 #include <opencv2/core.hpp>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/prefetch.h"
 #include "studio4d/core/vector_clones.h"
 
 namespace studio4d::segment {
@@ -245,11 +246,17 @@ namespace {
 // expressions of PhiCellOf and RhoCandidate, written out; n | (n == 0) is
 // max(n, 1) (n == 0 implies s2 == 0). rho is exact except within kRhoMargin
 // of a rounding edge: those get bit 15 and are settled from the table.
+// The channels are read interleaved (GCC's AVX2 clone deinterleaves in
+// registers): split into row buffers first, each buffer's 32-byte loads
+// straddle the split's narrower stores still in flight, which cannot be
+// forwarded, and on the short rows of a tracked region that stall was half
+// of the conversion.
 S4D_VECTOR_CLONES
-void ArithmeticRow(const uint8_t* r, const uint8_t* g, const uint8_t* b, int cols,
-                   int32_t* n, int32_t* cell, int32_t* key, uint16_t* rho) {
+void ArithmeticRow(const uint8_t* __restrict bgr, int cols, int32_t* __restrict n,
+                   int32_t* __restrict cell, int32_t* __restrict key,
+                   uint16_t* __restrict rho) {
   for (int x = 0; x < cols; ++x) {
-    const int R = r[x], G = g[x], B = b[x];
+    const int B = bgr[3 * x], G = bgr[3 * x + 1], R = bgr[3 * x + 2];
     const int s2 = R * R + G * G;
     const int nn = s2 + B * B;
     n[x] = nn;
@@ -257,7 +264,7 @@ void ArithmeticRow(const uint8_t* r, const uint8_t* g, const uint8_t* b, int col
     cell[x] = static_cast<int>(ratio * static_cast<float>(kPhiCells)) +
               static_cast<int>(s2 > 0);
   }
-  for (int x = 0; x < cols; ++x) key[x] = (r[x] << 8) | g[x];
+  for (int x = 0; x < cols; ++x) key[x] = (bgr[3 * x + 2] << 8) | bgr[3 * x + 1];
   const float scale = static_cast<float>(kRhoScale);
   for (int x = 0; x < cols; ++x) {
     const float v = std::sqrt(static_cast<float>(n[x])) * scale + 0.5f;
@@ -268,26 +275,19 @@ void ArithmeticRow(const uint8_t* r, const uint8_t* g, const uint8_t* b, int col
   }
 }
 
-// Row buffers of the conversion: deinterleaved channels, then integer keys.
+// Row buffers of the conversion: integer keys.
 class RowConverter {
  public:
   explicit RowConverter(int cols)
-      : cols_(cols), b_(cols), g_(cols), r_(cols), n_(cols), cell_(cols), key_(cols) {}
+      : cols_(cols), n_(cols), cell_(cols), key_(cols), uncertain_(cols) {}
 
   void Convert(const uint8_t* bgr, uint16_t* rho, uint16_t* theta, uint16_t* phi) {
     const Tables& t = GetTables();
     const int cols = cols_;  // a local: the stores below could alias a member
-    cv::Mat channels[3] = {cv::Mat(1, cols, CV_8U, b_.data()),
-                           cv::Mat(1, cols, CV_8U, g_.data()),
-                           cv::Mat(1, cols, CV_8U, r_.data())};
-    cv::split(cv::Mat(1, cols, CV_8UC3, const_cast<uint8_t*>(bgr)), channels);
-    const uint8_t* b = b_.data();
-    const uint8_t* g = g_.data();
-    const uint8_t* r = r_.data();
     int32_t* n = n_.data();
     int32_t* cell = cell_.data();
     int32_t* key = key_.data();
-    ArithmeticRow(r, g, b, cols, n, cell, key, rho);
+    ArithmeticRow(bgr, cols, n, cell, key, rho);
     // Table reads (128 KiB and 512 KiB: they stay in L2). A phi entry with
     // bits above the level marks a cell that a level boundary may cross.
     for (int x = 0; x < cols; ++x) {
@@ -297,8 +297,10 @@ class RowConverter {
     // The rare exact fix-ups, found four pixels at a time.
     FixUp(rho, 0x8000,
           [&](int x) { rho[x] = RhoFromCandidate(t, n[x], rho[x] & 0x7fff); });
-    FixUp(phi, 0xffff & ~((1 << kLevelBits) - 1),
-          [&](int x) { phi[x] = PhiFromEntry(t, n[x] - b[x] * b[x], n[x], phi[x]); });
+    FixUp(phi, 0xffff & ~((1 << kLevelBits) - 1), [&](int x) {
+      const int b = bgr[3 * x];
+      phi[x] = PhiFromEntry(t, n[x] - b * b, n[x], phi[x]);
+    });
   }
 
  private:
@@ -322,8 +324,7 @@ class RowConverter {
   }
 
   int cols_;
-  std::vector<uint8_t> b_, g_, r_;
-  std::vector<int32_t> n_, cell_, key_;
+  std::vector<int32_t> n_, cell_, key_, uncertain_;
 };
 
 // The integer difference of spherical.h, in float: with weights <= 2 (32 in
@@ -412,6 +413,12 @@ void SphericalDifference(const cv::Mat& frame_bgr, const SphericalBackground& bg
   RowConverter converter(cols);
   std::vector<uint16_t> rho(cols), theta(cols), phi(cols);
   for (int y = 0; y < frame_bgr.rows; ++y) {
+    if (const int ahead = y + core::kPrefetchRowsAhead; ahead < frame_bgr.rows) {
+      core::PrefetchRange(frame_bgr.ptr(ahead), 3 * cols);
+      core::PrefetchRange(background.rho.ptr(ahead), 2 * cols);
+      core::PrefetchRange(background.theta.ptr(ahead), 2 * cols);
+      core::PrefetchRange(background.phi.ptr(ahead), 2 * cols);
+    }
     converter.Convert(frame_bgr.ptr<uint8_t>(y), rho.data(), theta.data(), phi.data());
     uint16_t* d = diff->ptr<uint16_t>(y);
     DifferenceRow(rho.data(), theta.data(), phi.data(), background.rho.ptr<uint16_t>(y),
