@@ -165,6 +165,51 @@ BENCHMARK_CAPTURE(BM_ShrinkHalf, opencv_area, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_ShrinkHalf, blocks_region_and_rows, 2)
     ->Unit(benchmark::kMillisecond);
 
+// A tracked region read cold, as the live path reads it: the take's frames
+// are far more than the caches hold, so every camera's region and sample
+// rows come from memory. The frame is copied into 32 buffers (200 MB) and
+// each iteration takes the next one; a region of 15% of the image (the
+// studio actor's box with its margins) and every 15th row are shrunk, the
+// gains estimated and the region compensated and differenced against the
+// half-size background, as SphericalSegmenter::RawMaskWithin does.
+void BM_RegionCold(benchmark::State& state) {
+  const cv::Mat& frame = StudioScene().frame;
+  constexpr int kCopies = 32;
+  std::vector<cv::Mat> frames(kCopies);
+  for (cv::Mat& f : frames) f = frame.clone();
+  const cv::Size half(frame.cols / 2, frame.rows / 2);
+  const cv::Mat background = core::ShrinkByBlocks(
+      BackgroundModel::FromFrames(StudioScene().background).median(), 2);
+  const SphericalBackground planes = MakeSphericalBackground(background);
+  const cv::Rect region(half.width * 3 / 8, half.height / 5, half.width / 4,
+                        half.height * 3 / 5);
+  const SphericalBackground within{
+      {planes.planes.rho(region), planes.planes.theta(region), planes.planes.phi(region)},
+      planes.median_rho};
+  const SphericalOptions options;
+  std::vector<int> rows;
+  for (int y = 7; y < half.height; y += 15) rows.push_back(y);
+  const int n = static_cast<int>(rows.size());
+  cv::Mat background_rows(n, half.width, frame.type()), sampled(n, half.width, frame.type());
+  for (int i = 0; i < n; ++i) background.row(rows[i]).copyTo(background_rows.row(i));
+  cv::Mat shrunk(half, frame.type()), compensated, diff;
+  int next = 0;
+  for (auto _ : state) {
+    const cv::Mat& f = frames[next++ % kCopies];
+    for (int i = 0; i < n; ++i) {
+      core::ShrinkByBlocks(f, 2, cv::Rect(0, rows[i], half.width, 1), &shrunk);
+      shrunk.row(rows[i]).copyTo(sampled.row(i));
+    }
+    core::ShrinkByBlocks(f, 2, region, &shrunk);
+    const ChannelGains gains = EstimateChannelGains(sampled, background_rows, 4000);
+    CompensateFrame(shrunk(region), background(region), gains, &compensated);
+    SphericalDifference(compensated, within, options, &diff, nullptr);
+    benchmark::DoNotOptimize(diff.data);
+  }
+  state.counters["region_px"] = region.area();
+}
+BENCHMARK(BM_RegionCold)->Unit(benchmark::kMillisecond);
+
 void BM_GainEstimate(benchmark::State& state) {
   const cv::Mat background =
       BackgroundModel::FromFrames(StudioScene().background).median();

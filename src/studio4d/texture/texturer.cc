@@ -9,6 +9,7 @@
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 #include <opencv2/imgproc.hpp>
@@ -627,25 +628,40 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     phase = Clock::now();
     std::vector<Eigen::Vector3f> bgr(nv, Eigen::Vector3f::Zero());
     std::vector<uint8_t> have(nv, 0);
-    tbb::parallel_for(0, nv, [&](int v) {
-      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-      float weight = 0;
-      for (int c = 0; c < nc; ++c) {
-        const CameraView& view = views[c];
-        if (!view.available || view.pixels.empty() || !view.vertex_ok[v]) continue;
-        const float facing = view.facing[v];
-        if (!(facing >= options_.min_cos)) continue;
-        const float density = static_cast<float>(rig_.cameras[c].fx()) / view.depth[v];
-        const float w = facing * facing * density * density;
-        const Eigen::Vector2f& px = view.pixels[v];
-        sum += w * SampleBgr(images[c], px.x(), px.y());
-        weight += w;
-      }
-      if (weight > 0) {
-        bgr[v] = sum / weight;
-        have[v] = 1;
-      }
-    });
+    // In blocks of vertices, camera by camera within a block: each camera's
+    // per-vertex arrays are then read as a few streams at a time. Read
+    // vertex by vertex across all cameras, 4 arrays of 13 cameras were more
+    // streams than the prefetcher follows, and the blend waited on memory.
+    // Each vertex still adds its cameras in order, so the sums are the same.
+    constexpr int kBlock = 2048;
+    tbb::parallel_for(tbb::blocked_range<int>(0, nv, kBlock),
+                      [&](const tbb::blocked_range<int>& range) {
+                        const int v0 = range.begin(), n = range.end() - v0;
+                        std::vector<Eigen::Vector3f> sum(n, Eigen::Vector3f::Zero());
+                        std::vector<float> weight(n, 0.0f);
+                        for (int c = 0; c < nc; ++c) {
+                          const CameraView& view = views[c];
+                          if (!view.available || view.pixels.empty()) continue;
+                          const float fx = static_cast<float>(rig_.cameras[c].fx());
+                          for (int i = 0; i < n; ++i) {
+                            const int v = v0 + i;
+                            if (!view.vertex_ok[v]) continue;
+                            const float facing = view.facing[v];
+                            if (!(facing >= options_.min_cos)) continue;
+                            const float density = fx / view.depth[v];
+                            const float w = facing * facing * density * density;
+                            const Eigen::Vector2f& px = view.pixels[v];
+                            sum[i] += w * SampleBgr(images[c], px.x(), px.y());
+                            weight[i] += w;
+                          }
+                        }
+                        for (int i = 0; i < n; ++i) {
+                          if (weight[i] > 0) {
+                            bgr[v0 + i] = sum[i] / weight[i];
+                            have[v0 + i] = 1;
+                          }
+                        }
+                      });
     // Unseen: triangles none of whose vertices a camera saw directly.
     for (const auto& tri : mesh.triangles) {
       summary.unseen_triangles += !(have[tri[0]] || have[tri[1]] || have[tri[2]]);
