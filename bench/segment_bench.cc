@@ -152,8 +152,8 @@ void BM_ShrinkHalf(benchmark::State& state, int variant) {
     } else if (variant == 1) {
       cv::resize(frame, shrunk, half, 0, 0, cv::INTER_AREA);
     } else {
-      for (int y = 4; y < half.height; y += 8)
-        core::ShrinkByBlocks(frame, 2, cv::Rect(0, y, half.width, 1), &shrunk);
+      core::ShrinkByBlocks(frame, 2, cv::Rect(0, 4, half.width, half.height - 4), &shrunk,
+                           8);
       core::ShrinkByBlocks(frame, 2, box, &shrunk);
     }
     benchmark::DoNotOptimize(shrunk.data);
@@ -190,16 +190,15 @@ void BM_RegionCold(benchmark::State& state) {
   std::vector<int> rows;
   for (int y = 7; y < half.height; y += 15) rows.push_back(y);
   const int n = static_cast<int>(rows.size());
-  cv::Mat background_rows(n, half.width, frame.type()), sampled(n, half.width, frame.type());
+  cv::Mat background_rows(n, half.width, frame.type()),
+      sampled(n, half.width, frame.type());
   for (int i = 0; i < n; ++i) background.row(rows[i]).copyTo(background_rows.row(i));
   cv::Mat shrunk(half, frame.type()), compensated, diff;
   int next = 0;
   for (auto _ : state) {
     const cv::Mat& f = frames[next++ % kCopies];
-    for (int i = 0; i < n; ++i) {
-      core::ShrinkByBlocks(f, 2, cv::Rect(0, rows[i], half.width, 1), &shrunk);
-      shrunk.row(rows[i]).copyTo(sampled.row(i));
-    }
+    core::ShrinkByBlocks(f, 2, cv::Rect(0, 7, half.width, half.height - 7), &shrunk, 15);
+    for (int i = 0; i < n; ++i) shrunk.row(rows[i]).copyTo(sampled.row(i));
     core::ShrinkByBlocks(f, 2, region, &shrunk);
     const ChannelGains gains = EstimateChannelGains(sampled, background_rows, 4000);
     CompensateFrame(shrunk(region), background(region), gains, &compensated);

@@ -61,7 +61,7 @@ bool ShrinksByBlocks(const cv::Size& size, int factor) {
 }
 
 void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
-                    cv::Mat* shrunk) {
+                    cv::Mat* shrunk, int row_step) {
   S4D_CHECK(image.depth() == CV_8U && image.channels() <= 4,
             "ShrinkByBlocks: 8-bit images of 1 to 4 channels, got type {}", image.type());
   S4D_CHECK(ShrinksByBlocks(image.size(), factor),
@@ -73,16 +73,17 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
             size.height);
   S4D_CHECK((rect & cv::Rect(cv::Point(), size)) == rect,
             "ShrinkByBlocks: the rectangle is outside the shrunk image");
+  S4D_CHECK(row_step >= 1, "ShrinkByBlocks: row_step must be >= 1, got {}", row_step);
   const int cn = image.channels();
   if (factor == 2 && cn == 3) {
     // HalveRowBgr's scratch: the means, a row's.
     std::vector<uint8_t> means(6 * rect.width + 1);
     const int bytes = 6 * rect.width;
-    for (int y = rect.y; y < rect.br().y; ++y) {
+    for (int y = rect.y; y < rect.br().y; y += row_step) {
       // A tracked region's rows are short: read cold without the prefetch,
       // they took twice as long.
-      if (y + kPrefetchRowsAhead < rect.br().y) {
-        const int ahead = 2 * (y + kPrefetchRowsAhead);
+      if (y + kPrefetchRowsAhead * row_step < rect.br().y) {
+        const int ahead = 2 * (y + kPrefetchRowsAhead * row_step);
         PrefetchRange(image.ptr<uint8_t>(ahead) + 6 * rect.x, bytes);
         PrefetchRange(image.ptr<uint8_t>(ahead + 1) + 6 * rect.x, bytes);
       }
@@ -92,7 +93,7 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
     }
     return;
   }
-  if (factor == 2 && rect.height >= kRowsForOpenCv) {
+  if (factor == 2 && row_step == 1 && rect.height >= kRowsForOpenCv) {
     // OpenCV's area resize halves with the same rounding (shrink_test holds
     // it to every pixel) and with vector code for every machine; a call
     // costs a table over the width, which a few rows do not repay.
@@ -103,7 +104,7 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
     return;
   }
   if (factor == 2) {
-    for (int y = rect.y; y < rect.br().y; ++y) {
+    for (int y = rect.y; y < rect.br().y; y += row_step) {
       const uint8_t* r0 = image.ptr<uint8_t>(2 * y) + 2 * cn * rect.x;
       const uint8_t* r1 = image.ptr<uint8_t>(2 * y + 1) + 2 * cn * rect.x;
       uint8_t* out = shrunk->ptr<uint8_t>(y) + cn * rect.x;
@@ -122,7 +123,7 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
     return;
   }
   const int area = factor * factor;
-  for (int y = rect.y; y < rect.br().y; ++y) {
+  for (int y = rect.y; y < rect.br().y; y += row_step) {
     uint8_t* out = shrunk->ptr<uint8_t>(y);
     for (int x = rect.x; x < rect.br().x; ++x) {
       for (int c = 0; c < cn; ++c) {

@@ -19,8 +19,10 @@ cv::Mat ShrinkByBlocks(const cv::Mat& image, int factor);
 
 // The same for the pixels `rect` of the shrunk image only, written into
 // `*shrunk`, which must already be the shrunk size and type; the rest of it
-// is left as it is.
+// is left as it is. With row_step > 1, only rows rect.y, rect.y + row_step,
+// ... of the rectangle (a threshold's sample rows: made in one call, the
+// rows ahead can be prefetched).
 void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
-                    cv::Mat* shrunk);
+                    cv::Mat* shrunk, int row_step = 1);
 
 }  // namespace studio4d::core

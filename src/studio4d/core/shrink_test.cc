@@ -89,6 +89,31 @@ TEST(Shrink, HalvesAsOpenCvsAreaResizeDoes) {
   }
 }
 
+TEST(Shrink, EveryStepThRowIsMadeAndNothingElse) {
+  for (int type : {CV_8UC1, CV_8UC3}) {
+    SCOPED_TRACE(::testing::Message() << "type " << type);
+    const cv::Mat image = Noise(1236, 1624, type, 11);
+    const cv::Mat whole = ShrinkByBlocks(image, 2);
+    for (const int step : {1, 2, 15}) {
+      SCOPED_TRACE(::testing::Message() << "step " << step);
+      cv::Mat parts(whole.size(), whole.type(), cv::Scalar::all(17));
+      const cv::Rect rect(3, 7, whole.cols - 5, 400);
+      ShrinkByBlocks(image, 2, rect, &parts, step);
+      for (int y = 0; y < whole.rows; ++y) {
+        const bool made = y >= rect.y && y < rect.br().y && (y - rect.y) % step == 0;
+        const cv::Rect row(rect.x, y, rect.width, 1);
+        if (made) {
+          ASSERT_EQ(cv::norm(parts(row), whole(row), cv::NORM_INF), 0) << "row " << y;
+        } else {
+          const cv::Mat untouched(1, whole.cols, whole.type(), cv::Scalar::all(17));
+          ASSERT_EQ(cv::norm(parts.row(y), untouched, cv::NORM_INF), 0)
+              << "row " << y << " was written";
+        }
+      }
+    }
+  }
+}
+
 TEST(Shrink, RefusesImagesThatAreNotWholeBlocks) {
   const cv::Mat image(11, 10, CV_8UC1, cv::Scalar(0));
   EXPECT_FALSE(ShrinksByBlocks(image.size(), 2));

@@ -185,9 +185,9 @@ struct FrameProcessor::Impl {
     prepare.size = [this](int c) {
       return cv::Size(processing_rig.cameras[c].width, processing_rig.cameras[c].height);
     };
-    prepare.fill = [this](int, const cv::Mat& image, const cv::Rect& rect,
+    prepare.fill = [this](int, const cv::Mat& image, const cv::Rect& rect, int row_step,
                           cv::Mat* shrunk) {
-      core::ShrinkByBlocks(image, options.downscale, rect, shrunk);
+      core::ShrinkByBlocks(image, options.downscale, rect, shrunk, row_step);
     };
     return prepare;
   }

@@ -84,9 +84,11 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
       if (within && prepare.fill && !images[c].empty()) {
         cv::Mat& image = out.images[c];
         image.create(prepare.size(c), images[c].type());
-        out.masks[c] = set[c]->SegmentWithin(
-            image, regions[c], step(image), &out.infos[c],
-            [&](const cv::Rect& rect) { prepare.fill(c, images[c], rect, &image); });
+        out.masks[c] =
+            set[c]->SegmentWithin(image, regions[c], step(image), &out.infos[c],
+                                  [&](const cv::Rect& rect, int row_step) {
+                                    prepare.fill(c, images[c], rect, row_step, &image);
+                                  });
         return;
       }
       const cv::Mat& image =

@@ -53,14 +53,15 @@ class FrameSegmenter {
   // Turns camera c's image into the one to segment (e.g. shrinks it); the
   // results land in FrameMasks::images. `whole(c, image)` makes all of it;
   // `fill` (optional), where a part can be made alone and alike (an area
-  // shrink by a whole factor), makes only `rect` (in the prepared image's
-  // pixels) of `*prepared`, which is already `size(c)`: then a camera
-  // segmented within a region has only what it reads made.
+  // shrink by a whole factor), makes only rows rect.y, rect.y + row_step,
+  // ... of `rect` (in the prepared image's pixels) of `*prepared`, which is
+  // already `size(c)`: then a camera segmented within a region has only what
+  // it reads made.
   struct Prepare {
     std::function<cv::Mat(int camera, const cv::Mat& image)> whole;
     std::function<cv::Size(int camera)> size;
     std::function<void(int camera, const cv::Mat& image, const cv::Rect& rect,
-                       cv::Mat* prepared)>
+                       int row_step, cv::Mat* prepared)>
         fill;
   };
 

@@ -121,12 +121,17 @@ TEST(FrameSegmenter, PreparesOnlyTheSampleRowsAndTheRegionInParts) {
   std::vector<int> calls(2, 0);
   FrameSegmenter::Prepare parts = whole;
   parts.size = [&](int) { return half_size; };
-  parts.fill = [&](int c, const cv::Mat& image, const cv::Rect& rect, cv::Mat* prepared) {
+  parts.fill = [&](int c, const cv::Mat& image, const cv::Rect& rect, int row_step,
+                   cv::Mat* prepared) {
     ASSERT_EQ(prepared->size(), half_size);
-    cv::Mat out = (*prepared)(rect);
-    cv::resize(image(cv::Rect(2 * rect.x, 2 * rect.y, 2 * rect.width, 2 * rect.height)),
-               out, rect.size(), 0, 0, cv::INTER_AREA);
-    made[c](rect).setTo(255);
+    ASSERT_GE(row_step, 1);
+    for (int y = rect.y; y < rect.br().y; y += row_step) {
+      const cv::Rect row(rect.x, y, rect.width, 1);
+      cv::Mat out = (*prepared)(row);
+      cv::resize(image(cv::Rect(2 * row.x, 2 * row.y, 2 * row.width, 2)), out, row.size(),
+                 0, 0, cv::INTER_AREA);
+      made[c](row).setTo(255);
+    }
     ++calls[c];
   };
   const FrameMasks masks = segmenter.Segment(frame, parts, regions);
@@ -141,11 +146,9 @@ TEST(FrameSegmenter, PreparesOnlyTheSampleRowsAndTheRegionInParts) {
     const int step = SampleRowStep(half_size);
     cv::Mat expected = cv::Mat::zeros(half_size, CV_8UC1);
     expected(regions[c]).setTo(255);
-    int rows = 0;
-    for (int y = step / 2; y < half_size.height; y += step, ++rows)
-      expected.row(y).setTo(255);
+    for (int y = step / 2; y < half_size.height; y += step) expected.row(y).setTo(255);
     EXPECT_EQ(Differing(made[c], expected), 0);
-    EXPECT_EQ(calls[c], 1 + rows);
+    EXPECT_EQ(calls[c], 2);  // the sample rows in one call, then the region
     EXPECT_EQ(cv::norm(masks.images[c](regions[c]), reference.images[c](regions[c]),
                        cv::NORM_INF),
               0);

@@ -151,7 +151,7 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
     const int y1 = region.br().y + (bottom ? region.height : 0);
     region = cv::Rect(x0, y0, x1 - x0, y1 - y0) & image;
   }
-  if (materialize) materialize(image);
+  if (materialize) materialize(image, 1);
   cv::Mat mask = Segment(frame, out);
   out->region_overflow = overflowed;
   return mask;
@@ -192,11 +192,13 @@ class SphericalSegmenter : public Segmenter {
     // The threshold and the exposure gains: the whole image's statistics,
     // from every step-th row.
     const Sample& sample = RowSample(frame.rows, sample_row_step);
-    for (size_t i = 0; i < sample.rows.size(); ++i) {
-      if (materialize) materialize(cv::Rect(0, sample.rows[i], frame.cols, 1));
-      frame.row(sample.rows[i]).copyTo(sampled_.row(static_cast<int>(i)));
+    if (materialize && !sample.rows.empty()) {
+      const int first = sample.rows.front(), last = sample.rows.back();
+      materialize(cv::Rect(0, first, frame.cols, last - first + 1), sample_row_step);
     }
-    if (materialize) materialize(region);
+    for (size_t i = 0; i < sample.rows.size(); ++i)
+      frame.row(sample.rows[i]).copyTo(sampled_.row(static_cast<int>(i)));
+    if (materialize) materialize(region, 1);
     // Asked for half of the whole image's 8000 samples, the grid's step
     // (rounded down) gives about as many from the sample rows (8k from
     // SampleRowStep's rows of a half-size studio image, 10k from the whole).

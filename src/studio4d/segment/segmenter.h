@@ -100,10 +100,11 @@ class Segmenter {
   //
   // `materialize` (optional): for a frame whose pixels are made on demand (a
   // shrunk image of which only what is read is shrunk), called with each
-  // rectangle of `frame` before it is read: for each region tried, the
-  // sample rows one by one and the region; or the whole image. Nothing else
-  // of `frame` is read.
-  using Materialize = std::function<void(const cv::Rect& rect)>;
+  // part of `frame` before it is read, as a rectangle and a row step (rows
+  // rect.y, rect.y + row_step, ... of it): for each region tried, the
+  // sample rows (one call) and the region (step 1); or the whole image.
+  // Nothing else of `frame` is read.
+  using Materialize = std::function<void(const cv::Rect& rect, int row_step)>;
   cv::Mat SegmentWithin(const cv::Mat& frame, const cv::Rect& region, int sample_row_step,
                         SegmentInfo* info = nullptr,
                         const Materialize& materialize = nullptr);
