@@ -458,7 +458,13 @@ struct VisualHull::Impl {
           corners->brick[li] = brick_of(gi, gj, gk);
           corners->local[li] = Local(gi, gj, gk);
           corners->label[li] = corners->brick[li]->state[corners->local[li]] & kLabelMask;
-          if (corners->label[li] == 0) corners->unknown[corners->num_unknown++] = li;
+          if (corners->label[li] == 0) {
+            corners->unknown[corners->num_unknown++] = li;
+            // Written once the cameras are tested, which takes long enough
+            // for the line to arrive: the bricks are several MB a frame,
+            // and these stores missed the cache.
+            __builtin_prefetch(&corners->brick[li]->background[corners->local[li]], 1);
+          }
         }
       }
     }
