@@ -633,35 +633,35 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     // vertex by vertex across all cameras, 4 arrays of 13 cameras were more
     // streams than the prefetcher follows, and the blend waited on memory.
     // Each vertex still adds its cameras in order, so the sums are the same.
+    const auto blend = [&](const tbb::blocked_range<int>& range) {
+      const int v0 = range.begin(), n = range.end() - v0;
+      std::vector<Eigen::Vector3f> sum(n, Eigen::Vector3f::Zero());
+      std::vector<float> weight(n, 0.0f);
+      for (int c = 0; c < nc; ++c) {
+        const CameraView& view = views[c];
+        if (!view.available || view.pixels.empty()) continue;
+        const float fx = static_cast<float>(rig_.cameras[c].fx());
+        for (int i = 0; i < n; ++i) {
+          const int v = v0 + i;
+          if (!view.vertex_ok[v]) continue;
+          const float facing = view.facing[v];
+          if (!(facing >= options_.min_cos)) continue;
+          const float density = fx / view.depth[v];
+          const float w = facing * facing * density * density;
+          const Eigen::Vector2f& px = view.pixels[v];
+          sum[i] += w * SampleBgr(images[c], px.x(), px.y());
+          weight[i] += w;
+        }
+      }
+      for (int i = 0; i < n; ++i) {
+        if (weight[i] > 0) {
+          bgr[v0 + i] = sum[i] / weight[i];
+          have[v0 + i] = 1;
+        }
+      }
+    };
     constexpr int kBlock = 2048;
-    tbb::parallel_for(tbb::blocked_range<int>(0, nv, kBlock),
-                      [&](const tbb::blocked_range<int>& range) {
-                        const int v0 = range.begin(), n = range.end() - v0;
-                        std::vector<Eigen::Vector3f> sum(n, Eigen::Vector3f::Zero());
-                        std::vector<float> weight(n, 0.0f);
-                        for (int c = 0; c < nc; ++c) {
-                          const CameraView& view = views[c];
-                          if (!view.available || view.pixels.empty()) continue;
-                          const float fx = static_cast<float>(rig_.cameras[c].fx());
-                          for (int i = 0; i < n; ++i) {
-                            const int v = v0 + i;
-                            if (!view.vertex_ok[v]) continue;
-                            const float facing = view.facing[v];
-                            if (!(facing >= options_.min_cos)) continue;
-                            const float density = fx / view.depth[v];
-                            const float w = facing * facing * density * density;
-                            const Eigen::Vector2f& px = view.pixels[v];
-                            sum[i] += w * SampleBgr(images[c], px.x(), px.y());
-                            weight[i] += w;
-                          }
-                        }
-                        for (int i = 0; i < n; ++i) {
-                          if (weight[i] > 0) {
-                            bgr[v0 + i] = sum[i] / weight[i];
-                            have[v0 + i] = 1;
-                          }
-                        }
-                      });
+    tbb::parallel_for(tbb::blocked_range<int>(0, nv, kBlock), blend);
     // Unseen: triangles none of whose vertices a camera saw directly.
     for (const auto& tri : mesh.triangles) {
       summary.unseen_triangles += !(have[tri[0]] || have[tri[1]] || have[tri[2]]);
