@@ -10,15 +10,22 @@
 // BM_MarchingCubesActorSdf: mesh::MarchingCubes alone on the dense signed
 // distance of the same actor (the volume bench/peers.sh gives VTK's flying
 // edges), without normals.
+// BM_TaubinSmooth: mesh::TaubinSmooth alone (the hull smoothing's 30 pairs,
+// no constraint) on the 5 mm hull of BM_HullSynthStudioBox; BM_SmoothInsideHull:
+// the whole smoothing `run` applies to that hull (the pairs held inside it
+// every 5, then one normal-guided round).
 //
 //   taskset -c 0 build/bench/hull_bench --benchmark_counters_tabular=true
 #include <map>
+#include <memory>
 
 #include <benchmark/benchmark.h>
 #include <tbb/parallel_for.h>
 
 #include "studio4d/hull/scene.h"
+#include "studio4d/hull/smooth.h"
 #include "studio4d/hull/visual_hull.h"
+#include "studio4d/mesh/cleanup.h"
 #include "studio4d/mesh/marching_cubes.h"
 #include "studio4d/synth/studio.h"
 
@@ -150,6 +157,74 @@ void BM_MarchingCubesActorSdf(benchmark::State& state) {
   state.counters["digest"] = digest;
 }
 
+// The 5 mm hull of frame 0 in the capture volume, and the hull object that
+// carved it (its masks are what the smoothing is held inside).
+struct Hull5mm {
+  std::unique_ptr<VisualHull> hull;
+  mesh::Mesh mesh;
+};
+
+const Hull5mm& StudioHull5mm() {
+  static const Hull5mm h = [] {
+    HullOptions options;
+    options.voxel_size = 0.005;
+    options.bbox =
+        Box{Eigen::Vector3d(-1.2, -1.2, -0.05), Eigen::Vector3d(1.2, 1.2, 2.2)};
+    Hull5mm out;
+    out.hull = std::make_unique<VisualHull>(Synth().rig, options);
+    out.mesh = out.hull->Compute(Synth().masks).mesh;
+    return out;
+  }();
+  return h;
+}
+
+// A digest of the positions, to tell a variant that moves a vertex.
+double PositionDigest(const mesh::Mesh& mesh) {
+  double digest = 0;
+  for (size_t v = 0; v < mesh.positions.size(); ++v)
+    digest +=
+        (v % 7 + 1) * mesh.positions[v].cast<double>().dot(Eigen::Vector3d(1, 2, 3));
+  return digest;
+}
+
+void BM_TaubinSmooth(benchmark::State& state) {
+  const Hull5mm& h = StudioHull5mm();
+  mesh::TaubinOptions options;
+  const HullSmoothingOptions hull_defaults;
+  options.iterations = hull_defaults.iterations;
+  options.lambda = hull_defaults.lambda;
+  options.mu = hull_defaults.mu;
+  options.update_normals = false;
+  mesh::Mesh mesh;
+  for (auto _ : state) {
+    state.PauseTiming();
+    mesh = h.mesh;
+    state.ResumeTiming();
+    mesh::TaubinSmooth(&mesh, options);
+    benchmark::DoNotOptimize(mesh.positions.data());
+  }
+  state.counters["vertices"] = mesh.num_vertices();
+  state.counters["digest"] = PositionDigest(mesh);
+}
+
+void BM_SmoothInsideHull(benchmark::State& state) {
+  const Hull5mm& h = StudioHull5mm();
+  mesh::Mesh mesh;
+  HullSmoothingStats stats;
+  for (auto _ : state) {
+    state.PauseTiming();
+    mesh = h.mesh;
+    state.ResumeTiming();
+    stats = SmoothInsideHull(*h.hull, 0.005, HullSmoothingOptions{}, &mesh);
+    benchmark::DoNotOptimize(mesh.positions.data());
+  }
+  state.counters["vertices"] = mesh.num_vertices();
+  state.counters["held_back"] = static_cast<double>(stats.held_back);
+  state.counters["digest"] = PositionDigest(mesh);
+}
+
+BENCHMARK(BM_TaubinSmooth)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SmoothInsideHull)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MarchingCubesActorSdf)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullSynthStudioBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullSynthAutoBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);

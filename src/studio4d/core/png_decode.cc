@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "studio4d/core/file_io.h"
+#include "studio4d/core/vector_clones.h"
 
 namespace studio4d::core {
 namespace {
@@ -80,6 +81,28 @@ bool Unfilter(int filter, unsigned char* row, const unsigned char* up, size_t n)
   }
 }
 
+// Copies an unfiltered RGB(A) row out as OpenCV's BGR(A). A loop of its own
+// that GCC's AVX2 clone turns into byte shuffles: swapping in place, byte by
+// byte, was half of a decode.
+S4D_VECTOR_CLONES void CopySwappingRedBlue3(const unsigned char* __restrict src,
+                                            unsigned char* __restrict dst, size_t n) {
+  for (size_t i = 0; i + 2 < n; i += 3) {
+    dst[i] = src[i + 2];
+    dst[i + 1] = src[i + 1];
+    dst[i + 2] = src[i];
+  }
+}
+
+S4D_VECTOR_CLONES void CopySwappingRedBlue4(const unsigned char* __restrict src,
+                                            unsigned char* __restrict dst, size_t n) {
+  for (size_t i = 0; i + 3 < n; i += 4) {
+    dst[i] = src[i + 2];
+    dst[i + 1] = src[i + 1];
+    dst[i + 2] = src[i];
+    dst[i + 3] = src[i + 3];
+  }
+}
+
 template <int kBpp>
 bool UnfilterAll(unsigned char* rows, const unsigned char* zeros, int height,
                  size_t stride, cv::Mat* out) {
@@ -88,14 +111,16 @@ bool UnfilterAll(unsigned char* rows, const unsigned char* zeros, int height,
     unsigned char* row = rows + static_cast<size_t>(y) * (stride + 1);
     const int filter = row[0];
     ++row;
-    // RGB(A) to OpenCV's BGR(A) first, in the row buffer: the filters
-    // predict each byte from the same channel of its neighbours, so they
-    // undo the same in either order, and the row is then copied out whole.
-    if constexpr (kBpp > 1) {
-      for (size_t i = 0; i < stride; i += kBpp) std::swap(row[i], row[i + 2]);
-    }
+    // Unfiltered in the row buffer, in the file's RGB(A) order (the next
+    // row's filter reads this one), then copied out as BGR(A).
     if (!Unfilter<kBpp>(filter, row, up, stride)) return false;
-    std::memcpy(out->ptr(y), row, stride);
+    if constexpr (kBpp == 3) {
+      CopySwappingRedBlue3(row, out->ptr(y), stride);
+    } else if constexpr (kBpp == 4) {
+      CopySwappingRedBlue4(row, out->ptr(y), stride);
+    } else {
+      std::memcpy(out->ptr(y), row, stride);
+    }
     up = row;
   }
   return true;

@@ -232,20 +232,37 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
 
   // Double precision: the two steps nearly cancel, and float round-off over
   // many iterations would drift the volume.
-  std::vector<Eigen::Vector3d> p(n), next(n);
+  std::vector<Eigen::Vector3d> p(n + 1), next(n + 1);
   for (int v = 0; v < n; ++v) p[v] = mesh->positions[v].cast<double>();
+  // p[n] stays zero: the padding of the fixed-width rows below.
+  p[n] = next[n] = Eigen::Vector3d::Zero();
+  // Each row padded to kSlots neighbours with index n: a loop of fixed
+  // length has no exit to mispredict (a marching-cubes vertex has 3 to 12
+  // neighbours), and adding zeros after a row's own sum leaves it as it was.
+  constexpr int kSlots = 8;
+  std::vector<int> slots(static_cast<size_t>(n) * kSlots, n);
+  for (int v = 0; v < n; ++v) {
+    if (row[v + 1] - row[v] > kSlots) continue;
+    std::copy(neighbours.begin() + row[v], neighbours.begin() + row[v + 1],
+              slots.begin() + static_cast<size_t>(v) * kSlots);
+  }
   auto step = [&](double factor) {
     // Each vertex reads the previous positions only: vertices in parallel.
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const auto& range) {
       for (int v = range.begin(); v < range.end(); ++v) {
-        const int begin = row[v], end = row[v + 1];
-        if (begin == end) {
+        const int count = row[v + 1] - row[v];
+        if (count == 0) {
           next[v] = p[v];
           continue;
         }
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        for (int i = begin; i < end; ++i) mean += p[neighbours[i]];
-        mean /= end - begin;
+        if (count <= kSlots) {
+          const int* s = &slots[static_cast<size_t>(v) * kSlots];
+          for (int i = 0; i < kSlots; ++i) mean += p[s[i]];
+        } else {
+          for (int i = row[v]; i < row[v + 1]; ++i) mean += p[neighbours[i]];
+        }
+        mean /= count;
         next[v] = p[v] + factor * (mean - p[v]);
       }
     });
@@ -254,11 +271,15 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
   std::vector<Eigen::Vector3d> before;
   const int every = std::max(1, options.constrain_every);
   for (int i = 0; i < options.iterations; ++i) {
-    if (options.constrain && i % every == 0) before = p;
+    if (options.constrain && i % every == 0) before.assign(p.begin(), p.begin() + n);
     step(options.lambda);
     step(options.mu);
     if (options.constrain && ((i + 1) % every == 0 || i + 1 == options.iterations)) {
+      // The callback sees the n vertices only, not the padding.
+      p.pop_back();
       options.constrain(before, &p);
+      S4D_CHECK(static_cast<int>(p.size()) == n, "the constraint resized the positions");
+      p.emplace_back(Eigen::Vector3d::Zero());
     }
   }
   for (int v = 0; v < n; ++v) mesh->positions[v] = p[v].cast<float>();

@@ -2,6 +2,7 @@
 // sphere, decimation accuracy, welding.
 #include "studio4d/mesh/cleanup.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -138,6 +139,67 @@ TEST(CleanupTest, TaubinReducesNoiseAndKeepsVolume) {
   options.iterations = 40;
   TaubinSmooth(&more, options);
   EXPECT_NEAR(Volume(more) / noisy_volume, 1.0, 0.015);
+}
+
+// Taubin's steps written plainly: each vertex's distinct edge neighbours in
+// ascending order, summed in double.
+std::vector<Eigen::Vector3d> PlainTaubin(const Mesh& mesh, const TaubinOptions& options) {
+  const int n = mesh.num_vertices();
+  std::vector<std::vector<int>> neighbours(n);
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      neighbours[t[k]].push_back(t[(k + 1) % 3]);
+      neighbours[t[(k + 1) % 3]].push_back(t[k]);
+    }
+  }
+  for (std::vector<int>& row : neighbours) {
+    std::sort(row.begin(), row.end());
+    row.erase(std::unique(row.begin(), row.end()), row.end());
+  }
+  std::vector<Eigen::Vector3d> p(n), next(n);
+  for (int v = 0; v < n; ++v) p[v] = mesh.positions[v].cast<double>();
+  for (int i = 0; i < options.iterations; ++i) {
+    for (const double factor : {options.lambda, options.mu}) {
+      for (int v = 0; v < n; ++v) {
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (int u : neighbours[v]) mean += p[u];
+        mean /= static_cast<double>(neighbours[v].size());
+        next[v] = p[v] + factor * (mean - p[v]);
+      }
+      p.swap(next);
+    }
+  }
+  return p;
+}
+
+TEST(CleanupTest, TaubinIsThePlainStepsBitForBitWithHighValencePoles) {
+  // The poles of a UV sphere have as many neighbours as it has segments
+  // (24): more than the fixed-width rows hold, so both paths are taken.
+  Mesh mesh = MakeUvSphere(12, 24);
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.02f);
+  for (Eigen::Vector3f& p : mesh.positions) p += p.normalized() * noise(rng);
+  TaubinOptions options;
+  options.iterations = 7;
+  options.update_normals = false;
+  const std::vector<Eigen::Vector3d> plain = PlainTaubin(mesh, options);
+
+  Mesh smoothed = mesh;
+  int calls = 0;
+  options.constrain_every = 3;
+  options.constrain = [&](const std::vector<Eigen::Vector3d>& before,
+                          std::vector<Eigen::Vector3d>* after) {
+    // The callback sees the mesh's vertices, no padding, and may leave them.
+    EXPECT_EQ(static_cast<int>(before.size()), mesh.num_vertices());
+    EXPECT_EQ(static_cast<int>(after->size()), mesh.num_vertices());
+    ++calls;
+  };
+  TaubinSmooth(&smoothed, options);
+  EXPECT_EQ(calls, 3);  // after pairs 3, 6 and the last
+  ASSERT_EQ(smoothed.num_vertices(), mesh.num_vertices());
+  for (int v = 0; v < mesh.num_vertices(); ++v) {
+    ASSERT_EQ(smoothed.positions[v], plain[v].cast<float>()) << "vertex " << v;
+  }
 }
 
 TEST(CleanupTest, TaubinOptionsCheckNamesField) {
