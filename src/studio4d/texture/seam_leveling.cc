@@ -48,23 +48,18 @@ namespace {
 
 using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
-// y = A x for the symmetric matrix A in compressed rows, three columns at
-// once (one pass over the matrix serves all three colour channels).
-void Multiply(const std::vector<int>& outer, const std::vector<int>& inner,
-              const std::vector<double>& values, const RowMatrixX3d& x, RowMatrixX3d* y) {
-  const int n = static_cast<int>(outer.size()) - 1;
-  tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const auto& range) {
-    for (int i = range.begin(); i < range.end(); ++i) {
-      Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
-      for (int k = outer[i]; k < outer[i + 1]; ++k) sum += values[k] * x.row(inner[k]);
-      y->row(i) = sum;
-    }
-  });
-}
+// Rows in fixed blocks, each block's share of a dot product summed apart
+// and the shares added in block order: the same sums, and so the same
+// solution, whatever the number of threads.
+constexpr int kBlockRows = 4096;
 
-// Jacobi-preconditioned conjugate gradients from x = 0 on A x = b, each of
-// b's three columns its own system (own step lengths and stopping test,
-// ||r|| <= tolerance ||b||), sharing each iteration's matrix product.
+// Jacobi-preconditioned conjugate gradients from x = 0 on A x = b (A
+// symmetric, in compressed rows), each of b's three columns its own system
+// (own step lengths and stopping test, ||r|| <= tolerance ||b||), sharing
+// each iteration's pass over the matrix. An iteration is three passes over
+// the rows: q = A p with p.q; the updates of x, r and z with r.z and r.r;
+// then p. (Eigen's whole-matrix expressions made ten, and their column sums
+// of these row-major arrays read with a stride: more time than the product.)
 // Returns the iterations of the slowest column.
 int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
                   const std::vector<double>& values, const std::vector<double>& diagonal,
@@ -74,28 +69,69 @@ int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
   RowMatrixX3d& x = *x_out;
   x.setZero(n, 3);
   RowMatrixX3d r = b, z(n, 3), p(n, 3), q(n, 3);
-  Eigen::VectorXd inverse_diagonal(n);
-  for (int i = 0; i < n; ++i) inverse_diagonal[i] = 1.0 / diagonal[i];
-  z = inverse_diagonal.asDiagonal() * r;
-  p = z;
-  Eigen::RowVector3d rz = (r.cwiseProduct(z)).colwise().sum();
+  std::vector<double> inverse_diagonal(n);
+  const int blocks = (n + kBlockRows - 1) / kBlockRows;
+  std::vector<Eigen::RowVector3d> share_a(blocks), share_b(blocks);
+  const auto for_blocks = [&](const auto& body) {
+    tbb::parallel_for(0, blocks, [&](int k) {
+      body(k, k * kBlockRows, std::min(n, (k + 1) * kBlockRows));
+    });
+  };
+  const auto total = [](const std::vector<Eigen::RowVector3d>& shares) {
+    Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+    for (const Eigen::RowVector3d& share : shares) sum += share;
+    return sum;
+  };
+
+  for_blocks([&](int k, int begin, int end) {
+    Eigen::RowVector3d rz = Eigen::RowVector3d::Zero(), bb = Eigen::RowVector3d::Zero();
+    for (int i = begin; i < end; ++i) {
+      inverse_diagonal[i] = 1.0 / diagonal[i];
+      z.row(i) = inverse_diagonal[i] * r.row(i);
+      p.row(i) = z.row(i);
+      rz += r.row(i).cwiseProduct(z.row(i));
+      bb += r.row(i).cwiseAbs2();
+    }
+    share_a[k] = rz;
+    share_b[k] = bb;
+  });
+  Eigen::RowVector3d rz = total(share_a);
+  const Eigen::RowVector3d b_squared = total(share_b);
   const Eigen::RowVector3d threshold =
-      (tolerance * tolerance) * b.colwise().squaredNorm().cwiseMax(1e-300);
+      (tolerance * tolerance) * b_squared.cwiseMax(1e-300);
   bool active[3];
-  for (int c = 0; c < 3; ++c) active[c] = r.col(c).squaredNorm() > threshold[c];
+  for (int c = 0; c < 3; ++c) active[c] = b_squared[c] > threshold[c];
   int iterations = 0;
   while (iterations < max_iterations && (active[0] || active[1] || active[2])) {
-    Multiply(outer, inner, values, p, &q);
-    const Eigen::RowVector3d pq = (p.cwiseProduct(q)).colwise().sum();
+    for_blocks([&](int k, int begin, int end) {
+      Eigen::RowVector3d pq = Eigen::RowVector3d::Zero();
+      for (int i = begin; i < end; ++i) {
+        Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+        for (int e = outer[i]; e < outer[i + 1]; ++e) sum += values[e] * p.row(inner[e]);
+        q.row(i) = sum;
+        pq += p.row(i).cwiseProduct(sum);
+      }
+      share_a[k] = pq;
+    });
+    const Eigen::RowVector3d pq = total(share_a);
     Eigen::RowVector3d alpha = Eigen::RowVector3d::Zero();
     for (int c = 0; c < 3; ++c) {
       if (active[c] && pq[c] > 0) alpha[c] = rz[c] / pq[c];
     }
-    x += p * alpha.asDiagonal();
-    r -= q * alpha.asDiagonal();
-    z = inverse_diagonal.asDiagonal() * r;
-    const Eigen::RowVector3d rz_next = (r.cwiseProduct(z)).colwise().sum();
-    const Eigen::RowVector3d residual = r.colwise().squaredNorm();
+    for_blocks([&](int k, int begin, int end) {
+      Eigen::RowVector3d rz_next = Eigen::RowVector3d::Zero(),
+                         residual = Eigen::RowVector3d::Zero();
+      for (int i = begin; i < end; ++i) {
+        x.row(i) += p.row(i).cwiseProduct(alpha);
+        r.row(i) -= q.row(i).cwiseProduct(alpha);
+        z.row(i) = inverse_diagonal[i] * r.row(i);
+        rz_next += r.row(i).cwiseProduct(z.row(i));
+        residual += r.row(i).cwiseAbs2();
+      }
+      share_a[k] = rz_next;
+      share_b[k] = residual;
+    });
+    const Eigen::RowVector3d rz_next = total(share_a), residual = total(share_b);
     Eigen::RowVector3d beta = Eigen::RowVector3d::Zero();
     for (int c = 0; c < 3; ++c) {
       if (!active[c]) continue;
@@ -105,7 +141,9 @@ int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
       }
       beta[c] = rz_next[c] / rz[c];
     }
-    p = z + p * beta.asDiagonal();
+    for_blocks([&](int, int begin, int end) {
+      for (int i = begin; i < end; ++i) p.row(i) = z.row(i) + p.row(i).cwiseProduct(beta);
+    });
     rz = rz_next;
     ++iterations;
   }
