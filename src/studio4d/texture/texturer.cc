@@ -702,7 +702,6 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   }
   const int32_t temporal_cost =
       static_cast<int32_t>(std::lround(options_.temporal_weight * kCostScale));
-  const auto dt0 = Clock::now();
   std::vector<int> best_facing(nt, nc);
   // Each camera's per-triangle arrays, null for a camera without them: the
   // loop below reads every camera's for each triangle.
@@ -766,7 +765,6 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     }
     if (!any) row[nc] = 0;
   });
-  if (std::getenv("S4D_T")) fprintf(stderr, "data %.1f ms\n", MsSince(dt0));
   problem.edges = adjacency.triangle_pairs;
   problem.weights.assign(
       problem.edges.size(),
