@@ -96,7 +96,7 @@ void FitToSmoothedNormals(
   std::vector<Eigen::Vector3d> position(nv);
   for (int v = 0; v < nv; ++v) position[v] = mesh->positions[v].cast<double>();
   std::vector<Eigen::Vector3d> normal(nt), centroid(nt), averaged(nt), next(nt),
-      weighted(nt), moved(nv);
+      around_vertex(nv), moved(nv);
   std::vector<double> area(nt);
   const auto centroids = [&] {
     tbb::parallel_for(0, nt, [&](int f) {
@@ -118,16 +118,21 @@ void FitToSmoothedNormals(
   for (int round = 0; round < options.normal_rounds; ++round) {
     averaged = normal;
     for (int pass = 0; pass < options.normal_passes; ++pass) {
-      // Each face's weighted normal once, not once for each of the 18 or so
-      // times it is summed below.
-      tbb::parallel_for(0, nt, [&](int f) { weighted[f] = area[f] * averaged[f]; });
-      tbb::parallel_for(0, nt, [&](int f) {
+      // A face's new normal sums the area-weighted normals of the faces
+      // around each of its corners: the sum around each vertex once, then
+      // three per face (summed face by face it read 18 or so normals a face).
+      tbb::parallel_for(0, nv, [&](int v) {
         Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-        for (int k = 0; k < 3; ++k) {
-          const int v = mesh->triangles[f][k];
-          for (int i = around.start[v]; i < around.start[v + 1]; ++i)
-            sum += weighted[around.faces[i]];
+        for (int i = around.start[v]; i < around.start[v + 1]; ++i) {
+          const int g = around.faces[i];
+          sum += area[g] * averaged[g];
         }
+        around_vertex[v] = sum;
+      });
+      tbb::parallel_for(0, nt, [&](int f) {
+        const Eigen::Vector3i& t = mesh->triangles[f];
+        const Eigen::Vector3d sum =
+            around_vertex[t[0]] + around_vertex[t[1]] + around_vertex[t[2]];
         const double length = sum.norm();
         next[f] = length > 0 ? Eigen::Vector3d(sum / length) : averaged[f];
       });
