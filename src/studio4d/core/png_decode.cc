@@ -81,9 +81,9 @@ bool Unfilter(int filter, unsigned char* row, const unsigned char* up, size_t n)
   }
 }
 
-// Copies an unfiltered RGB(A) row out as OpenCV's BGR(A). A loop of its own
-// that GCC's AVX2 clone turns into byte shuffles: swapping in place, byte by
-// byte, was half of a decode.
+// Copies an unfiltered RGB(A) row out as OpenCV's BGR(A): the copy the row
+// needs anyway, with the swap in it (GCC's AVX2 clone does it with byte
+// shuffles), where a pass of its own swapped the bytes one by one.
 S4D_VECTOR_CLONES void CopySwappingRedBlue3(const unsigned char* __restrict src,
                                             unsigned char* __restrict dst, size_t n) {
   for (size_t i = 0; i + 2 < n; i += 3) {
