@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
-#include <utility>
 #include <vector>
 
 #include "studio4d/core/file_io.h"
@@ -84,22 +83,14 @@ bool Unfilter(int filter, unsigned char* row, const unsigned char* up, size_t n)
 // Copies an unfiltered RGB(A) row out as OpenCV's BGR(A): the copy the row
 // needs anyway, with the swap in it (GCC's AVX2 clone does it with byte
 // shuffles), where a pass of its own swapped the bytes one by one.
-S4D_VECTOR_CLONES void CopySwappingRedBlue3(const unsigned char* __restrict src,
-                                            unsigned char* __restrict dst, size_t n) {
-  for (size_t i = 0; i + 2 < n; i += 3) {
+template <int kBpp>
+S4D_VECTOR_CLONES void CopySwappingRedBlue(const unsigned char* __restrict src,
+                                           unsigned char* __restrict dst, size_t n) {
+  for (size_t i = 0; i + kBpp <= n; i += kBpp) {
     dst[i] = src[i + 2];
     dst[i + 1] = src[i + 1];
     dst[i + 2] = src[i];
-  }
-}
-
-S4D_VECTOR_CLONES void CopySwappingRedBlue4(const unsigned char* __restrict src,
-                                            unsigned char* __restrict dst, size_t n) {
-  for (size_t i = 0; i + 3 < n; i += 4) {
-    dst[i] = src[i + 2];
-    dst[i + 1] = src[i + 1];
-    dst[i + 2] = src[i];
-    dst[i + 3] = src[i + 3];
+    if constexpr (kBpp == 4) dst[i + 3] = src[i + 3];
   }
 }
 
@@ -114,10 +105,8 @@ bool UnfilterAll(unsigned char* rows, const unsigned char* zeros, int height,
     // Unfiltered in the row buffer, in the file's RGB(A) order (the next
     // row's filter reads this one), then copied out as BGR(A).
     if (!Unfilter<kBpp>(filter, row, up, stride)) return false;
-    if constexpr (kBpp == 3) {
-      CopySwappingRedBlue3(row, out->ptr(y), stride);
-    } else if constexpr (kBpp == 4) {
-      CopySwappingRedBlue4(row, out->ptr(y), stride);
+    if constexpr (kBpp > 1) {
+      CopySwappingRedBlue<kBpp>(row, out->ptr(y), stride);
     } else {
       std::memcpy(out->ptr(y), row, stride);
     }
