@@ -39,11 +39,12 @@ function(studio4d_add_test module name)
   add_executable(${target} ${name}.cc)
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_compile_options(${target} PRIVATE ${STUDIO4D_WARNINGS})
-  target_compile_definitions(${target} PRIVATE
-    STUDIO4D_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
   target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   add_test(NAME ${module}/${name} COMMAND ${target})
-  set_tests_properties(${module}/${name} PROPERTIES TIMEOUT ${STUDIO4D_TEST_TIMEOUT})
+  # The shared data's folder at run time (core/test_util.h says why not as a
+  # compile definition).
+  set_tests_properties(${module}/${name} PROPERTIES TIMEOUT ${STUDIO4D_TEST_TIMEOUT}
+    ENVIRONMENT "STUDIO4D_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
   if(ARG_LABELS)
     set_tests_properties(${module}/${name} PROPERTIES LABELS "${ARG_LABELS}")
   endif()

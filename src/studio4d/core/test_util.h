@@ -1,6 +1,7 @@
 // Helpers shared by the unit tests of every module (header-only, test use only).
 #pragma once
 
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <random>
@@ -48,13 +49,26 @@ inline void ExpectInputError(const std::function<void()>& f,
   }
 }
 
-// Directory of the shared test data (../shared next to the checkout), or
-// empty if it is not there (users do not have it; tests then skip).
+// Directory of the shared test data (../shared/data next to the checkout),
+// or empty if it is not there (users do not have it; tests then skip).
+// CTest passes the folder in STUDIO4D_SHARED_DIR, at run time rather than as
+// a compile definition: a definition would put the checkout's path into every
+// test's compile command, and a clone elsewhere would then miss ccache for
+// all of them. A test run by hand looks beside the source tree that holds its
+// build folder (build/tests/<test> -> ../../../shared).
 inline std::filesystem::path SharedDataDir() {
-#ifdef STUDIO4D_SHARED_DIR
-  const std::filesystem::path p = std::filesystem::path(STUDIO4D_SHARED_DIR) / "data";
-  if (std::filesystem::exists(p)) return p;
-#endif
+  std::filesystem::path shared;
+  if (const char* env = std::getenv("STUDIO4D_SHARED_DIR"); env && *env) {
+    shared = env;
+  } else {
+    std::error_code ec;
+    const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (ec) return {};
+    shared = exe.parent_path().parent_path().parent_path().parent_path() / "shared";
+  }
+  const std::filesystem::path data = shared / "data";
+  std::error_code ec;
+  if (std::filesystem::exists(data, ec)) return data;
   return {};
 }
 

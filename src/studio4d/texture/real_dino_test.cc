@@ -10,6 +10,7 @@
 
 #include "studio4d/core/file_io.h"
 #include "studio4d/core/rig.h"
+#include "studio4d/core/test_util.h"
 #include "studio4d/eval/image_metrics.h"
 #include "studio4d/hull/visual_hull.h"
 #include "studio4d/texture/texturer.h"
@@ -20,7 +21,7 @@ namespace studio4d::texture {
 namespace {
 
 TEST(RealDinoTest, LeaveOneOutPsnrOnRealPhotographs) {
-  const fs::path data = fs::path(STUDIO4D_SHARED_DIR) / "data" / "oxford_dino";
+  const fs::path data = core::SharedDataDir() / "oxford_dino";
   if (!fs::exists(data / "dino_Ps.txt")) GTEST_SKIP() << "../shared/data not present";
   core::PMatrixImportOptions import;
   import.width = 720;

@@ -12,8 +12,9 @@ studio4d_add_library(NAME view
                nlohmann_json::nlohmann_json
 )
 # Where the build puts the viewer's bundle (viewer/CMakeLists.txt), so that
-# the binary finds it without being installed.
-target_compile_definitions(studio4d_view PRIVATE
+# the binary finds it without being installed. On server.cc alone: the
+# build's path in a compile command makes a clone elsewhere miss ccache.
+set_source_files_properties(server.cc PROPERTIES COMPILE_DEFINITIONS
   STUDIO4D_VIEWER_BUILD_DIR="${CMAKE_BINARY_DIR}/share/studio4d/viewer")
 
 studio4d_add_test(view static_files_test DEPS studio4d::view)
