@@ -65,8 +65,7 @@ asan: deps
 # Not the TBB-parallel tests: Debian's libtbb is not built with TSan, so the
 # hand-over of every task is invisible to it and each parallel_for reports
 # races that are not there (docs/robustness.md, "ThreadSanitizer").
-# TSAN_MODULES: as ASAN_MODULES (.ci/run leaves out pipeline, whose cold
-# build under TSan does not fit CI's time, with its one test).
+# TSAN_MODULES: as ASAN_MODULES.
 TSAN_MODULES ?=
 TSAN_TARGETS ?= acquire_recorder_test view_live_feed_test view_server_test \
   pipeline_live_cameras_test
