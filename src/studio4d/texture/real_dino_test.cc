@@ -21,8 +21,9 @@ namespace studio4d::texture {
 namespace {
 
 TEST(RealDinoTest, LeaveOneOutPsnrOnRealPhotographs) {
-  const fs::path data = core::SharedDataDir() / "oxford_dino";
-  if (!fs::exists(data / "dino_Ps.txt")) GTEST_SKIP() << "../shared/data not present";
+  const fs::path shared = core::SharedDataDir();
+  if (shared.empty()) GTEST_SKIP() << "../shared/data not present";
+  const fs::path data = shared / "oxford_dino";
   core::PMatrixImportOptions import;
   import.width = 720;
   import.height = 576;
