@@ -80,9 +80,11 @@ cv::Mat Segmenter::Segment(const cv::Mat& frame, SegmentInfo* info) {
   return mask;
 }
 
-void Segmenter::Summarize(const cv::Mat& mask, SegmentInfo* info) const {
-  info->foreground_fraction = static_cast<double>(cv::countNonZero(mask)) /
-                              (static_cast<double>(mask.rows) * mask.cols);
+void Segmenter::Summarize(const cv::Mat& mask, SegmentInfo* info,
+                          int64_t foreground) const {
+  if (foreground < 0) foreground = cv::countNonZero(mask);
+  info->foreground_fraction =
+      static_cast<double>(foreground) / (static_cast<double>(mask.rows) * mask.cols);
   if (info->warning.empty() && info->foreground_fraction > 0.5) {
     info->warning = fmt::format(
         "{:.0f}% of the image is foreground; the background model may not match this "
@@ -141,7 +143,8 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
     if (!(left || top || right || bottom)) {
       out->within_region = true;
       out->region_overflow = overflowed;
-      Summarize(mask, out);
+      // Outside the padded region the mask is 0: count within it only.
+      Summarize(mask, out, cv::countNonZero(mask(padded)));
       return mask;
     }
     overflowed = true;

@@ -126,7 +126,9 @@ class Segmenter {
 
  private:
   // Foreground fraction and the warning of a finished mask.
-  void Summarize(const cv::Mat& mask, SegmentInfo* info) const;
+  // `foreground` (if not -1) is the mask's count of foreground pixels, known
+  // to the caller; otherwise it is counted.
+  void Summarize(const cv::Mat& mask, SegmentInfo* info, int64_t foreground = -1) const;
   CleanOptions clean_;
 };
 
