@@ -131,11 +131,12 @@ struct FrameProcessor::Impl {
   }
   // Each camera's silhouette box, widened by kRegionMargin: the regions
   // of the frames that follow.
-  void KeepRegions(const std::vector<cv::Mat>& masks) {
+  void KeepRegions(const std::vector<cv::Mat>& masks,
+                   const std::vector<segment::SegmentInfo>& infos) {
     if (!options.track_regions) return;
     std::vector<cv::Rect> next(masks.size());
     for (size_t c = 0; c < masks.size(); ++c) {
-      const cv::Rect box = cv::boundingRect(masks[c]);
+      const cv::Rect& box = infos[c].foreground_box;
       if (box.empty()) continue;  // nothing seen: whole next time
       const int mx = kRegionMarginPx + static_cast<int>(kRegionMargin * box.width);
       const int my = kRegionMarginPx + static_cast<int>(kRegionMargin * box.height);
@@ -319,7 +320,7 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
         ThrowInputError("frame {}: {}", index, e.what());
       }
       masks = std::move(segmented.masks);
-      KeepRegions(masks);
+      KeepRegions(masks, segmented.infos);
       for (const segment::SegmentInfo& info : segmented.infos) {
         result.cameras_within_region += info.within_region;
         result.region_overflows += info.region_overflow;

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/video/background_segm.hpp>
 
 #include "studio4d/core/error.h"
@@ -80,9 +81,12 @@ cv::Mat Segmenter::Segment(const cv::Mat& frame, SegmentInfo* info) {
   return mask;
 }
 
-void Segmenter::Summarize(const cv::Mat& mask, SegmentInfo* info,
-                          int64_t foreground) const {
-  if (foreground < 0) foreground = cv::countNonZero(mask);
+void Segmenter::Summarize(const cv::Mat& mask, SegmentInfo* info, cv::Rect within) const {
+  if (within.empty()) within = cv::Rect(0, 0, mask.cols, mask.rows);
+  const cv::Mat part = mask(within);
+  const int64_t foreground = cv::countNonZero(part);
+  info->foreground_box = cv::Rect();
+  if (foreground > 0) info->foreground_box = cv::boundingRect(part) + within.tl();
   info->foreground_fraction =
       static_cast<double>(foreground) / (static_cast<double>(mask.rows) * mask.cols);
   if (info->warning.empty() && info->foreground_fraction > 0.5) {
@@ -143,8 +147,7 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
     if (!(left || top || right || bottom)) {
       out->within_region = true;
       out->region_overflow = overflowed;
-      // Outside the padded region the mask is 0: count within it only.
-      Summarize(mask, out, cv::countNonZero(mask(padded)));
+      Summarize(mask, out, padded);  // 0 outside `padded`
       return mask;
     }
     overflowed = true;

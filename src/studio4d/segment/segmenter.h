@@ -79,6 +79,10 @@ struct SegmentInfo {
   // SegmentWithin: the foreground reached the region's edge, so a larger
   // region (within_region) or the whole image was segmented after all.
   bool region_overflow = false;
+  // The foreground's bounding box in the mask (empty when there is none):
+  // the next frame's region, found here within the part of the mask that
+  // can hold foreground rather than by the caller over the whole mask.
+  cv::Rect foreground_box;
 };
 
 class Segmenter {
@@ -126,9 +130,9 @@ class Segmenter {
 
  private:
   // Foreground fraction and the warning of a finished mask.
-  // `foreground` (if not -1) is the mask's count of foreground pixels, known
-  // to the caller; otherwise it is counted.
-  void Summarize(const cv::Mat& mask, SegmentInfo* info, int64_t foreground = -1) const;
+  // `within`: the part of the mask that can be non-zero (the rest is 0);
+  // empty for the whole mask.
+  void Summarize(const cv::Mat& mask, SegmentInfo* info, cv::Rect within = {}) const;
   CleanOptions clean_;
 };
 

@@ -69,6 +69,7 @@ TEST(Segmenter, AnUnchangedFrameHasNoForeground) {
     SegmentInfo info;
     const cv::Mat mask = segmenter->Segment(scene.background[1], &info);
     EXPECT_EQ(cv::countNonZero(mask), 0) << MethodName(m);
+    EXPECT_TRUE(info.foreground_box.empty()) << MethodName(m);
     EXPECT_TRUE(info.warning.empty()) << info.warning;
   }
 }
@@ -119,6 +120,7 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   const cv::Mat whole = segmenter->Segment(scene.frame, &whole_info);
   const cv::Rect box = cv::boundingRect(whole);
   ASSERT_FALSE(box.empty());
+  EXPECT_EQ(whole_info.foreground_box, box);
   const cv::Rect region =
       cv::Rect(box.x - 30, box.y - 30, box.width + 60, box.height + 60) &
       cv::Rect(0, 0, so.width, so.height);
@@ -131,6 +133,7 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   cv::Mat outside = within.clone();
   outside(region).setTo(0);
   EXPECT_EQ(cv::countNonZero(outside), 0);
+  EXPECT_EQ(info.foreground_box, cv::boundingRect(within));
   const MaskScore agreement = CompareMasks(within, whole);
   std::printf(
       "within a region: threshold %.0f (whole image %.0f), F1 against the whole "
@@ -147,12 +150,14 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   EXPECT_TRUE(info.region_overflow);
   EXPECT_TRUE(info.within_region);
   EXPECT_GE(CompareMasks(grown, whole).f1, 0.999);
+  EXPECT_EQ(info.foreground_box, cv::boundingRect(grown));
   // A tenth of it: twice grown, still too small: the whole image.
   const cv::Rect tenth(region.x, region.y, region.width, region.height / 10);
   const cv::Mat fallback = segmenter->SegmentWithin(scene.frame, tenth, 8, &info);
   EXPECT_TRUE(info.region_overflow);
   EXPECT_FALSE(info.within_region);
   EXPECT_EQ(cv::countNonZero(fallback != whole), 0);
+  EXPECT_EQ(info.foreground_box, box);
   // Most of the image: segmented whole.
   segmenter->SegmentWithin(scene.frame, cv::Rect(0, 0, 800, 600), 8, &info);
   EXPECT_FALSE(info.within_region);
