@@ -129,7 +129,7 @@ CameraSilhouette::CameraSilhouette(const core::Camera& camera) : camera_(camera)
   curvature_ = static_cast<float>(1.25 * curvature + (distorted_ ? 1e-6 : 0.0));
 }
 
-void CameraSilhouette::SetMask(const cv::Mat& mask) {
+void CameraSilhouette::SetMask(const cv::Mat& mask, const cv::Rect& within_in) {
   S4D_CHECK(
       mask.type() == CV_8UC1 && mask.cols == camera_.width && mask.rows == camera_.height,
       "camera '{}': mask must be CV_8U {}x{}", camera_.name, camera_.width,
@@ -143,14 +143,21 @@ void CameraSilhouette::SetMask(const cv::Mat& mask) {
   const int full_words = (cols + 63) / 64;
   thread_local std::vector<uint64_t> scratch;
   scratch.resize(static_cast<size_t>(full_words) * rows);
+  // The rows and words that may hold foreground: the box's rows, in each the
+  // words it overlaps, all of them written (only those are read below: the
+  // foreground box found lies within them).
+  const cv::Rect within = within_in.empty() ? cv::Rect(0, 0, cols, rows)
+                                            : within_in & cv::Rect(0, 0, cols, rows);
+  const int scan_w0 = within.x >> 6,
+            scan_w1 = within.empty() ? -1 : (within.br().x - 1) >> 6;
   int first_x = cols, last_x = -1;
   box_y0_ = rows;
   box_y1_ = -1;
-  for (int y = 0; y < rows; ++y) {
+  for (int y = within.y; y < within.br().y; ++y) {
     const uint8_t* row = mask.ptr<uint8_t>(y);
     uint64_t* out = scratch.data() + static_cast<size_t>(y) * full_words;
     uint64_t any = 0;
-    for (int w = 0; w < full_words; ++w) {
+    for (int w = scan_w0; w <= scan_w1; ++w) {
       const int n = std::min(64, cols - 64 * w);
       const uint8_t* src = row + 64 * w;
       uint64_t word = 0;
@@ -171,7 +178,7 @@ void CameraSilhouette::SetMask(const cv::Mat& mask) {
     if (!any) continue;
     box_y0_ = std::min(box_y0_, y);
     box_y1_ = y;
-    int w0 = 0, w1 = full_words - 1;
+    int w0 = scan_w0, w1 = scan_w1;
     while (!out[w0]) ++w0;
     while (!out[w1]) --w1;
     first_x = std::min(first_x, 64 * w0 + std::countr_zero(out[w0]));

@@ -73,8 +73,10 @@ class CameraSilhouette {
 
   // Per frame: the mask (CV_8U, the camera's size, foreground > 127; the
   // caller checks). Packs its foreground bounding box into bits; keeps no
-  // reference to the mask.
-  void SetMask(const cv::Mat& mask);
+  // reference to the mask. `within`, if not empty, is a rectangle outside of
+  // which the mask is known to be background (a segmenter's foreground box):
+  // only its rows and the words over its columns are read.
+  void SetMask(const cv::Mat& mask, const cv::Rect& within = {});
 
   const core::Camera& camera() const { return camera_; }
   // Foreground pixels of the current mask.

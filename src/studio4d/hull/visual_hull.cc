@@ -631,11 +631,16 @@ struct VisualHull::Impl {
     return std::clamp(t, lo, hi);
   }
 
-  void SetMasks(const std::vector<cv::Mat>& masks) {
+  void SetMasks(const std::vector<cv::Mat>& masks,
+                const std::vector<cv::Rect>& foreground_boxes = {}) {
     if (static_cast<int>(masks.size()) != num_cameras) {
       ThrowInputError("visual hull: {} masks for {} cameras; give one mask per camera",
                       masks.size(), num_cameras);
     }
+    S4D_CHECK(foreground_boxes.empty() ||
+                  static_cast<int>(foreground_boxes.size()) == num_cameras,
+              "visual hull: {} foreground boxes for {} cameras", foreground_boxes.size(),
+              num_cameras);
     for (int c = 0; c < num_cameras; ++c) {
       const core::Camera& cam = cameras[c].camera();
       const cv::Mat& mask = masks[c];
@@ -653,7 +658,8 @@ struct VisualHull::Impl {
             "have the calibrated image size",
             cam.name, mask.cols, mask.rows, cam.width, cam.height);
       }
-      cameras[c].SetMask(mask);
+      cameras[c].SetMask(mask,
+                         foreground_boxes.empty() ? cv::Rect() : foreground_boxes[c]);
     }
     masks_set = true;
   }
@@ -791,11 +797,12 @@ void VisualHull::AreInside(const Eigen::Vector3f* points, int count,
   }
 }
 
-HullResult VisualHull::Compute(const std::vector<cv::Mat>& masks) {
+HullResult VisualHull::Compute(const std::vector<cv::Mat>& masks,
+                               const std::vector<cv::Rect>& foreground_boxes) {
   const auto start = Clock::now();
   HullResult result;
   HullSummary& s = result.summary;
-  impl_->SetMasks(masks);
+  impl_->SetMasks(masks, foreground_boxes);
   s.prepare_ms = MsSince(start);
   const auto carve_start = Clock::now();
   Box box;

@@ -151,7 +151,11 @@ class VisualHull {
   // 127) of the camera's size. InputError naming the camera on a missing or
   // wrong mask, or a camera that sees none of the box. An empty hull is not
   // an error: the result has no triangles and summary.empty is set.
-  HullResult Compute(const std::vector<cv::Mat>& masks);
+  // `foreground_boxes`, if not empty, holds per camera a rectangle outside of
+  // which its mask is background (empty: not known), as a segmenter reports
+  // it: only that part of the mask is read.
+  HullResult Compute(const std::vector<cv::Mat>& masks,
+                     const std::vector<cv::Rect>& foreground_boxes = {});
 
   // The box the silhouette cones allow (what Compute() uses when options.bbox
   // is absent); masks as for Compute(). Empty (invalid) when nothing survives.

@@ -328,6 +328,36 @@ TEST(VisualHullTest, RandomScenesAreWatertight) {
 // The octree may stop at blocks of 2 or of 4 voxels: the corner labels are
 // the same exact point tests, so the meshes agree (vertex positions up to the
 // rounding of lattices projected from different block corners).
+TEST(VisualHullTest, ForegroundBoxesGiveTheSameMesh) {
+  // The segmenter's boxes only spare the hull reading background: tight
+  // boxes, boxes a few pixels wider (not on 64-pixel words) and an unknown
+  // box (empty) give the mesh of the masks alone, vertex for vertex.
+  const core::Rig rig = MakeRingRig(SmallStudio());
+  const CapsuleScene scene = HumanLikeScene();
+  const std::vector<cv::Mat> masks = RenderMasks(rig, scene);
+  HullOptions options;
+  options.voxel_size = 0.02;
+  options.bbox = Around(scene, 0.1);
+  VisualHull hull(rig, options);
+  const HullResult plain = hull.Compute(masks);
+  ASSERT_GT(plain.mesh.num_triangles(), 500);
+  for (const int widen : {0, 3}) {
+    std::vector<cv::Rect> boxes;
+    for (size_t c = 0; c < masks.size(); ++c) {
+      cv::Rect box = cv::boundingRect(masks[c]);
+      ASSERT_FALSE(box.empty());
+      box = cv::Rect(box.x - widen, box.y - widen, box.width + 2 * widen,
+                     box.height + 2 * widen);
+      boxes.push_back(c == 1 ? cv::Rect() : box);
+    }
+    const HullResult boxed = hull.Compute(masks, boxes);
+    ASSERT_EQ(boxed.mesh.num_vertices(), plain.mesh.num_vertices()) << widen;
+    ASSERT_EQ(boxed.mesh.num_triangles(), plain.mesh.num_triangles()) << widen;
+    EXPECT_EQ(boxed.mesh.positions, plain.mesh.positions) << widen;
+    EXPECT_EQ(boxed.mesh.triangles, plain.mesh.triangles) << widen;
+  }
+}
+
 TEST(VisualHullTest, BlockSizesGiveTheSameMesh) {
   const core::Rig rig = MakeRingRig(SmallStudio());
   const CapsuleScene scene = HumanLikeScene();

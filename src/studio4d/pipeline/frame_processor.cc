@@ -339,8 +339,14 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
     // 2. Hull and marching cubes.
     phase = Clock::now();
     hull::HullResult hull_result;
+    // The segmenter's foreground boxes spare the hull a pass over each whole
+    // mask (given masks have none).
+    std::vector<cv::Rect> foreground_boxes;
+    for (const segment::SegmentInfo& info : segmented.infos) {
+      foreground_boxes.push_back(info.foreground_box);
+    }
     try {
-      hull_result = state->hull->Compute(masks);
+      hull_result = state->hull->Compute(masks, foreground_boxes);
     } catch (const InputError& e) {
       ThrowInputError("frame {}: {}", index, e.what());
     } catch (const std::bad_alloc&) {
