@@ -1,6 +1,7 @@
 // Entry point of the `studio4d` binary: dispatches to one subcommand per file
 // and turns exceptions into a one-line error and a non-zero exit code.
 #include <malloc.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -90,11 +91,56 @@ void PrintUsage(std::FILE* out) {
   for (const auto& c : Commands()) std::fprintf(out, "  %-14s %s\n", c.name, c.summary);
 }
 
+// glibc's malloc keeps its heaps in transparent huge pages only when the
+// glibc.malloc.hugetlb tunable says so, and it reads tunables from the
+// environment when a process starts. The frame path's working data (each
+// camera's background model, the half-size images, masks, depth buffers,
+// the hull's bricks) is read a few hundred bytes of a row at a time, each
+// row on a 4 KiB page of its own; in 2 MiB pages the live frame took 5-11%
+// less CPU on the 2-core VM (docs/BENCHMARKS.md). So the binary runs itself
+// again, once, with the tunable added, unless the environment already names
+// it (GLIBC_TUNABLES=glibc.malloc.hugetlb=0 opts out), the kernel has no
+// transparent huge pages, or a sanitizer owns the allocator.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define STUDIO4D_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define STUDIO4D_SANITIZED 1
+#endif
+#endif
+constexpr char kHugeTlbTunable[] = "glibc.malloc.hugetlb";
+void RunAgainWithHugePageHeaps(char** argv) {
+#ifndef STUDIO4D_SANITIZED
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  if (tunables != nullptr && std::strstr(tunables, kHugeTlbTunable) != nullptr) return;
+  std::FILE* mode = std::fopen("/sys/kernel/mm/transparent_hugepage/enabled", "r");
+  if (mode == nullptr) return;
+  char line[128] = {};
+  const bool read = std::fgets(line, sizeof line, mode) != nullptr;
+  std::fclose(mode);
+  if (!read || std::strstr(line, "[never]") != nullptr) return;
+  std::string value = std::string(kHugeTlbTunable) + "=1";
+  if (tunables != nullptr && *tunables) value = std::string(tunables) + ":" + value;
+  if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);
+  // Not run again (no /proc): go on with ordinary pages, and without the
+  // variable, which would otherwise pass to the processes this one starts.
+  if (tunables != nullptr) {
+    setenv("GLIBC_TUNABLES", tunables, 1);
+  } else {
+    unsetenv("GLIBC_TUNABLES");
+  }
+#else
+  (void)argv;
+#endif
+}
+
 }  // namespace
 }  // namespace studio4d::cli
 
 int main(int argc, char** argv) {
   using namespace studio4d;
+  cli::RunAgainWithHugePageHeaps(argv);
   // Every frame allocates images, masks and meshes of a few MB each. By
   // default glibc maps such blocks fresh and unmaps them at free, so each
   // frame faults its pages in again: on a VM that costs a fifth of a live
@@ -116,6 +162,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "studio4d: error: STUDIO4D_LOG_LEVEL: %s\n", e.what());
       return 2;
     }
+  }
+  if (const char* tunables = std::getenv("GLIBC_TUNABLES");
+      tunables != nullptr && std::strstr(tunables, "glibc.malloc.hugetlb=1") != nullptr) {
+    spdlog::debug("malloc: heaps in transparent huge pages (GLIBC_TUNABLES={})",
+                  tunables);
   }
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
     cli::PrintUsage(stdout);

@@ -19,4 +19,5 @@ studio4d_add_test(core file_io_test DEPS studio4d::core opencv_core opencv_imgco
 studio4d_add_test(core png_decode_test
   DEPS studio4d::core opencv_core opencv_imgcodecs PNG::PNG ZLIB::ZLIB)
 studio4d_add_test(core fingerprint_test DEPS studio4d::core)
+studio4d_add_test(core memory_test DEPS studio4d::core)
 studio4d_add_test(core shrink_test DEPS studio4d::core opencv_core opencv_imgproc)
