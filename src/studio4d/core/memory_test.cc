@@ -10,7 +10,8 @@ namespace studio4d::core {
 namespace {
 
 TEST(HugePageBlock, IsAlignedZeroedAndWritable) {
-  for (const size_t bytes : {size_t{0}, size_t{1}, size_t{5} << 20, (size_t{2} << 20) + 3}) {
+  for (const size_t bytes :
+       {size_t{0}, size_t{1}, size_t{5} << 20, (size_t{2} << 20) + 3}) {
     HugePageBlock block(bytes);
     EXPECT_EQ(block.size(), bytes);
     ASSERT_NE(block.data(), nullptr);

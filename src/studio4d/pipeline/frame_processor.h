@@ -80,12 +80,15 @@ struct FrameProcessorOptions {
   // live mode's: an actor covers a tenth to a fifth of each image, so most
   // of segmentation's time went to pixels no silhouette reaches. A
   // silhouette that reaches its region's edge is segmented again in a
-  // larger region or whole, and each camera's every
-  // `region_refresh_frames`-th image is segmented whole, the cameras in
-  // turn (default 25: once a second at 25 fps), so that what enters from
-  // outside is found.
+  // larger region or whole. What enters from outside is found in the
+  // threshold's sample rows (every 15th row at half size: a run of 8
+  // foreground pixels there outside the region has the image segmented
+  // whole), and, for what is too small for the sample, each camera's every
+  // `region_refresh_frames`-th image is segmented whole, the cameras in turn
+  // (default 250: every 10 s at 25 fps; at once a second the refreshes were
+  // a sixth of the live segmentation's time).
   bool track_regions = false;
-  int region_refresh_frames = 25;
+  int region_refresh_frames = 250;
   void Check() const;  // InputError naming the field
 };
 

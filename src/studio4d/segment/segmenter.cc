@@ -116,7 +116,7 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
   const int reach = 2 * (clean_.open_radius + clean_.close_radius) + 2;
   SegmentInfo local;
   SegmentInfo* out = info ? info : &local;
-  bool overflowed = false;
+  bool overflowed = false, outside = false;
   cv::Rect region = region_in & image;
   // A silhouette that reaches an edge of the region that is not the
   // image's may go on outside it: the region grows on that side by its own
@@ -129,6 +129,10 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
     if (region.empty() || 2 * padded.area() > image.area()) break;
     *out = SegmentInfo{};
     const cv::Mat raw = RawMaskWithin(frame, region, sample_row_step, materialize, out);
+    if (out->foreground_outside_region) {
+      outside = true;
+      break;
+    }
     if (raw.empty()) break;
     cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
     raw.copyTo(mask(region));
@@ -160,6 +164,7 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
   if (materialize) materialize(image, 1);
   cv::Mat mask = Segment(frame, out);
   out->region_overflow = overflowed;
+  out->foreground_outside_region = outside;
   return mask;
 }
 
@@ -218,6 +223,16 @@ class SphericalSegmenter : public Segmenter {
     SphericalDifference(*input, sample.background, options_, &diff_, &histogram_);
     const RobustThreshold t = RobustThresholdFromHistogram(histogram_, options_);
     Report(t, info);
+    // Beyond the region widened by its own size: nearer foreground is the
+    // silhouette going on past the region's edge, which SegmentWithin
+    // follows by growing the region.
+    const cv::Rect reach = cv::Rect(region.x - region.width, region.y - region.height,
+                                    3 * region.width, 3 * region.height) &
+                           cv::Rect(0, 0, frame.cols, frame.rows);
+    if (ForegroundOutside(sample.rows, reach, t.threshold)) {
+      info->foreground_outside_region = true;
+      return {};
+    }
     // The region's pixels against the same background, cut to the region.
     const SphericalBackground within{
         {background_planes_.planes.rho(region), background_planes_.planes.theta(region),
@@ -249,6 +264,36 @@ class SphericalSegmenter : public Segmenter {
     }
     return std::nullopt;
   }
+
+  // Whether a sample row holds, outside `region`, a run of pixels above the
+  // threshold long enough to outlast the cleaning: something that entered
+  // the image away from the tracked silhouette. diff_ holds the rows'
+  // differences.
+  bool ForegroundOutside(const std::vector<int>& rows, const cv::Rect& region,
+                         double threshold) const {
+    const uint16_t t = static_cast<uint16_t>(std::min(std::floor(threshold), 65535.0));
+    const auto run_above = [&](const uint16_t* d, int x0, int x1) {
+      int run = 0;
+      for (int x = x0; x < x1; ++x) {
+        run = d[x] > t ? run + 1 : 0;
+        if (run >= kOutsideRun) return true;
+      }
+      return false;
+    };
+    for (size_t i = 0; i < rows.size(); ++i) {
+      const uint16_t* d = diff_.ptr<uint16_t>(static_cast<int>(i));
+      const bool crosses = rows[i] >= region.y && rows[i] < region.br().y;
+      if (!crosses) {
+        if (run_above(d, 0, diff_.cols)) return true;
+      } else if (run_above(d, 0, region.x) || run_above(d, region.br().x, diff_.cols)) {
+        return true;
+      }
+    }
+    return false;
+  }
+  // Pixels in a row: a person or a prop coming in, not noise (an opening of
+  // radius 1 already takes runs of up to 2).
+  static constexpr int kOutsideRun = 8;
 
   void Report(const RobustThreshold& t, SegmentInfo* info) const {
     info->threshold = t.threshold;

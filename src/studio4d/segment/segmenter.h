@@ -79,6 +79,9 @@ struct SegmentInfo {
   // SegmentWithin: the foreground reached the region's edge, so a larger
   // region (within_region) or the whole image was segmented after all.
   bool region_overflow = false;
+  // SegmentWithin: the threshold's sample rows held foreground outside the
+  // region (something entered elsewhere), so the whole image was segmented.
+  bool foreground_outside_region = false;
   // The foreground's bounding box in the mask (empty when there is none):
   // the next frame's region, found here within the part of the mask that
   // can hold foreground rather than by the caller over the whole mask.
@@ -119,8 +122,9 @@ class Segmenter {
   explicit Segmenter(const CleanOptions& clean) : clean_(clean) {}
   // The raw mask of `region` only (CV_8UC1 of the region's size), or empty
   // when the method segments whole images only (then before reading any
-  // pixel). Reads the sample rows and the region only, each after
-  // `materialize` (non-null) was called for it.
+  // pixel) or when the sample rows show foreground outside the region (then
+  // with info->foreground_outside_region set). Reads the sample rows and the
+  // region only, each after `materialize` (non-null) was called for it.
   virtual cv::Mat RawMaskWithin(const cv::Mat& /*frame*/, const cv::Rect& /*region*/,
                                 int /*sample_row_step*/,
                                 const Materialize& /*materialize*/,

@@ -151,13 +151,26 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   EXPECT_TRUE(info.within_region);
   EXPECT_GE(CompareMasks(grown, whole).f1, 0.999);
   EXPECT_EQ(info.foreground_box, cv::boundingRect(grown));
-  // A tenth of it: twice grown, still too small: the whole image.
+  // A tenth of it: the figure goes on beyond the region widened by its own
+  // size, where the sample rows find it: the whole image.
   const cv::Rect tenth(region.x, region.y, region.width, region.height / 10);
   const cv::Mat fallback = segmenter->SegmentWithin(scene.frame, tenth, 8, &info);
-  EXPECT_TRUE(info.region_overflow);
+  EXPECT_TRUE(info.foreground_outside_region);
   EXPECT_FALSE(info.within_region);
   EXPECT_EQ(cv::countNonZero(fallback != whole), 0);
   EXPECT_EQ(info.foreground_box, box);
+  // A region away from the figure (someone who entered elsewhere): the
+  // sample rows find it outside, and the image is segmented whole.
+  const cv::Rect away = box.x > so.width / 2 ? cv::Rect(4, 4, 100, 100)
+                                             : cv::Rect(so.width - 104, 4, 100, 100);
+  ASSERT_TRUE((away & box).empty());
+  const cv::Mat found = segmenter->SegmentWithin(scene.frame, away, 8, &info);
+  EXPECT_TRUE(info.foreground_outside_region);
+  EXPECT_FALSE(info.within_region);
+  EXPECT_EQ(cv::countNonZero(found != whole), 0);
+  // Around the figure, nothing outside.
+  segmenter->SegmentWithin(scene.frame, region, 8, &info);
+  EXPECT_FALSE(info.foreground_outside_region);
   // Most of the image: segmented whole.
   segmenter->SegmentWithin(scene.frame, cv::Rect(0, 0, 800, 600), 8, &info);
   EXPECT_FALSE(info.within_region);
