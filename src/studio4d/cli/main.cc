@@ -97,10 +97,12 @@ void PrintUsage(std::FILE* out) {
 // camera's background model, the half-size images, masks, depth buffers,
 // the hull's bricks) is read a few hundred bytes of a row at a time, each
 // row on a 4 KiB page of its own; in 2 MiB pages the live frame took 5-11%
-// less CPU on the 2-core VM (docs/BENCHMARKS.md). So the binary runs itself
+// less CPU on the 2-core VM (docs/BENCHMARKS.md). So `live` runs itself
 // again, once, with the tunable added, unless the environment already names
 // it (GLIBC_TUNABLES=glibc.malloc.hugetlb=0 opts out), the kernel has no
-// transparent huge pages, or a sanitizer owns the allocator.
+// transparent huge pages, or a sanitizer owns the allocator. Only `live`:
+// `run` allocates new blocks every frame, and the kernel's compaction for
+// each new huge page made it 15-25% slower.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define STUDIO4D_SANITIZED 1
 #elif defined(__has_feature)
@@ -109,8 +111,9 @@ void PrintUsage(std::FILE* out) {
 #endif
 #endif
 constexpr char kHugeTlbTunable[] = "glibc.malloc.hugetlb";
-void RunAgainWithHugePageHeaps(char** argv) {
+void RunAgainWithHugePageHeaps(int argc, char** argv) {
 #ifndef STUDIO4D_SANITIZED
+  if (argc < 2 || std::strcmp(argv[1], "live") != 0) return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   if (tunables != nullptr && std::strstr(tunables, kHugeTlbTunable) != nullptr) return;
   std::FILE* mode = std::fopen("/sys/kernel/mm/transparent_hugepage/enabled", "r");
@@ -131,6 +134,7 @@ void RunAgainWithHugePageHeaps(char** argv) {
     unsetenv("GLIBC_TUNABLES");
   }
 #else
+  (void)argc;
   (void)argv;
 #endif
 }
@@ -140,7 +144,7 @@ void RunAgainWithHugePageHeaps(char** argv) {
 
 int main(int argc, char** argv) {
   using namespace studio4d;
-  cli::RunAgainWithHugePageHeaps(argv);
+  cli::RunAgainWithHugePageHeaps(argc, argv);
   // Every frame allocates images, masks and meshes of a few MB each. By
   // default glibc maps such blocks fresh and unmaps them at free, so each
   // frame faults its pages in again: on a VM that costs a fifth of a live
