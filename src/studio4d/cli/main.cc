@@ -111,6 +111,7 @@ void PrintUsage(std::FILE* out) {
 #endif
 #endif
 constexpr char kHugeTlbTunable[] = "glibc.malloc.hugetlb";
+constexpr char kHugeTlbOn[] = "glibc.malloc.hugetlb=1";
 void RunAgainWithHugePageHeaps(int argc, char** argv) {
 #ifndef STUDIO4D_SANITIZED
   if (argc < 2 || std::strcmp(argv[1], "live") != 0) return;
@@ -122,7 +123,7 @@ void RunAgainWithHugePageHeaps(int argc, char** argv) {
   const bool read = std::fgets(line, sizeof line, mode) != nullptr;
   std::fclose(mode);
   if (!read || std::strstr(line, "[never]") != nullptr) return;
-  std::string value = std::string(kHugeTlbTunable) + "=1";
+  std::string value = kHugeTlbOn;
   if (tunables != nullptr && *tunables) value = std::string(tunables) + ":" + value;
   if (setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
   execv("/proc/self/exe", argv);
@@ -168,7 +169,7 @@ int main(int argc, char** argv) {
     }
   }
   if (const char* tunables = std::getenv("GLIBC_TUNABLES");
-      tunables != nullptr && std::strstr(tunables, "glibc.malloc.hugetlb=1") != nullptr) {
+      tunables != nullptr && std::strstr(tunables, cli::kHugeTlbOn) != nullptr) {
     spdlog::debug("malloc: heaps in transparent huge pages (GLIBC_TUNABLES={})",
                   tunables);
   }

@@ -65,31 +65,11 @@ ReplaySource::ReplaySource(const capture::FrameSource& source,
   if (!(seconds >= 0)) ThrowInputError("--seconds must be >= 0, got {}", seconds);
   if (indices.empty()) ThrowInputError("the take has no frames to replay");
   take_.reserve(indices.size());
-  // The frames are copied into one block of huge pages as they are decoded
-  // (core::HugePageBlock: the frame path reads them a region's rows at a
-  // time), sized from the first frame; an image that does not fit (a take
-  // whose sizes change) keeps its own memory.
-  const auto aligned = [](size_t bytes) { return (bytes + 63) / 64 * 64; };
-  size_t used = 0;
   for (int index : indices) {
     capture::FrameSet frame = source.Read(index);
     if (frame.num_missing() > 0) {
       ThrowInputError("frame {} cannot be replayed: {}", index,
                       frame.MissingSummary(cameras_));
-    }
-    if (!memory_) {
-      size_t frame_bytes = 0;
-      for (const cv::Mat& image : frame.images)
-        frame_bytes += aligned(image.total() * image.elemSize());
-      memory_ = std::make_unique<core::HugePageBlock>(frame_bytes * indices.size());
-    }
-    for (cv::Mat& image : frame.images) {
-      const size_t bytes = image.total() * image.elemSize();
-      if (used + aligned(bytes) > memory_->size()) continue;
-      cv::Mat copy(image.rows, image.cols, image.type(), memory_->data() + used);
-      image.copyTo(copy);
-      image = copy;
-      used += aligned(bytes);
     }
     take_.push_back(std::move(frame));
   }

@@ -28,7 +28,6 @@
 #include <vector>
 
 #include "studio4d/capture/frame_source.h"
-#include "studio4d/core/memory.h"
 #include "studio4d/pipeline/frame_processor.h"
 
 namespace studio4d::pipeline {
@@ -74,8 +73,6 @@ class ReplaySource : public LiveSource {
 
  private:
   std::vector<std::string> cameras_;
-  // The take's pixels (take_'s images point into it).
-  std::unique_ptr<core::HugePageBlock> memory_;
   std::vector<capture::FrameSet> take_;
   double fps_;
   bool loop_;

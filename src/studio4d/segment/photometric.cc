@@ -111,23 +111,13 @@ void CompensateFrame(const cv::Mat& frame, const cv::Mat& background,
   // which the compensated background would clip. Flat per-element arrays and
   // float arithmetic keep the loop free of lookups and branches, so it
   // vectorises (a per-channel table lookup took three times as long).
-  // The three channels' values are computed once and repeated: a division
-  // and a ceil per element cost as much as a short region's compensation.
   const int n = frame.cols * 3;
-  float channel_inverse[3];
-  uint8_t channel_clip_from[3];
-  for (int c = 0; c < 3; ++c) {
-    channel_inverse[c] = static_cast<float>(1.0 / gains.bgr[c]);
-    channel_clip_from[c] =
-        static_cast<uint8_t>(std::min(255.0, std::ceil(250.0 / gains.bgr[c])));
-  }
   std::vector<float> inverse(n);
   std::vector<uint8_t> clip_from(n);
-  for (int i = 0; i < n; i += 3) {
-    for (int c = 0; c < 3; ++c) {
-      inverse[i + c] = channel_inverse[c];
-      clip_from[i + c] = channel_clip_from[c];
-    }
+  for (int i = 0; i < n; ++i) {
+    const double g = gains.bgr[i % 3];
+    inverse[i] = static_cast<float>(1.0 / g);
+    clip_from[i] = static_cast<uint8_t>(std::min(255.0, std::ceil(250.0 / g)));
   }
   for (int y = 0; y < frame.rows; ++y) {
     if (y + core::kPrefetchRowsAhead < frame.rows) {
