@@ -48,6 +48,9 @@ mesh="$tmp/result/meshes/$(printf '%06d' $frame).glb"
 "$bin" render --mesh "$mesh" --calib "$tmp/capture/truth/calib.json" --camera "$camera" \
   --out "$tmp/cpu_color.png" --no-distortion
 
+# The log exists before the server starts: the background child opens it,
+# and the polling below may read it first.
+: >"$tmp/view.log"
 "$bin" view "$tmp/result" --port 0 >"$tmp/view.log" 2>&1 &
 server=$!
 url=""

@@ -21,6 +21,9 @@ fi
 export STUDIO4D_LOG_LEVEL=warn
 "$bin" synth --preset tiny --frames 4 --calibration-frames 4 --background-frames 3 \
   --out "$tmp/capture" >/dev/null
+# The log exists before the server starts: the background child opens it,
+# and the polling below may read it first.
+: >"$tmp/live.log"
 "$bin" live --capture "$tmp/capture" --calib "$tmp/capture/truth/calib.json" \
   --paced 10 --loop --seconds 120 --voxel 0.02 --port 0 --report "$tmp/live.json" \
   >"$tmp/live.log" 2>&1 &
