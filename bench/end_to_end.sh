@@ -8,7 +8,9 @@
 #            a second a frame on this VM, and a take of a few seconds is
 #            what a studio runs)
 #   live     `studio4d live`: the take replayed at 25 fps for 20 s (looped),
-#            half-resolution masks, 1 cm voxels, vertex colours, nothing written
+#            half-resolution masks, 1 cm voxels, vertex colours, nothing written;
+#            twice: the take stored as colour PNGs, and the same scene stored
+#            as raw RGGB mosaics (synth --format bayer), replayed raw
 # Prints per-stage ms per frame (median, p95), frames per second, peak RSS
 # and the core count. The synthetic take is rendered once into
 # BUILD/bench-data/ and reused.
@@ -28,6 +30,13 @@ if [ ! -f "$data/capture.json" ]; then
     --out "$data.partial" >/dev/null
   mv "$data.partial" "$data"
 fi
+if [ ! -f "$data-bayer/capture.json" ]; then
+  echo "end_to_end: rendering it again as raw Bayer mosaics into $data-bayer (once)" >&2
+  rm -rf "$data-bayer.partial"
+  "$bin" synth --preset studio --frames "$frames" --calibration-frames 2 --format bayer \
+    --out "$data-bayer.partial" >/dev/null
+  mv "$data-bayer.partial" "$data-bayer"
+fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 export STUDIO4D_LOG_LEVEL=warn
@@ -40,6 +49,9 @@ bash "$(dirname "$0")/loop_take.sh" "$data" "$quality_frames" "$tmp/take"
 /usr/bin/time -f '%e %M' -o "$tmp/live.time" \
   "$bin" live --capture "$data" --calib "$data/truth/calib.json" --paced 25 --loop \
   --seconds "$live_seconds" --report "$tmp/live.json" >/dev/null
+/usr/bin/time -f '%e %M' -o "$tmp/live-bayer.time" \
+  "$bin" live --capture "$data-bayer" --calib "$data-bayer/truth/calib.json" --paced 25 \
+  --loop --seconds "$live_seconds" --report "$tmp/live-bayer.json" >/dev/null
 
 python3 - "$tmp" "$frames" <<'EOF'
 import json, os, statistics, sys
@@ -64,18 +76,22 @@ if frames_s:
     print(f"  frames   {frames_s / len(frames):.3f} s a frame wall once set up "
           f"({len(frames) / frames_s:.2f} fps), {run['seconds'] / len(frames):.3f} s "
           f"with the set-up ({run['setup_seconds']:.1f} s)")
-live = json.load(open(os.path.join(tmp, 'live.json')))
-wall, rss = time_file('live.time')
-lat = live['latency_ms']
-print(f"live (half-size masks, 1 cm, vertex colours): offered {live['frames_offered']} at "
-      f"{live['fps_offered']:g} fps, done {live['frames_done']}, dropped "
-      f"{live['frames_dropped']}, {live['fps_achieved']:.2f} fps achieved, "
-      f"peak RSS {rss:.0f} MiB")
-print(f"  latency  p50 {lat['p50']:.1f} ms  p95 {lat['p95']:.1f} ms  max {lat['max']:.1f} ms")
-cpu = live.get('cpu_ms_per_frame', 0)
-if cpu:
-    print(f"  cpu      {cpu:.1f} ms a frame, all threads: {1000 * live['threads'] / cpu:.1f} fps "
-          f"on {live['threads']} cores nobody else uses")
-for stage, s in live['stage_ms'].items():
-    print(f"  {stage:8s} median {s['p50']:7.1f} ms  p95 {s['p95']:7.1f} ms")
+def print_live(name, what):
+    live = json.load(open(os.path.join(tmp, name + '.json')))
+    wall, rss = time_file(name + '.time')
+    lat = live['latency_ms']
+    print(f"live ({what}: half-size masks, 1 cm, vertex colours): offered "
+          f"{live['frames_offered']} at {live['fps_offered']:g} fps, done "
+          f"{live['frames_done']}, dropped {live['frames_dropped']}, "
+          f"{live['fps_achieved']:.2f} fps achieved, peak RSS {rss:.0f} MiB")
+    print(f"  latency  p50 {lat['p50']:.1f} ms  p95 {lat['p95']:.1f} ms  max {lat['max']:.1f} ms")
+    cpu = live.get('cpu_ms_per_frame', 0)
+    if cpu:
+        print(f"  cpu      {cpu:.1f} ms a frame, all threads: "
+              f"{1000 * live['threads'] / cpu:.1f} fps on {live['threads']} cores nobody "
+              f"else uses")
+    for stage, s in live['stage_ms'].items():
+        print(f"  {stage:8s} median {s['p50']:7.1f} ms  p95 {s['p95']:7.1f} ms")
+print_live('live', 'colour take')
+print_live('live-bayer', 'raw Bayer take')
 EOF

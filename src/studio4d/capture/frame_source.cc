@@ -8,6 +8,7 @@
 #include "studio4d/capture/videoio.h"
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/file_io.h"
 #include "studio4d/core/fingerprint.h"
 
 namespace studio4d::capture {
@@ -29,8 +30,10 @@ std::string FrameSet::MissingSummary(const std::vector<std::string>& cameras) co
   return s;
 }
 
-ImageFolderSource::ImageFolderSource(CaptureInfo capture, FrameKind kind)
-    : capture_(std::move(capture)), kind_(kind) {}
+ImageFolderSource::ImageFolderSource(CaptureInfo capture, FrameKind kind, bool raw)
+    : capture_(std::move(capture)),
+      kind_(kind),
+      raw_(raw && capture_.bayer != Bayer::kNone) {}
 
 const std::vector<int>& ImageFolderSource::indices() const {
   switch (kind_) {
@@ -44,6 +47,18 @@ const std::vector<int>& ImageFolderSource::indices() const {
   return capture_.calibration_indices;
 }
 
+std::filesystem::path ImageFolderSource::Path(int camera, int index) const {
+  switch (kind_) {
+    case FrameKind::kTake:
+      return capture_.FramePath(camera, index);
+    case FrameKind::kBackground:
+      return capture_.BackgroundPath(camera, index);
+    case FrameKind::kCalibration:
+      break;
+  }
+  return capture_.CalibrationPath(camera, index);
+}
+
 FrameSet ImageFolderSource::Read(int index) const {
   FrameSet set;
   set.index = index;
@@ -51,8 +66,13 @@ FrameSet ImageFolderSource::Read(int index) const {
   const int n = capture_.num_cameras();
   set.images.resize(n);
   set.errors.resize(n);
+  if (raw_) set.bayer = capture_.bayer;
   for (int c = 0; c < n; ++c) {
     try {
+      if (raw_) {
+        set.images[c] = core::ReadGrayImage(Path(c, index));
+        continue;
+      }
       switch (kind_) {
         case FrameKind::kTake:
           set.images[c] = ReadFrame(capture_, c, index);
@@ -79,10 +99,7 @@ std::string ImageFolderSource::Fingerprint(int index) const {
       .Add(static_cast<int64_t>(capture_.bayer));
   f.Add(index);
   for (int c = 0; c < capture_.num_cameras(); ++c) {
-    const std::filesystem::path path =
-        kind_ == FrameKind::kTake         ? capture_.FramePath(c, index)
-        : kind_ == FrameKind::kBackground ? capture_.BackgroundPath(c, index)
-                                          : capture_.CalibrationPath(c, index);
+    const std::filesystem::path path = Path(c, index);
     // The extension picks the decoder; a missing file is a state of its own.
     f.Add(path.filename().string());
     std::error_code ec;
@@ -194,8 +211,9 @@ std::unique_ptr<FrameSource> OpenFrameSource(const CaptureInfo& capture, FrameKi
 }
 
 std::vector<std::vector<cv::Mat>> ReadBackgrounds(const CaptureInfo& capture,
-                                                  std::vector<std::string>* digests) {
-  const ImageFolderSource source(capture, FrameKind::kBackground);
+                                                  std::vector<std::string>* digests,
+                                                  bool raw) {
+  const ImageFolderSource source(capture, FrameKind::kBackground, raw);
   std::vector<std::vector<cv::Mat>> backgrounds(capture.num_cameras());
   for (int index : capture.background_indices) {
     FrameSet set = source.Read(index);

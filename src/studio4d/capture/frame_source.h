@@ -9,6 +9,7 @@
 // interface.
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,9 +24,13 @@ namespace studio4d::capture {
 struct FrameSet {
   int index = 0;
   double time_s = 0;  // index / fps
-  // BGR 8-bit per camera, in the source's camera order. An empty Mat: that
-  // camera's image is missing or unreadable, and errors[c] says why.
+  // BGR 8-bit per camera, in the source's camera order, or the raw 8-bit
+  // mosaics when `bayer` says so. An empty Mat: that camera's image is
+  // missing or unreadable, and errors[c] says why.
   std::vector<cv::Mat> images;
+  // kRGGB: `images` are RGGB mosaics as the sensors gave them (a source
+  // asked for raw frames, ImageFolderSource's `raw`), not debayered.
+  Bayer bayer = Bayer::kNone;
   std::vector<std::string> errors;
   int num_missing() const;
   // "cam03: <why>; cam07: <why>" (empty when every image is there).
@@ -56,10 +61,12 @@ enum class FrameKind { kTake, kBackground, kCalibration };
 
 // The images of one of a capture folder's kinds (frames/, background/,
 // calibration/), decoded as capture::ReadFrame does (debayered when
-// capture.json has "bayer": "RGGB").
+// capture.json has "bayer": "RGGB"). With `raw`, a Bayer capture's images
+// come as the stored mosaics instead (FrameSet::bayer), for a reader that
+// debayers them its own way (the live path's half-size quads).
 class ImageFolderSource : public FrameSource {
  public:
-  ImageFolderSource(CaptureInfo capture, FrameKind kind);
+  ImageFolderSource(CaptureInfo capture, FrameKind kind, bool raw = false);
   const std::vector<std::string>& cameras() const override { return capture_.cameras; }
   const std::vector<int>& indices() const override;
   double fps() const override { return capture_.fps; }
@@ -68,8 +75,10 @@ class ImageFolderSource : public FrameSource {
   const CaptureInfo& capture() const { return capture_; }
 
  private:
+  std::filesystem::path Path(int camera, int index) const;
   CaptureInfo capture_;
   FrameKind kind_;
+  bool raw_;
 };
 
 // The take of a capture whose frames/ holds one video per camera
@@ -102,8 +111,10 @@ std::unique_ptr<FrameSource> OpenFrameSource(const CaptureInfo& capture, FrameKi
 // order), each instant decoded once. InputError naming the frame and the
 // cameras when an image is missing or unreadable. When `digests` is given,
 // each frame's FrameSource::Fingerprint is appended to it (a result made
-// from these backgrounds depends on them).
+// from these backgrounds depends on them). With `raw`, a Bayer capture's
+// backgrounds are its stored mosaics (see ImageFolderSource).
 std::vector<std::vector<cv::Mat>> ReadBackgrounds(
-    const CaptureInfo& capture, std::vector<std::string>* digests = nullptr);
+    const CaptureInfo& capture, std::vector<std::string>* digests = nullptr,
+    bool raw = false);
 
 }  // namespace studio4d::capture

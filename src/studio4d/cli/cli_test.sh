@@ -282,6 +282,14 @@ check "live replays the take and reports" bash -c "'$bin' live --capture '$tmp/c
   --calib '$tmp/cap/truth/calib.json' --voxel 0.02 --paced 20 --report '$tmp/live.json' \
   >'$tmp/live.out' 2>&1 && grep -q '\"frames_done\"' '$tmp/live.json' && \
   grep -q 'fps achieved' '$tmp/live.out'"
+# A Bayer take is replayed as its raw mosaics, each quad a half-size pixel.
+check "live replays a Bayer take raw" bash -c "'$bin' synth --out '$tmp/bayercap' \
+  --preset tiny --frames 2 --calibration-frames 4 --background-frames 2 --format bayer \
+  >/dev/null 2>&1 && STUDIO4D_LOG_LEVEL=info '$bin' live --capture '$tmp/bayercap' \
+  --calib '$tmp/bayercap/truth/calib.json' --voxel 0.02 --paced 20 \
+  --report '$tmp/live_bayer.json' >'$tmp/live_bayer.out' 2>&1 && \
+  grep -q 'raw Bayer mosaics' '$tmp/live_bayer.out' && \
+  grep -q '\"frames_done\": 2' '$tmp/live_bayer.json'"
 
 echo "cli_test: $passes passed, $failures failed"
 [ "$failures" -eq 0 ]

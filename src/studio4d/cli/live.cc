@@ -123,8 +123,13 @@ int RunLive(int argc, char** argv) {
         "--method chroma or dark",
         capture.root.string());
   }
-  const pipeline::FrameProcessor frame_processor(rig, capture::ReadBackgrounds(capture),
-                                                 processor);
+  // A replayed Bayer take stays raw in memory, a third of the bytes, and its
+  // quads are the half-size pixels (FrameProcessorOptions::raw_rggb).
+  processor.raw_rggb = rig_path.empty() && capture.bayer == capture::Bayer::kRGGB &&
+                       capture.frame_videos.empty() &&
+                       pipeline::HalvesRawMosaics(rig, processor.downscale);
+  const pipeline::FrameProcessor frame_processor(
+      rig, capture::ReadBackgrounds(capture, nullptr, processor.raw_rggb), processor);
 
   std::unique_ptr<pipeline::LiveSource> source;
   std::unique_ptr<capture::FrameSource> take;
@@ -146,10 +151,15 @@ int RunLive(int argc, char** argv) {
     source = std::make_unique<pipeline::CameraLiveSource>(
         acquire::OpenCameras(rig_config), names, white_balance, rig_config.fps, seconds);
   } else {
-    take = capture::OpenFrameSource(capture, capture::FrameKind::kTake);
+    if (processor.raw_rggb) {
+      take = std::make_unique<capture::ImageFolderSource>(
+          capture, capture::FrameKind::kTake, /*raw=*/true);
+    } else {
+      take = capture::OpenFrameSource(capture, capture::FrameKind::kTake);
+    }
     const std::vector<int> indices = capture::SelectFrames(take->indices(), frames);
-    spdlog::info("live: decoding {} frames of {} cameras into memory", indices.size(),
-                 rig.size());
+    spdlog::info("live: decoding {} frames of {} cameras into memory{}", indices.size(),
+                 rig.size(), processor.raw_rggb ? " (raw Bayer mosaics)" : "");
     auto replay = std::make_unique<pipeline::ReplaySource>(
         *take, indices, paced > 0 ? paced : capture.fps, loop, seconds);
     spdlog::info("live: take in memory ({}); replaying at {:g} fps{}",

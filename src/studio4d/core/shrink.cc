@@ -54,6 +54,19 @@ void HalveRow(const uint8_t* __restrict r0, const uint8_t* __restrict r1,
   if (width > 0) std::memcpy(out + 3 * (width - 1), b + 6 * (width - 1), 3);
 }
 
+// One half-size row of an RGGB mosaic's quads: r0 the quads' R G row, r1
+// their G B row. Not inlined, for the restrict pointers (see above).
+[[gnu::noinline]] S4D_VECTOR_CLONES void HalveRowRggb(const uint8_t* __restrict r0,
+                                                      const uint8_t* __restrict r1,
+                                                      uint8_t* __restrict out,
+                                                      int width) {
+  for (int x = 0; x < width; ++x) {
+    out[3 * x] = r1[2 * x + 1];
+    out[3 * x + 1] = static_cast<uint8_t>((r0[2 * x + 1] + r1[2 * x] + 1) >> 1);
+    out[3 * x + 2] = r0[2 * x];
+  }
+}
+
 }  // namespace
 
 bool ShrinksByBlocks(const cv::Size& size, int factor) {
@@ -143,6 +156,39 @@ cv::Mat ShrinkByBlocks(const cv::Mat& image, int factor) {
   cv::Mat shrunk(image.rows / factor, image.cols / factor, image.type());
   ShrinkByBlocks(image, factor, cv::Rect(0, 0, shrunk.cols, shrunk.rows), &shrunk);
   return shrunk;
+}
+
+void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr, int row_step) {
+  S4D_CHECK(mosaic.type() == CV_8UC1,
+            "HalveRggb: an 8-bit one-channel mosaic, got type {}", mosaic.type());
+  S4D_CHECK(ShrinksByBlocks(mosaic.size(), 2),
+            "HalveRggb: {}x{} is not a whole number of quads", mosaic.cols, mosaic.rows);
+  const cv::Size size(mosaic.cols / 2, mosaic.rows / 2);
+  S4D_CHECK(bgr->size() == size && bgr->type() == CV_8UC3,
+            "HalveRggb: the output must be {}x{} BGR", size.width, size.height);
+  S4D_CHECK((rect & cv::Rect(cv::Point(), size)) == rect,
+            "HalveRggb: the rectangle is outside the half-size image");
+  S4D_CHECK(row_step >= 1, "HalveRggb: row_step must be >= 1, got {}", row_step);
+  const int bytes = 2 * rect.width;
+  for (int y = rect.y; y < rect.br().y; y += row_step) {
+    // Short rows read cold stall as ShrinkByBlocks' do: prefetched ahead.
+    if (y + kPrefetchRowsAhead * row_step < rect.br().y) {
+      const int ahead = 2 * (y + kPrefetchRowsAhead * row_step);
+      PrefetchRange(mosaic.ptr<uint8_t>(ahead) + 2 * rect.x, bytes);
+      PrefetchRange(mosaic.ptr<uint8_t>(ahead + 1) + 2 * rect.x, bytes);
+    }
+    HalveRowRggb(mosaic.ptr<uint8_t>(2 * y) + 2 * rect.x,
+                 mosaic.ptr<uint8_t>(2 * y + 1) + 2 * rect.x,
+                 bgr->ptr<uint8_t>(y) + 3 * rect.x, rect.width);
+  }
+}
+
+cv::Mat HalveRggb(const cv::Mat& mosaic) {
+  S4D_CHECK(mosaic.type() == CV_8UC1,
+            "HalveRggb: an 8-bit one-channel mosaic, got type {}", mosaic.type());
+  cv::Mat bgr(mosaic.rows / 2, mosaic.cols / 2, CV_8UC3);
+  HalveRggb(mosaic, cv::Rect(0, 0, bgr.cols, bgr.rows), &bgr);
+  return bgr;
 }
 
 }  // namespace studio4d::core

@@ -2,7 +2,8 @@
 // output pixel is the mean of its own factor x factor block. Because every
 // output pixel depends on its block only, any part of the shrunk image can
 // be made alone and comes out as it does in the whole, which lets the live
-// path shrink only what segmentation reads.
+// path shrink only what segmentation reads. The same for a raw RGGB mosaic:
+// each 2x2 quad is one colour pixel, as a colour sensor's 2x2 binning gives.
 #pragma once
 
 #include <opencv2/core/mat.hpp>
@@ -24,5 +25,18 @@ cv::Mat ShrinkByBlocks(const cv::Mat& image, int factor);
 // rows ahead can be prefetched).
 void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
                     cv::Mat* shrunk, int row_step = 1);
+
+// A raw 8-bit RGGB mosaic (one channel; R at even rows and columns, B at
+// odd ones, its size ShrinksByBlocks(size, 2)) at half size in BGR: each
+// 2x2 quad is one pixel, its R and B the quad's own and its G the mean of
+// the quad's two, halves up. Debayering at full size and then halving
+// reads three times the bytes for the same half-size image (the colours'
+// positions differ by a full-size pixel at most).
+cv::Mat HalveRggb(const cv::Mat& mosaic);
+
+// The same for the pixels `rect` of the half-size image only, as
+// ShrinkByBlocks does (`*bgr` already (width / 2) x (height / 2), CV_8UC3).
+void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr,
+               int row_step = 1);
 
 }  // namespace studio4d::core

@@ -114,6 +114,51 @@ TEST(Shrink, EveryStepThRowIsMadeAndNothingElse) {
   }
 }
 
+TEST(Shrink, EachRggbQuadIsOnePixel) {
+  // Widths whose vector loops leave tails, and the studio's half size.
+  for (const cv::Size half : {cv::Size(812, 618), cv::Size(37, 5), cv::Size(1, 1)}) {
+    SCOPED_TRACE(::testing::Message() << half.width << "x" << half.height);
+    const cv::Mat mosaic = Noise(2 * half.height, 2 * half.width, CV_8UC1, 13);
+    const cv::Mat bgr = HalveRggb(mosaic);
+    ASSERT_EQ(bgr.size(), half);
+    ASSERT_EQ(bgr.type(), CV_8UC3);
+    for (int y = 0; y < half.height; ++y) {
+      const uint8_t* r0 = mosaic.ptr<uint8_t>(2 * y);
+      const uint8_t* r1 = mosaic.ptr<uint8_t>(2 * y + 1);
+      for (int x = 0; x < half.width; ++x) {
+        const cv::Vec3b p = bgr.at<cv::Vec3b>(y, x);
+        ASSERT_EQ(p[0], r1[2 * x + 1]) << "B at " << x << "," << y;
+        ASSERT_EQ(p[1], (r0[2 * x + 1] + r1[2 * x] + 1) / 2) << "G at " << x << "," << y;
+        ASSERT_EQ(p[2], r0[2 * x]) << "R at " << x << "," << y;
+      }
+    }
+  }
+}
+
+TEST(Shrink, AnRggbPartIsThatPartOfTheWholeAndNothingElseIsWritten) {
+  const cv::Mat mosaic = Noise(1236, 1624, CV_8UC1, 17);
+  const cv::Mat whole = HalveRggb(mosaic);
+  for (const int step : {1, 15}) {
+    SCOPED_TRACE(::testing::Message() << "step " << step);
+    cv::Mat parts(whole.size(), CV_8UC3, cv::Scalar::all(17));
+    const cv::Rect rect(101, 37, 333, 211);
+    HalveRggb(mosaic, rect, &parts, step);
+    for (int y = 0; y < whole.rows; ++y) {
+      const bool made = y >= rect.y && y < rect.br().y && (y - rect.y) % step == 0;
+      cv::Mat expected = cv::Mat(1, whole.cols, CV_8UC3, cv::Scalar::all(17));
+      if (made)
+        whole.row(y)(cv::Rect(rect.x, 0, rect.width, 1))
+            .copyTo(expected(cv::Rect(rect.x, 0, rect.width, 1)));
+      ASSERT_EQ(cv::norm(parts.row(y), expected, cv::NORM_INF), 0) << "row " << y;
+    }
+  }
+}
+
+TEST(Shrink, RefusesMosaicsThatAreNotWholeQuads) {
+  EXPECT_THROW(HalveRggb(cv::Mat(11, 10, CV_8UC1, cv::Scalar(0))), CheckError);
+  EXPECT_THROW(HalveRggb(cv::Mat(10, 10, CV_8UC3, cv::Scalar(0))), CheckError);
+}
+
 TEST(Shrink, RefusesImagesThatAreNotWholeBlocks) {
   const cv::Mat image(11, 10, CV_8UC1, cv::Scalar(0));
   EXPECT_FALSE(ShrinksByBlocks(image.size(), 2));

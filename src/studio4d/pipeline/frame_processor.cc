@@ -11,6 +11,7 @@
 #include <tbb/task_group.h>
 #include <opencv2/imgproc.hpp>
 
+#include "studio4d/capture/capture.h"
 #include "studio4d/core/error.h"
 #include "studio4d/core/object_pool.h"
 #include "studio4d/core/shrink.h"
@@ -72,6 +73,14 @@ void CleanupOptions::Check() const {
     ThrowInputError("--normal-rounds must be in [0, 100], got {}", normal_rounds);
   if (target_triangles < 0)
     ThrowInputError("--decimate must be >= 0, got {}", target_triangles);
+}
+
+bool HalvesRawMosaics(const core::Rig& rig, int downscale) {
+  if (downscale != 2) return false;
+  for (const core::Camera& camera : rig.cameras) {
+    if (!core::ShrinksByBlocks(cv::Size(camera.width, camera.height), 2)) return false;
+  }
+  return true;
 }
 
 void FrameProcessorOptions::Check() const {
@@ -159,13 +168,20 @@ struct FrameProcessor::Impl {
   // `image` shrunk to camera c's processing size (area averaging: each
   // output pixel is the mean of the pixels it covers, as a sensor's
   // binning would give).
+  // Raw mosaics (options.raw_rggb) become colour first: by quads at
+  // downscale 2, else debayered.
   cv::Mat Shrink(const cv::Mat& image, int c) const {
-    if (options.downscale == 1 || image.empty()) return image;
+    if (image.empty()) return image;
+    if (options.raw_rggb && halve_quads) return core::HalveRggb(image);
+    const cv::Mat colour = options.raw_rggb ? capture::DebayerRggb(image) : image;
+    if (options.downscale == 1) return colour;
     const core::Camera& small = processing_rig.cameras[c];
     cv::Mat shrunk;
-    cv::resize(image, shrunk, cv::Size(small.width, small.height), 0, 0, cv::INTER_AREA);
+    cv::resize(colour, shrunk, cv::Size(small.width, small.height), 0, 0, cv::INTER_AREA);
     return shrunk;
   }
+  // options.raw_rggb and HalvesRawMosaics: raw frames go by quads.
+  bool halve_quads = false;
   // How the segmenter gets its images (made once, in Init): shrunk, and in
   // parts (only what a camera segmented within its region reads) where the
   // images are halved, since OpenCV's area halving is core::ShrinkByBlocks
@@ -175,21 +191,25 @@ struct FrameProcessor::Impl {
   segment::FrameSegmenter::Prepare prepare_images;
   segment::FrameSegmenter::Prepare MakePrepare() const {
     segment::FrameSegmenter::Prepare prepare;
-    if (options.downscale == 1) return prepare;
+    if (options.downscale == 1 && !options.raw_rggb) return prepare;
     prepare.whole = [this](int c, const cv::Mat& image) { return Shrink(image, c); };
-    bool in_parts = options.downscale == 2 && options.texture != TextureChoice::kAtlas;
-    for (const core::Camera& camera : rig.cameras) {
-      in_parts &=
-          core::ShrinksByBlocks(cv::Size(camera.width, camera.height), options.downscale);
-    }
+    const bool in_parts = HalvesRawMosaics(rig, options.downscale) &&
+                          options.texture != TextureChoice::kAtlas &&
+                          (!options.raw_rggb || halve_quads);
     if (!in_parts) return prepare;
     prepare.size = [this](int c) {
       return cv::Size(processing_rig.cameras[c].width, processing_rig.cameras[c].height);
     };
-    prepare.fill = [this](int, const cv::Mat& image, const cv::Rect& rect, int row_step,
-                          cv::Mat* shrunk) {
-      core::ShrinkByBlocks(image, options.downscale, rect, shrunk, row_step);
-    };
+    if (options.raw_rggb) {
+      prepare.type = [](int) { return CV_8UC3; };
+      prepare.fill = [](int, const cv::Mat& mosaic, const cv::Rect& rect, int row_step,
+                        cv::Mat* bgr) { core::HalveRggb(mosaic, rect, bgr, row_step); };
+    } else {
+      prepare.fill = [this](int, const cv::Mat& image, const cv::Rect& rect, int row_step,
+                            cv::Mat* shrunk) {
+        core::ShrinkByBlocks(image, options.downscale, rect, shrunk, row_step);
+      };
+    }
     return prepare;
   }
   // The stages from `images` (segmented first) or from `given` masks.
@@ -207,6 +227,7 @@ void FrameProcessor::Impl::Init(const core::Rig& rig_in,
   for (core::Camera& camera : processing_rig.cameras)
     camera = core::DownscaledCamera(camera, options.downscale);
   for (const core::Camera& camera : rig.cameras) names.push_back(camera.name);
+  halve_quads = options.raw_rggb && HalvesRawMosaics(rig, options.downscale);
   if (options.texture != TextureChoice::kOff) {
     texture::TextureOptions t = options.texturing;
     t.mode = options.texture == TextureChoice::kVertex ? texture::Mode::kVertex
@@ -228,9 +249,17 @@ FrameProcessor::FrameProcessor(const core::Rig& rig,
     ThrowInputError("{} cameras have background frames, the rig has {}",
                     backgrounds.size(), rig.size());
   }
-  if (options.downscale > 1) {
+  if (options.downscale > 1 || options.raw_rggb) {
     for (int c = 0; c < rig.size(); ++c) {
-      for (cv::Mat& image : backgrounds[c]) image = impl_->Shrink(image, c);
+      for (cv::Mat& image : backgrounds[c]) {
+        if (options.raw_rggb && !image.empty() && image.type() != CV_8UC1) {
+          ThrowInputError(
+              "camera '{}': a background image is not a raw mosaic (8-bit, one channel), "
+              "but the frames are to be read raw",
+              rig.cameras[c].name);
+        }
+        image = impl_->Shrink(image, c);
+      }
     }
   }
   impl_->segmenter = std::make_unique<segment::FrameSegmenter>(
@@ -271,8 +300,19 @@ FrameResult FrameProcessor::Process(const capture::FrameSet& frame,
                                frame.MissingSummary(impl_->names));
     return result;
   }
+  const bool raw = frame.bayer == capture::Bayer::kRGGB;
+  S4D_CHECK(
+      raw == impl_->options.raw_rggb,
+      "frame {}: raw mosaics {}, FrameProcessorOptions::raw_rggb {}: the driver must "
+      "read the take as the processor's options say",
+      frame.index, raw, impl_->options.raw_rggb);
   for (int c = 0; c < nc; ++c) {
     const core::Camera& cam = impl_->rig.cameras[c];
+    if (raw && frame.images[c].type() != CV_8UC1) {
+      ThrowInputError(
+          "frame {}: camera '{}' image is not a raw mosaic (8-bit, one channel)",
+          frame.index, cam.name);
+    }
     if (frame.images[c].cols != cam.width || frame.images[c].rows != cam.height) {
       ThrowInputError(
           "frame {}: camera '{}' image is {}x{} but the calibration says {}x{}; is this "
@@ -290,6 +330,8 @@ FrameResult FrameProcessor::ProcessMasks(int index, std::vector<cv::Mat> masks,
   const int nc = impl_->rig.size();
   S4D_CHECK(static_cast<int>(masks.size()) == nc, "frame {}: {} masks for {} cameras",
             index, masks.size(), nc);
+  S4D_CHECK(!impl_->options.raw_rggb,
+            "ProcessMasks takes colour images, not raw mosaics");
   S4D_CHECK(!impl_->texturer || static_cast<int>(images.size()) == nc,
             "frame {}: texturing needs the {} cameras' images", index, nc);
   return impl_->Run(index, images.empty() ? nullptr : &images, &masks, previous);
@@ -325,7 +367,7 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
         result.cameras_within_region += info.within_region;
         result.region_overflows += info.region_overflow;
       }
-      if (options.downscale > 1) texture_images = &segmented.images;
+      if (options.downscale > 1 || options.raw_rggb) texture_images = &segmented.images;
       result.mask_foreground_fraction = segmented.mean_foreground_fraction;
       for (int c = 0; c < nc; ++c) {
         if (!segmented.infos[c].warning.empty()) {

@@ -56,6 +56,13 @@ struct FrameProcessorOptions {
   // is the live mode's default, a quarter of the pixels for a silhouette
   // that moves by half a full-resolution pixel.
   int downscale = 1;
+  // The images given (backgrounds and frames) are raw RGGB mosaics, 8-bit
+  // one-channel (capture::FrameSet::bayer), not BGR. Default false. At
+  // downscale 2 each 2x2 quad becomes one pixel (core::HalveRggb: a third
+  // of the bytes read that debayering and then halving reads, and no
+  // full-size colour image made); at other factors they are debayered first
+  // (capture::DebayerRggb), as a capture's reader would.
+  bool raw_rggb = false;
   segment::SegmentOptions segment;
   hull::HullOptions hull;
   CleanupOptions cleanup;
@@ -91,6 +98,12 @@ struct FrameProcessorOptions {
   int region_refresh_frames = 250;
   void Check() const;  // InputError naming the field
 };
+
+// Whether raw RGGB frames of `rig` at `downscale` go through the half-size
+// quads (FrameProcessorOptions::raw_rggb) rather than a full-size debayer:
+// downscale 2 and every camera a whole number of quads. The drivers then
+// ask their sources for the raw mosaics.
+bool HalvesRawMosaics(const core::Rig& rig, int downscale);
 
 struct StageTimes {
   // segment_ms includes shrinking the images when downscale > 1.

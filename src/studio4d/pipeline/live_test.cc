@@ -1,7 +1,8 @@
 // The live frame graph on a tiny synthetic capture replayed from memory: a
 // rate it keeps up with drops nothing and delivers every frame in order; a
 // rate it cannot keep up with drops frames instead of queueing them; the
-// half-resolution model stays close to the truth.
+// half-resolution model stays close to the truth; a Bayer take read raw
+// gives the colour take's masks.
 #include "studio4d/pipeline/live.h"
 
 #include <thread>
@@ -9,8 +10,10 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "studio4d/capture/capture.h"
+#include "studio4d/core/file_io.h"
 #include "studio4d/core/test_util.h"
 #include "studio4d/eval/mesh_distance.h"
 #include "studio4d/mesh/mesh_io.h"
@@ -22,18 +25,28 @@ namespace fs = std::filesystem;
 namespace studio4d::pipeline {
 namespace {
 
+fs::path WriteTinyCapture(synth::ImageFormat format) {
+  static core::TempDir* dir = new core::TempDir();
+  synth::SynthOptions options;
+  options.preset = synth::Preset::kTiny;
+  options.frames = 4;
+  options.calibration_frames = 4;
+  options.background_frames = 3;
+  options.format = format;
+  const fs::path path =
+      dir->path() / (format == synth::ImageFormat::kBayerPng ? "bayer" : "capture");
+  synth::SyntheticStudio(options).WriteCapture(path);
+  return path;
+}
+
 // A tiny capture (5 cameras at 320x240, 4 frames), written once.
 const fs::path& TinyCapture() {
-  static core::TempDir* dir = new core::TempDir();
-  static const fs::path path = [] {
-    synth::SynthOptions options;
-    options.preset = synth::Preset::kTiny;
-    options.frames = 4;
-    options.calibration_frames = 4;
-    options.background_frames = 3;
-    synth::SyntheticStudio(options).WriteCapture(dir->path() / "capture");
-    return dir->path() / "capture";
-  }();
+  static const fs::path path = WriteTinyCapture(synth::ImageFormat::kPng);
+  return path;
+}
+// The same scene as raw RGGB mosaics.
+const fs::path& TinyBayerCapture() {
+  static const fs::path path = WriteTinyCapture(synth::ImageFormat::kBayerPng);
   return path;
 }
 
@@ -43,15 +56,16 @@ struct Studio {
   std::unique_ptr<FrameProcessor> processor;
 };
 
-Studio OpenStudio(FrameProcessorOptions options) {
+Studio OpenStudio(FrameProcessorOptions options, const fs::path& root = TinyCapture()) {
   Studio s;
-  s.capture = capture::OpenCapture(TinyCapture(), {});
+  s.capture = capture::OpenCapture(root, {});
   const core::Rig calib = core::ReadCalibJson(TinyCapture() / "truth" / "calib.json");
   core::Rig rig;
   for (const std::string& name : s.capture.cameras)
     rig.cameras.push_back(calib.Get(name));
   std::vector<std::vector<cv::Mat>> backgrounds(rig.size());
-  const capture::ImageFolderSource bg(s.capture, capture::FrameKind::kBackground);
+  const capture::ImageFolderSource bg(s.capture, capture::FrameKind::kBackground,
+                                      options.raw_rggb);
   for (int index : s.capture.background_indices) {
     const capture::FrameSet set = bg.Read(index);
     for (int c = 0; c < rig.size(); ++c) backgrounds[c].push_back(set.images[c]);
@@ -62,8 +76,8 @@ Studio OpenStudio(FrameProcessorOptions options) {
     box.max[a] = s.capture.volume->max[a];
   }
   options.hull.bbox = box;
-  s.take =
-      std::make_unique<capture::ImageFolderSource>(s.capture, capture::FrameKind::kTake);
+  s.take = std::make_unique<capture::ImageFolderSource>(
+      s.capture, capture::FrameKind::kTake, options.raw_rggb);
   s.processor = std::make_unique<FrameProcessor>(rig, std::move(backgrounds), options);
   return s;
 }
@@ -159,6 +173,80 @@ TEST(LiveTest, HalfResolutionModelsStayCloseToTheTruth) {
   EXPECT_LT(half_mm, 20.0);
   std::printf("chamfer to the truth: full resolution %.2f mm, half %.2f mm\n", full_mm,
               half_mm);
+}
+
+// A Bayer take replayed raw: a third of the bytes in memory, each RGGB quad
+// one half-size pixel. Its masks and models against the same scene stored
+// in colour and halved by blocks, and against the truth.
+TEST(LiveTest, RawMosaicsGiveTheColourTakesMasksAndModels) {
+  FrameProcessorOptions raw_options = TinyLive();
+  raw_options.keep_masks = true;
+  FrameProcessorOptions colour_options = raw_options;
+  raw_options.raw_rggb = true;
+  Studio raw = OpenStudio(raw_options, TinyBayerCapture());
+  Studio colour = OpenStudio(colour_options);
+  ASSERT_TRUE(HalvesRawMosaics(raw.processor->rig(), 2));
+  EXPECT_FALSE(HalvesRawMosaics(raw.processor->rig(), 1));
+
+  const ReplaySource raw_replay(*raw.take, {0, 1}, 25, false, 0);
+  const ReplaySource colour_replay(*colour.take, {0, 1}, 25, false, 0);
+  EXPECT_EQ(3 * raw_replay.bytes(), colour_replay.bytes());
+
+  const int nc = raw.processor->rig().size();
+  double worst_f1 = 1, worst_truth_f1 = 1, colour_truth_f1 = 1;
+  double mean_truth_f1 = 0, mean_colour_truth_f1 = 0;
+  for (int index : {0, 1, 2, 3}) {
+    const capture::FrameSet mosaics = raw.take->Read(index);
+    ASSERT_EQ(mosaics.bayer, capture::Bayer::kRGGB);
+    ASSERT_EQ(mosaics.images[0].type(), CV_8UC1);
+    const FrameResult a = raw.processor->Process(mosaics);
+    const FrameResult b = colour.processor->Process(colour.take->Read(index));
+    ASSERT_TRUE(a.ok && !a.empty && b.ok && !b.empty);
+    for (int c = 0; c < nc; ++c) {
+      const cv::Mat truth = core::ReadGrayImage(TinyCapture() / "truth" / "masks" /
+                                                colour.capture.cameras[c] /
+                                                fmt::format("{:06d}.png", index));
+      cv::Mat truth_half;
+      cv::resize(truth, truth_half, a.masks[c].size(), 0, 0, cv::INTER_AREA);
+      cv::threshold(truth_half, truth_half, 127, 255, cv::THRESH_BINARY);
+      worst_f1 = std::min(worst_f1, segment::CompareMasks(a.masks[c], b.masks[c]).f1);
+      worst_truth_f1 =
+          std::min(worst_truth_f1, segment::CompareMasks(a.masks[c], truth_half).f1);
+      colour_truth_f1 =
+          std::min(colour_truth_f1, segment::CompareMasks(b.masks[c], truth_half).f1);
+      mean_truth_f1 += segment::CompareMasks(a.masks[c], truth_half).f1 / (4 * nc);
+      mean_colour_truth_f1 += segment::CompareMasks(b.masks[c], truth_half).f1 / (4 * nc);
+    }
+    if (index == 1) {
+      const mesh::Mesh truth =
+          mesh::ReadMeshFile(TinyCapture() / "truth" / "meshes" / "000001.ply");
+      const double raw_mm = 1000 * eval::Chamfer(a.mesh, truth).mean();
+      const double colour_mm = 1000 * eval::Chamfer(b.mesh, truth).mean();
+      std::printf("chamfer to the truth, frame 1: raw quads %.2f mm, colour %.2f mm\n",
+                  raw_mm, colour_mm);
+      EXPECT_LT(raw_mm, 1.15 * colour_mm + 1.0);
+      // The quads' colours are the colour take's: the actor's mean vertex
+      // colour per channel agrees (a swap of R and B would not).
+      const auto mean_colour = [](const mesh::Mesh& m) {
+        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+        for (const Eigen::Vector3f& c : m.colors) sum += c;
+        return Eigen::Vector3f(sum / static_cast<float>(m.colors.size()));
+      };
+      const Eigen::Vector3f ca = mean_colour(a.mesh), cb = mean_colour(b.mesh);
+      std::printf("mean vertex colour: raw %.3f %.3f %.3f, colour %.3f %.3f %.3f\n",
+                  ca.x(), ca.y(), ca.z(), cb.x(), cb.y(), cb.z());
+      EXPECT_LT((ca - cb).cwiseAbs().maxCoeff(), 0.02f);
+    }
+  }
+  std::printf(
+      "worst mask F1: raw against colour %.4f; against the truth raw %.4f, colour %.4f; "
+      "mean against the truth raw %.4f, colour %.4f\n",
+      worst_f1, worst_truth_f1, colour_truth_f1, mean_truth_f1, mean_colour_truth_f1);
+  // Measured: 0.939 worst against the colour take; against the truth mean
+  // 0.968 raw, 0.972 colour (at 160x120 a mask's outline is most of it; a
+  // quad's R and B are one sample each, noisier than a block's mean of four).
+  EXPECT_GE(worst_f1, 0.92);
+  EXPECT_GE(mean_truth_f1, mean_colour_truth_f1 - 0.01);
 }
 
 // A source whose images do not fit the calibration (a camera of another

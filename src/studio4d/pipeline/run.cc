@@ -360,7 +360,7 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
         "green/blue screen or dark for a black background)",
         capture.root.string(), segment::MethodName(options.processor.segment.method));
   }
-  const std::unique_ptr<capture::FrameSource> source =
+  std::unique_ptr<capture::FrameSource> source =
       capture::OpenFrameSource(capture, capture::FrameKind::kTake);
 
   // 0. The result folder: this take's only, resumed where a run stopped.
@@ -419,12 +419,24 @@ RunReport RunPipeline(const RunOptions& options, const RunProgress& progress) {
     processor_options.hull.bbox = VolumeBox(*capture.volume);
   }
   processor_options.keep_masks = options.save_masks;
+  // A Bayer capture processed at half size is read raw: its quads are the
+  // half-size pixels (FrameProcessorOptions::raw_rggb).
+  processor_options.raw_rggb = capture.bayer == capture::Bayer::kRGGB &&
+                               capture.frame_videos.empty() &&
+                               HalvesRawMosaics(rig, processor_options.downscale);
+  if (processor_options.raw_rggb) {
+    source = std::make_unique<capture::ImageFolderSource>(
+        capture, capture::FrameKind::kTake, /*raw=*/true);
+  }
   core::Fingerprint setup;
   setup.Add(kVersion).Add(OutputOptionsText(options)).Add(studio_frame ? 1 : 0);
   setup.AddFile(capture.root / "capture.json").AddFile(workspace.CalibPath());
+  // Frames made from the raw quads differ from those made by a full-size
+  // debayer (an earlier binary's): not kept when resumed.
+  if (processor_options.raw_rggb) setup.Add("raw-rggb");
   std::vector<std::string> background_digests;
   std::vector<std::vector<cv::Mat>> backgrounds =
-      capture::ReadBackgrounds(capture, &background_digests);
+      capture::ReadBackgrounds(capture, &background_digests, processor_options.raw_rggb);
   for (const std::string& digest : background_digests) setup.Add(digest);
   fingerprint.setup = setup.Hex();
   workspace.WriteFingerprint(fingerprint);

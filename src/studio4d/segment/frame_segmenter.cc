@@ -83,7 +83,7 @@ FrameMasks FrameSegmenter::Segment(const std::vector<cv::Mat>& images,
       const bool within = !regions.empty() && !regions[c].empty();
       if (within && prepare.fill && !images[c].empty()) {
         cv::Mat& image = out.images[c];
-        image.create(prepare.size(c), images[c].type());
+        image.create(prepare.size(c), prepare.type ? prepare.type(c) : images[c].type());
         out.masks[c] =
             set[c]->SegmentWithin(image, regions[c], step(image), &out.infos[c],
                                   [&](const cv::Rect& rect, int row_step) {

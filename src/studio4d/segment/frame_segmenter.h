@@ -55,11 +55,13 @@ class FrameSegmenter {
   // `fill` (optional), where a part can be made alone and alike (an area
   // shrink by a whole factor), makes only rows rect.y, rect.y + row_step,
   // ... of `rect` (in the prepared image's pixels) of `*prepared`, which is
-  // already `size(c)`: then a camera segmented within a region has only what
-  // it reads made.
+  // already `size(c)` and of `type(c)` (when set; else the image's own: a raw
+  // mosaic's prepared image is BGR): then a camera segmented within a region
+  // has only what it reads made.
   struct Prepare {
     std::function<cv::Mat(int camera, const cv::Mat& image)> whole;
     std::function<cv::Size(int camera)> size;
+    std::function<int(int camera)> type;
     std::function<void(int camera, const cv::Mat& image, const cv::Rect& rect,
                        int row_step, cv::Mat* prepared)>
         fill;
