@@ -19,7 +19,8 @@ endfunction()
 # One line per benchmark program (keep sorted).
 studio4d_add_bench(calib_bench DEPS studio4d::calib studio4d::synth opencv_calib3d opencv_imgcodecs opencv_imgproc TBB::tbb)
 studio4d_add_bench(hull_bench DEPS studio4d::hull studio4d::hull_scenes studio4d::synth TBB::tbb)
-studio4d_add_bench(image_io_bench DEPS studio4d::core studio4d::synth opencv_imgcodecs)
+studio4d_add_bench(image_io_bench DEPS studio4d::core studio4d::capture studio4d::synth
+                   opencv_imgcodecs opencv_imgproc)
 studio4d_add_bench(mesh_io_bench DEPS studio4d::mesh)
 studio4d_add_bench(render_bench DEPS studio4d::render)
 studio4d_add_bench(segment_bench DEPS studio4d::segment opencv_imgproc TBB::tbb)

@@ -534,6 +534,8 @@ TEST_F(GigE, LiveReconstructsFromTheSimulatorsStreams) {
             offered)
       << live.dump();
   EXPECT_EQ(live["options"]["cameras"], Rig().string());
+  // BayerRG8 cameras at half size: their mosaics go in raw, halved by quads.
+  EXPECT_EQ(live["options"]["raw_bayer"], true);
 }
 
 TEST_F(GigE, BadRigJsonAndUnknownCamerasAreOneLineErrors) {

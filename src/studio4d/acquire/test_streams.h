@@ -36,6 +36,8 @@ struct SyntheticStreamOptions {
   std::set<uint64_t> incomplete_ids;  // arrive with missing packets
   uint64_t lost_after_id = 0;         // kLost after this id (0: never)
   uint64_t silent_after_id = 0;       // stops sending after this id (0: never)
+  // One byte a pixel either way: the ramp as grey or as a raw mosaic.
+  PixelFormat pixel_format = PixelFormat::kMono8;
 };
 
 class SyntheticStream : public FrameStream {
@@ -43,7 +45,7 @@ class SyntheticStream : public FrameStream {
   explicit SyntheticStream(SyntheticStreamOptions o) : o_(std::move(o)) {
     description_.device_id = "Synthetic";
     description_.model = "Synthetic";
-    description_.format = {o_.width, o_.height, PixelFormat::kMono8};
+    description_.format = {o_.width, o_.height, o_.pixel_format};
     buffer_.resize(description_.format.payload_bytes());
   }
   const CameraDescription& description() const override { return description_; }

@@ -123,14 +123,12 @@ int RunLive(int argc, char** argv) {
         "--method chroma or dark",
         capture.root.string());
   }
-  // A replayed Bayer take stays raw in memory, a third of the bytes, and its
-  // quads are the half-size pixels (FrameProcessorOptions::raw_rggb).
-  processor.raw_rggb = rig_path.empty() && capture.bayer == capture::Bayer::kRGGB &&
-                       capture.frame_videos.empty() &&
-                       pipeline::HalvesRawMosaics(rig, processor.downscale);
-  const pipeline::FrameProcessor frame_processor(
-      rig, capture::ReadBackgrounds(capture, nullptr, processor.raw_rggb), processor);
-
+  // Raw mosaics stay raw at half size: each RGGB quad is a half-size pixel
+  // (FrameProcessorOptions::raw_rggb). A replayed Bayer take is a third of
+  // the bytes in memory; Bayer cameras' frames are neither debayered at full
+  // size nor balanced on the source's thread (the pipeline balances them
+  // with RIG.json's gains).
+  const bool halves = pipeline::HalvesRawMosaics(rig, processor.downscale);
   std::unique_ptr<pipeline::LiveSource> source;
   std::unique_ptr<capture::FrameSource> take;
   int take_frames = 0;
@@ -148,9 +146,20 @@ int RunLive(int argc, char** argv) {
           fmt::join(names, ", "), fmt::join(capture.cameras, ", "));
     }
     spdlog::info("live: opening {} cameras of {}", names.size(), rig_path);
-    source = std::make_unique<pipeline::CameraLiveSource>(
-        acquire::OpenCameras(rig_config), names, white_balance, rig_config.fps, seconds);
+    std::vector<std::unique_ptr<acquire::FrameStream>> streams =
+        acquire::OpenCameras(rig_config);
+    processor.raw_rggb = halves;
+    for (const auto& stream : streams) {
+      processor.raw_rggb &=
+          stream->description().format.pixel_format == acquire::PixelFormat::kBayerRG8;
+    }
+    if (processor.raw_rggb) processor.raw_gains_rgb = white_balance;
+    source = std::make_unique<pipeline::CameraLiveSource>(std::move(streams), names,
+                                                          white_balance, rig_config.fps,
+                                                          seconds, processor.raw_rggb);
   } else {
+    processor.raw_rggb =
+        halves && capture.bayer == capture::Bayer::kRGGB && capture.frame_videos.empty();
     if (processor.raw_rggb) {
       take = std::make_unique<capture::ImageFolderSource>(
           capture, capture::FrameKind::kTake, /*raw=*/true);
@@ -168,6 +177,13 @@ int RunLive(int argc, char** argv) {
     take_frames = replay->num_frames();
     source = std::move(replay);
   }
+  // The backgrounds are raw where the capture stores them so (a colour
+  // capture's are taken as they are, already balanced).
+  const pipeline::FrameProcessor frame_processor(
+      rig,
+      capture::ReadBackgrounds(
+          capture, nullptr, processor.raw_rggb && capture.bayer == capture::Bayer::kRGGB),
+      processor);
 
   std::shared_ptr<view::LiveFeed> feed;
   std::unique_ptr<view::ViewServer> server;
@@ -234,6 +250,7 @@ int RunLive(int argc, char** argv) {
                               {"frames", frames},
                               {"take_frames", take_frames},
                               {"downscale", processor.downscale},
+                              {"raw_bayer", processor.raw_rggb},
                               {"voxel_m", processor.hull.voxel_size},
                               {"smooth_iterations", processor.cleanup.smooth_iterations},
                               {"texture", pipeline::TextureChoiceName(processor.texture)},

@@ -1,6 +1,8 @@
 // Block-mean shrinking (see shrink.h).
 #include "studio4d/core/shrink.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -64,6 +66,21 @@ void HalveRow(const uint8_t* __restrict r0, const uint8_t* __restrict r1,
     out[3 * x] = r1[2 * x + 1];
     out[3 * x + 1] = static_cast<uint8_t>((r0[2 * x + 1] + r1[2 * x] + 1) >> 1);
     out[3 * x + 2] = r0[2 * x];
+  }
+}
+
+// The same with white-balance gains in 8.8 fixed point, the products
+// rounded to nearest and saturated: integer steps the loop vectorises.
+[[gnu::noinline]] S4D_VECTOR_CLONES void HalveRowRggbGains(
+    const uint8_t* __restrict r0, const uint8_t* __restrict r1, uint8_t* __restrict out,
+    int width, uint32_t gain_b, uint32_t gain_g, uint32_t gain_r) {
+  const auto scale = [](uint32_t v, uint32_t gain) {
+    return static_cast<uint8_t>(std::min<uint32_t>((v * gain + 128) >> 8, 255));
+  };
+  for (int x = 0; x < width; ++x) {
+    out[3 * x] = scale(r1[2 * x + 1], gain_b);
+    out[3 * x + 1] = scale((r0[2 * x + 1] + r1[2 * x] + 1) >> 1, gain_g);
+    out[3 * x + 2] = scale(r0[2 * x], gain_r);
   }
 }
 
@@ -158,7 +175,8 @@ cv::Mat ShrinkByBlocks(const cv::Mat& image, int factor) {
   return shrunk;
 }
 
-void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr, int row_step) {
+void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr, int row_step,
+               const cv::Vec3f& gains_bgr) {
   S4D_CHECK(mosaic.type() == CV_8UC1,
             "HalveRggb: an 8-bit one-channel mosaic, got type {}", mosaic.type());
   S4D_CHECK(ShrinksByBlocks(mosaic.size(), 2),
@@ -169,6 +187,14 @@ void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr, int ro
   S4D_CHECK((rect & cv::Rect(cv::Point(), size)) == rect,
             "HalveRggb: the rectangle is outside the half-size image");
   S4D_CHECK(row_step >= 1, "HalveRggb: row_step must be >= 1, got {}", row_step);
+  for (int c = 0; c < 3; ++c) {
+    S4D_CHECK(gains_bgr[c] > 0 && gains_bgr[c] < 16, "HalveRggb: gain {} of {}",
+              gains_bgr[c], c);
+  }
+  const bool plain = gains_bgr == cv::Vec3f(1, 1, 1);
+  uint32_t fixed[3];
+  for (int c = 0; c < 3; ++c)
+    fixed[c] = static_cast<uint32_t>(std::lround(256 * gains_bgr[c]));
   const int bytes = 2 * rect.width;
   for (int y = rect.y; y < rect.br().y; y += row_step) {
     // Short rows read cold stall as ShrinkByBlocks' do: prefetched ahead.
@@ -177,9 +203,14 @@ void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr, int ro
       PrefetchRange(mosaic.ptr<uint8_t>(ahead) + 2 * rect.x, bytes);
       PrefetchRange(mosaic.ptr<uint8_t>(ahead + 1) + 2 * rect.x, bytes);
     }
-    HalveRowRggb(mosaic.ptr<uint8_t>(2 * y) + 2 * rect.x,
-                 mosaic.ptr<uint8_t>(2 * y + 1) + 2 * rect.x,
-                 bgr->ptr<uint8_t>(y) + 3 * rect.x, rect.width);
+    const uint8_t* r0 = mosaic.ptr<uint8_t>(2 * y) + 2 * rect.x;
+    const uint8_t* r1 = mosaic.ptr<uint8_t>(2 * y + 1) + 2 * rect.x;
+    uint8_t* out = bgr->ptr<uint8_t>(y) + 3 * rect.x;
+    if (plain) {
+      HalveRowRggb(r0, r1, out, rect.width);
+    } else {
+      HalveRowRggbGains(r0, r1, out, rect.width, fixed[0], fixed[1], fixed[2]);
+    }
   }
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <opencv2/core/mat.hpp>
+#include <opencv2/core/matx.hpp>
 
 namespace studio4d::core {
 
@@ -36,7 +37,9 @@ cv::Mat HalveRggb(const cv::Mat& mosaic);
 
 // The same for the pixels `rect` of the half-size image only, as
 // ShrinkByBlocks does (`*bgr` already (width / 2) x (height / 2), CV_8UC3).
+// `gains_bgr` (a camera's white balance, each in (0, 16), taken to 1/256)
+// scale the channels, rounded to nearest and saturated at 255; all 1: none.
 void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr,
-               int row_step = 1);
+               int row_step = 1, const cv::Vec3f& gains_bgr = cv::Vec3f(1, 1, 1));
 
 }  // namespace studio4d::core

@@ -2,6 +2,8 @@
 // alone equal to the whole, and OpenCV's area resize to within its rounding.
 #include "studio4d/core/shrink.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -152,6 +154,26 @@ TEST(Shrink, AnRggbPartIsThatPartOfTheWholeAndNothingElseIsWritten) {
       ASSERT_EQ(cv::norm(parts.row(y), expected, cv::NORM_INF), 0) << "row " << y;
     }
   }
+}
+
+TEST(Shrink, RggbQuadsTakeTheWhiteBalancesGainsRoundedAndSaturated) {
+  const cv::Mat mosaic = Noise(40, 74, CV_8UC1, 19);
+  cv::Mat plain = HalveRggb(mosaic), gained(plain.size(), CV_8UC3);
+  const cv::Vec3f gains(1.5f, 1.0f, 0.75f);  // B, G, R
+  HalveRggb(mosaic, cv::Rect(0, 0, plain.cols, plain.rows), &gained, 1, gains);
+  int saturated = 0;
+  for (int y = 0; y < plain.rows; ++y) {
+    for (int x = 0; x < plain.cols; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        const double v = plain.at<cv::Vec3b>(y, x)[c] * static_cast<double>(gains[c]);
+        const int expected = std::min(255, static_cast<int>(std::floor(v + 0.5)));
+        saturated += v > 255;
+        ASSERT_EQ(gained.at<cv::Vec3b>(y, x)[c], expected)
+            << "at " << x << "," << y << " channel " << c;
+      }
+    }
+  }
+  EXPECT_GT(saturated, 0);  // the noise reaches 255 / 1.5
 }
 
 TEST(Shrink, RefusesMosaicsThatAreNotWholeQuads) {

@@ -90,6 +90,12 @@ void FrameProcessorOptions::Check() const {
     ThrowInputError("region_refresh_frames must be >= 1, got {}", region_refresh_frames);
   if (threads_per_frame < 0)
     ThrowInputError("--threads-per-frame must be >= 0, got {}", threads_per_frame);
+  for (const std::array<double, 3>& gains : raw_gains_rgb) {
+    for (double g : gains) {
+      if (!(g > 0 && g < 16))
+        ThrowInputError("a camera's white-balance gain must be in (0, 16), got {}", g);
+    }
+  }
   // The stages' own checks are preconditions; a user set these values, so
   // they are said without a source line.
   CheckUserOptions(segment);
@@ -168,12 +174,19 @@ struct FrameProcessor::Impl {
   // `image` shrunk to camera c's processing size (area averaging: each
   // output pixel is the mean of the pixels it covers, as a sensor's
   // binning would give).
-  // Raw mosaics (options.raw_rggb) become colour first: by quads at
-  // downscale 2, else debayered.
+  // Raw mosaics (options.raw_rggb; one channel) become colour first: by
+  // quads at downscale 2, else debayered; either way white-balanced.
   cv::Mat Shrink(const cv::Mat& image, int c) const {
     if (image.empty()) return image;
-    if (options.raw_rggb && halve_quads) return core::HalveRggb(image);
-    const cv::Mat colour = options.raw_rggb ? capture::DebayerRggb(image) : image;
+    const bool mosaic = options.raw_rggb && image.type() == CV_8UC1;
+    if (mosaic && halve_quads) {
+      cv::Mat bgr(image.rows / 2, image.cols / 2, CV_8UC3);
+      core::HalveRggb(image, cv::Rect(0, 0, bgr.cols, bgr.rows), &bgr, 1, quad_gains[c]);
+      return bgr;
+    }
+    cv::Mat colour = mosaic ? capture::DebayerRggb(image) : image;
+    if (mosaic && quad_gains[c] != cv::Vec3f(1, 1, 1))
+      cv::multiply(colour, cv::Scalar(quad_gains[c]), colour);
     if (options.downscale == 1) return colour;
     const core::Camera& small = processing_rig.cameras[c];
     cv::Mat shrunk;
@@ -182,6 +195,8 @@ struct FrameProcessor::Impl {
   }
   // options.raw_rggb and HalvesRawMosaics: raw frames go by quads.
   bool halve_quads = false;
+  // Per camera, B, G, R: options.raw_gains_rgb, or 1.
+  std::vector<cv::Vec3f> quad_gains;
   // How the segmenter gets its images (made once, in Init): shrunk, and in
   // parts (only what a camera segmented within its region reads) where the
   // images are halved, since OpenCV's area halving is core::ShrinkByBlocks
@@ -202,8 +217,10 @@ struct FrameProcessor::Impl {
     };
     if (options.raw_rggb) {
       prepare.type = [](int) { return CV_8UC3; };
-      prepare.fill = [](int, const cv::Mat& mosaic, const cv::Rect& rect, int row_step,
-                        cv::Mat* bgr) { core::HalveRggb(mosaic, rect, bgr, row_step); };
+      prepare.fill = [this](int c, const cv::Mat& mosaic, const cv::Rect& rect,
+                            int row_step, cv::Mat* bgr) {
+        core::HalveRggb(mosaic, rect, bgr, row_step, quad_gains[c]);
+      };
     } else {
       prepare.fill = [this](int, const cv::Mat& image, const cv::Rect& rect, int row_step,
                             cv::Mat* shrunk) {
@@ -228,6 +245,17 @@ void FrameProcessor::Impl::Init(const core::Rig& rig_in,
     camera = core::DownscaledCamera(camera, options.downscale);
   for (const core::Camera& camera : rig.cameras) names.push_back(camera.name);
   halve_quads = options.raw_rggb && HalvesRawMosaics(rig, options.downscale);
+  if (!options.raw_gains_rgb.empty() &&
+      static_cast<int>(options.raw_gains_rgb.size()) != rig.size()) {
+    ThrowInputError("{} cameras' white balance for a rig of {}",
+                    options.raw_gains_rgb.size(), rig.size());
+  }
+  quad_gains.assign(rig.size(), cv::Vec3f(1, 1, 1));
+  for (size_t c = 0; c < options.raw_gains_rgb.size(); ++c) {
+    const std::array<double, 3>& g = options.raw_gains_rgb[c];
+    quad_gains[c] = cv::Vec3f(static_cast<float>(g[2]), static_cast<float>(g[1]),
+                              static_cast<float>(g[0]));
+  }
   if (options.texture != TextureChoice::kOff) {
     texture::TextureOptions t = options.texturing;
     t.mode = options.texture == TextureChoice::kVertex ? texture::Mode::kVertex
@@ -251,15 +279,7 @@ FrameProcessor::FrameProcessor(const core::Rig& rig,
   }
   if (options.downscale > 1 || options.raw_rggb) {
     for (int c = 0; c < rig.size(); ++c) {
-      for (cv::Mat& image : backgrounds[c]) {
-        if (options.raw_rggb && !image.empty() && image.type() != CV_8UC1) {
-          ThrowInputError(
-              "camera '{}': a background image is not a raw mosaic (8-bit, one channel), "
-              "but the frames are to be read raw",
-              rig.cameras[c].name);
-        }
-        image = impl_->Shrink(image, c);
-      }
+      for (cv::Mat& image : backgrounds[c]) image = impl_->Shrink(image, c);
     }
   }
   impl_->segmenter = std::make_unique<segment::FrameSegmenter>(

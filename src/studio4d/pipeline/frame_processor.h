@@ -11,6 +11,7 @@
 // remaining cores for its cameras.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -63,6 +64,11 @@ struct FrameProcessorOptions {
   // full-size colour image made); at other factors they are debayered first
   // (capture::DebayerRggb), as a capture's reader would.
   bool raw_rggb = false;
+  // With raw_rggb: each camera's R, G, B gains (its white balance, as a
+  // camera's own colour pipeline would apply them), in the rig's camera
+  // order; empty (default): none. Colour images given with raw frames (a
+  // capture's backgrounds, already balanced) are taken as they are.
+  std::vector<std::array<double, 3>> raw_gains_rgb;
   segment::SegmentOptions segment;
   hull::HullOptions hull;
   CleanupOptions cleanup;

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "studio4d/acquire/extract.h"
+#include "studio4d/acquire/rig_config.h"
 #include "studio4d/core/error.h"
 
 namespace studio4d::pipeline {
@@ -14,12 +15,13 @@ namespace studio4d::pipeline {
 CameraLiveSource::CameraLiveSource(
     std::vector<std::unique_ptr<acquire::FrameStream>> streams,
     std::vector<std::string> names, std::vector<std::array<double, 3>> white_balance,
-    double fps, double seconds)
+    double fps, double seconds, bool raw)
     : streams_(std::move(streams)),
       names_(std::move(names)),
       white_balance_(std::move(white_balance)),
       fps_(fps),
-      seconds_(seconds) {
+      seconds_(seconds),
+      raw_(raw) {
   if (streams_.empty()) ThrowInputError("no cameras to go live with");
   if (names_.size() != streams_.size() || white_balance_.size() != streams_.size()) {
     ThrowInputError("{} camera streams for {} names and {} white balances",
@@ -28,6 +30,13 @@ CameraLiveSource::CameraLiveSource(
   if (!(fps > 0 && fps <= 1000))
     ThrowInputError("camera fps must be in (0, 1000], got {}", fps);
   if (!(seconds >= 0)) ThrowInputError("--seconds must be >= 0, got {}", seconds);
+  for (size_t c = 0; raw_ && c < streams_.size(); ++c) {
+    const acquire::PixelFormat format = streams_[c]->description().format.pixel_format;
+    if (format != acquire::PixelFormat::kBayerRG8) {
+      ThrowInputError("camera {} delivers {}, not BayerRG8: it cannot be read raw",
+                      names_[c], acquire::PixelFormatName(format));
+    }
+  }
 }
 
 CameraLiveSource::~CameraLiveSource() = default;
@@ -122,10 +131,17 @@ void CameraLiveSource::Run(const Offer& offer, const std::function<bool()>& stop
     set.time_s = std::chrono::duration<double>(arrival - start).count();
     set.images.resize(nc);
     set.errors.resize(nc);
+    if (raw_) set.bayer = capture::Bayer::kRGGB;
     for (int c = 0; c < nc; ++c) {
       const acquire::StreamFormat& format = streams_[c]->description().format;
       if (payloads[c].size() != format.payload_bytes()) {
         set.errors[c] = "frame of the wrong size";
+        continue;
+      }
+      if (raw_) {
+        // A copy: the payload buffer takes the camera's next frame.
+        set.images[c] =
+            cv::Mat(format.height, format.width, CV_8UC1, payloads[c].data()).clone();
         continue;
       }
       set.images[c] = acquire::DecodeFrame(

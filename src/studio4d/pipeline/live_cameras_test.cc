@@ -53,6 +53,45 @@ TEST(CameraLiveSourceTest, OffersOneInstantOfEveryCameraAtATime) {
   for (const std::vector<int>& offset : offsets) EXPECT_EQ(offset, offsets.front());
 }
 
+TEST(CameraLiveSourceTest, RawBayerCamerasAreOfferedAsTheirMosaics) {
+  acquire::testing::SyntheticStreamOptions options;
+  options.fps = 50;
+  options.pixel_format = acquire::PixelFormat::kBayerRG8;
+  CameraLiveSource source(Streams(2, options), {"a", "b"},
+                          std::vector<std::array<double, 3>>(2, {1.5, 1.0, 1.2}), 50,
+                          /*seconds=*/0.3, /*raw=*/true);
+  int sets = 0;
+  source.Run(
+      [&](const capture::FrameSet& set, LiveClock::time_point) {
+        ++sets;
+        EXPECT_EQ(set.bayer, capture::Bayer::kRGGB);
+        for (const cv::Mat& image : set.images) {
+          // The payload as the camera sent it: no debayering, no gains.
+          EXPECT_EQ(image.type(), CV_8UC1);
+          EXPECT_EQ(image.size(), cv::Size(64, 48));
+          if (image.type() != CV_8UC1 || image.size() != cv::Size(64, 48)) continue;
+          std::vector<uint8_t> bytes(image.datastart, image.dataend);
+          EXPECT_TRUE(acquire::testing::IsRamp(bytes, 64, 48, image.at<uint8_t>(0, 0)));
+        }
+        return true;
+      },
+      nullptr);
+  EXPECT_GE(sets, 5);
+
+  // A camera that is not a Bayer sensor cannot be read raw.
+  acquire::testing::SyntheticStreamOptions mono = options;
+  mono.pixel_format = acquire::PixelFormat::kMono8;
+  auto streams = Streams(1, options);
+  streams.push_back(std::make_unique<acquire::testing::SyntheticStream>(mono));
+  core::ExpectInputError(
+      [&] {
+        CameraLiveSource(std::move(streams), {"a", "cam09"},
+                         std::vector<std::array<double, 3>>(2, {1.0, 1.0, 1.0}), 50, 1,
+                         true);
+      },
+      "camera cam09 delivers Mono8, not BayerRG8");
+}
+
 TEST(CameraLiveSourceTest, ALostCameraIsNamed) {
   acquire::testing::SyntheticStreamOptions options;
   options.fps = 50;

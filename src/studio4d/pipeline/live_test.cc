@@ -249,6 +249,70 @@ TEST(LiveTest, RawMosaicsGiveTheColourTakesMasksAndModels) {
   EXPECT_GE(mean_truth_f1, mean_colour_truth_f1 - 0.01);
 }
 
+// Bayer cameras against a capture's colour backgrounds (`live --cameras`
+// with backgrounds extracted in colour, already white-balanced): the
+// processor balances the raw quads with the rig's gains, and the masks are
+// the colour take's. The raw take here is the synthetic one, whose sensors
+// need no balance; the gains are applied to the mosaics first and the
+// processor takes them out again.
+TEST(LiveTest, RawCamerasAgainstColourBackgroundsKeepTheMasks) {
+  FrameProcessorOptions colour_options = TinyLive();
+  colour_options.keep_masks = true;
+  Studio colour = OpenStudio(colour_options);
+  const int nc = colour.processor->rig().size();
+  const auto backgrounds = [&] {
+    std::vector<std::vector<cv::Mat>> images(nc);
+    const capture::ImageFolderSource bg(colour.capture, capture::FrameKind::kBackground);
+    for (int index : colour.capture.background_indices) {
+      const capture::FrameSet set = bg.Read(index);
+      for (int c = 0; c < nc; ++c) images[c].push_back(set.images[c]);
+    }
+    return images;
+  };
+  // The sensors' own colour: R and B off by a fifth and a quarter, which the
+  // rig's gains (RIG.json's white balance) undo.
+  const std::array<double, 3> sensor_rgb = {0.8, 1.0, 1.25};
+  FrameProcessorOptions balanced_options = colour.processor->options();
+  balanced_options.raw_rggb = true;
+  FrameProcessorOptions unbalanced_options = balanced_options;
+  balanced_options.raw_gains_rgb.assign(nc, {1 / sensor_rgb[0], 1.0, 1 / sensor_rgb[2]});
+  const FrameProcessor balanced(colour.processor->rig(), backgrounds(), balanced_options);
+  const FrameProcessor unbalanced(colour.processor->rig(), backgrounds(),
+                                  unbalanced_options);
+  const capture::ImageFolderSource mosaics(capture::OpenCapture(TinyBayerCapture(), {}),
+                                           capture::FrameKind::kTake, /*raw=*/true);
+  double worst_f1 = 1, unbalanced_worst_f1 = 1;
+  for (int index : {1, 2}) {
+    capture::FrameSet frame = mosaics.Read(index);
+    for (cv::Mat& m : frame.images) {
+      // RGGB: R at even rows and columns, B at odd ones.
+      for (int y = 0; y < m.rows; ++y) {
+        for (int x = 0; x < m.cols; ++x) {
+          const int channel = y % 2 == 0 ? (x % 2 == 0 ? 0 : 1) : (x % 2 == 0 ? 1 : 2);
+          m.at<uint8_t>(y, x) =
+              cv::saturate_cast<uint8_t>(m.at<uint8_t>(y, x) * sensor_rgb[channel]);
+        }
+      }
+    }
+    const FrameResult a = balanced.Process(frame);
+    const FrameResult u = unbalanced.Process(frame);
+    const FrameResult b = colour.processor->Process(colour.take->Read(index));
+    ASSERT_TRUE(a.ok && !a.empty && b.ok && !b.empty);
+    for (int c = 0; c < nc; ++c) {
+      worst_f1 = std::min(worst_f1, segment::CompareMasks(a.masks[c], b.masks[c]).f1);
+      unbalanced_worst_f1 =
+          u.ok && !u.empty ? std::min(unbalanced_worst_f1,
+                                      segment::CompareMasks(u.masks[c], b.masks[c]).f1)
+                           : 0.0;
+    }
+  }
+  // Measured: 0.958 balanced; 0.053 without the gains (the colours' shift is
+  // beyond what the exposure compensation takes for a camera's gain).
+  std::printf("worst mask F1 against the colour take: balanced %.4f, unbalanced %.4f\n",
+              worst_f1, unbalanced_worst_f1);
+  EXPECT_GE(worst_f1, 0.92);
+}
+
 // A source whose images do not fit the calibration (a camera of another
 // size): the run ends with the user-facing error, not a crash.
 class WrongSizeSource : public LiveSource {
