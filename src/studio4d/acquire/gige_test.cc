@@ -365,8 +365,18 @@ TEST_F(GigE, RecordsEveryFrameOfEverySimulatorAndExtractsThemInSync) {
   }
   EXPECT_EQ(complete, er.written);
   EXPECT_GE(agree, complete * 9 / 10) << agree << " of " << complete;
-  const fs::path first = extract.out_dir / "frames/cam00/000001.png";
-  EXPECT_TRUE(fs::exists(first));
+  // Every camera has a PNG for each instant written, under the same names
+  // (which instants those are depends on which ones a camera missed: the
+  // frame index 1 is not always among them).
+  std::vector<std::set<std::string>> names(kCameras);
+  for (int c = 0; c < kCameras; ++c) {
+    for (const auto& entry : fs::directory_iterator(extract.out_dir / "frames" /
+                                                    fmt::format("cam{:02d}", c))) {
+      if (entry.path().extension() == ".png") names[c].insert(entry.path().filename());
+    }
+    EXPECT_EQ(static_cast<int>(names[c].size()), er.written) << "cam" << c;
+    EXPECT_EQ(names[c], names[0]) << "cam" << c;
+  }
 }
 
 TEST_F(GigE, RecordsTheCamerasOnePcOwnsFromTheCommandLine) {
@@ -385,7 +395,9 @@ TEST_F(GigE, RecordsTheCamerasOnePcOwnsFromTheCommandLine) {
   EXPECT_EQ(info.cameras[0].format.pixel_format, PixelFormat::kRGB8);
   EXPECT_FALSE(fs::exists(raw / "cam01.raw"));
   for (const auto& c : info.cameras) {
-    EXPECT_GE(c.frames, 34) << c.config.name;
+    // 1.5 s at 25 fps is 37 frames; a simulator starts streaming some 100 ms
+    // after the record starts, more on a loaded machine (33 measured once).
+    EXPECT_GE(c.frames, 30) << c.config.name;
     EXPECT_EQ(c.dropped + c.ring_drops + c.incomplete, 0) << c.config.name;
   }
   r = Studio4d(fmt::format("extract --raw {} --out {}", raw.string(),
