@@ -84,6 +84,20 @@ void HalveRow(const uint8_t* __restrict r0, const uint8_t* __restrict r1,
   }
 }
 
+// Prefetches the two input rows of output row y + kPrefetchRowsAhead *
+// row_step (when still inside `rect`) of a factor-2 shrink, `bytes_per_pixel`
+// input bytes a pixel. A tracked region's rows are short: read cold without
+// the prefetch, they took twice as long.
+void PrefetchRowPairAhead(const cv::Mat& image, int y, const cv::Rect& rect, int row_step,
+                          int bytes_per_pixel) {
+  if (y + kPrefetchRowsAhead * row_step >= rect.br().y) return;
+  const int ahead = 2 * (y + kPrefetchRowsAhead * row_step);
+  const int offset = 2 * bytes_per_pixel * rect.x,
+            bytes = 2 * bytes_per_pixel * rect.width;
+  PrefetchRange(image.ptr<uint8_t>(ahead) + offset, bytes);
+  PrefetchRange(image.ptr<uint8_t>(ahead + 1) + offset, bytes);
+}
+
 }  // namespace
 
 bool ShrinksByBlocks(const cv::Size& size, int factor) {
@@ -108,15 +122,8 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
   if (factor == 2 && cn == 3) {
     // HalveRowBgr's scratch: the means, a row's.
     std::vector<uint8_t> means(6 * rect.width + 1);
-    const int bytes = 6 * rect.width;
     for (int y = rect.y; y < rect.br().y; y += row_step) {
-      // A tracked region's rows are short: read cold without the prefetch,
-      // they took twice as long.
-      if (y + kPrefetchRowsAhead * row_step < rect.br().y) {
-        const int ahead = 2 * (y + kPrefetchRowsAhead * row_step);
-        PrefetchRange(image.ptr<uint8_t>(ahead) + 6 * rect.x, bytes);
-        PrefetchRange(image.ptr<uint8_t>(ahead + 1) + 6 * rect.x, bytes);
-      }
+      PrefetchRowPairAhead(image, y, rect, row_step, 3);
       HalveRowBgr(image.ptr<uint8_t>(2 * y) + 6 * rect.x,
                   image.ptr<uint8_t>(2 * y + 1) + 6 * rect.x,
                   shrunk->ptr<uint8_t>(y) + 3 * rect.x, rect.width, means.data());
@@ -195,14 +202,8 @@ void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr, int ro
   uint32_t fixed[3];
   for (int c = 0; c < 3; ++c)
     fixed[c] = static_cast<uint32_t>(std::lround(256 * gains_bgr[c]));
-  const int bytes = 2 * rect.width;
   for (int y = rect.y; y < rect.br().y; y += row_step) {
-    // Short rows read cold stall as ShrinkByBlocks' do: prefetched ahead.
-    if (y + kPrefetchRowsAhead * row_step < rect.br().y) {
-      const int ahead = 2 * (y + kPrefetchRowsAhead * row_step);
-      PrefetchRange(mosaic.ptr<uint8_t>(ahead) + 2 * rect.x, bytes);
-      PrefetchRange(mosaic.ptr<uint8_t>(ahead + 1) + 2 * rect.x, bytes);
-    }
+    PrefetchRowPairAhead(mosaic, y, rect, row_step, 1);
     const uint8_t* r0 = mosaic.ptr<uint8_t>(2 * y) + 2 * rect.x;
     const uint8_t* r1 = mosaic.ptr<uint8_t>(2 * y + 1) + 2 * rect.x;
     uint8_t* out = bgr->ptr<uint8_t>(y) + 3 * rect.x;
@@ -214,11 +215,9 @@ void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr, int ro
   }
 }
 
-cv::Mat HalveRggb(const cv::Mat& mosaic) {
-  S4D_CHECK(mosaic.type() == CV_8UC1,
-            "HalveRggb: an 8-bit one-channel mosaic, got type {}", mosaic.type());
+cv::Mat HalveRggb(const cv::Mat& mosaic, const cv::Vec3f& gains_bgr) {
   cv::Mat bgr(mosaic.rows / 2, mosaic.cols / 2, CV_8UC3);
-  HalveRggb(mosaic, cv::Rect(0, 0, bgr.cols, bgr.rows), &bgr);
+  HalveRggb(mosaic, cv::Rect(0, 0, bgr.cols, bgr.rows), &bgr, 1, gains_bgr);
   return bgr;
 }
 

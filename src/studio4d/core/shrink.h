@@ -32,13 +32,13 @@ void ShrinkByBlocks(const cv::Mat& image, int factor, const cv::Rect& rect,
 // 2x2 quad is one pixel, its R and B the quad's own and its G the mean of
 // the quad's two, halves up. Debayering at full size and then halving
 // reads three times the bytes for the same half-size image (the colours'
-// positions differ by a full-size pixel at most).
-cv::Mat HalveRggb(const cv::Mat& mosaic);
+// positions differ by a full-size pixel at most). `gains_bgr` (a camera's
+// white balance, each in (0, 16), taken to 1/256) scale the channels,
+// rounded to nearest and saturated at 255; all 1: none.
+cv::Mat HalveRggb(const cv::Mat& mosaic, const cv::Vec3f& gains_bgr = cv::Vec3f(1, 1, 1));
 
 // The same for the pixels `rect` of the half-size image only, as
 // ShrinkByBlocks does (`*bgr` already (width / 2) x (height / 2), CV_8UC3).
-// `gains_bgr` (a camera's white balance, each in (0, 16), taken to 1/256)
-// scale the channels, rounded to nearest and saturated at 255; all 1: none.
 void HalveRggb(const cv::Mat& mosaic, const cv::Rect& rect, cv::Mat* bgr,
                int row_step = 1, const cv::Vec3f& gains_bgr = cv::Vec3f(1, 1, 1));
 

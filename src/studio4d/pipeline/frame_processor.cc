@@ -173,17 +173,13 @@ struct FrameProcessor::Impl {
   }
   // `image` shrunk to camera c's processing size (area averaging: each
   // output pixel is the mean of the pixels it covers, as a sensor's
-  // binning would give).
-  // Raw mosaics (options.raw_rggb; one channel) become colour first: by
-  // quads at downscale 2, else debayered; either way white-balanced.
+  // binning would give). Raw mosaics (options.raw_rggb; one channel) become
+  // colour first: by quads at downscale 2, else debayered; either way
+  // white-balanced.
   cv::Mat Shrink(const cv::Mat& image, int c) const {
     if (image.empty()) return image;
     const bool mosaic = options.raw_rggb && image.type() == CV_8UC1;
-    if (mosaic && halve_quads) {
-      cv::Mat bgr(image.rows / 2, image.cols / 2, CV_8UC3);
-      core::HalveRggb(image, cv::Rect(0, 0, bgr.cols, bgr.rows), &bgr, 1, quad_gains[c]);
-      return bgr;
-    }
+    if (mosaic && halve_quads) return core::HalveRggb(image, quad_gains[c]);
     cv::Mat colour = mosaic ? capture::DebayerRggb(image) : image;
     if (mosaic && quad_gains[c] != cv::Vec3f(1, 1, 1))
       cv::multiply(colour, cv::Scalar(quad_gains[c]), colour);
@@ -208,9 +204,9 @@ struct FrameProcessor::Impl {
     segment::FrameSegmenter::Prepare prepare;
     if (options.downscale == 1 && !options.raw_rggb) return prepare;
     prepare.whole = [this](int c, const cv::Mat& image) { return Shrink(image, c); };
+    // Halving by blocks or by quads, the same condition.
     const bool in_parts = HalvesRawMosaics(rig, options.downscale) &&
-                          options.texture != TextureChoice::kAtlas &&
-                          (!options.raw_rggb || halve_quads);
+                          options.texture != TextureChoice::kAtlas;
     if (!in_parts) return prepare;
     prepare.size = [this](int c) {
       return cv::Size(processing_rig.cameras[c].width, processing_rig.cameras[c].height);
