@@ -13,7 +13,9 @@
 // BM_TaubinSmooth: mesh::TaubinSmooth alone (the hull smoothing's 30 pairs,
 // no constraint) on the 5 mm hull of BM_HullSynthStudioBox; BM_SmoothInsideHull:
 // the whole smoothing `run` applies to that hull (the pairs held inside it
-// every 5, then one normal-guided round).
+// every 5, then one normal-guided round). BM_RemoveSmallComponents: the
+// component filter every frame's cleanup runs (min_component 0.01) on the
+// hull of frame 0 at 10 mm (the live mode's) and 5 mm (run's).
 //
 //   taskset -c 0 build/bench/hull_bench --benchmark_counters_tabular=true
 #include <map>
@@ -223,6 +225,33 @@ void BM_SmoothInsideHull(benchmark::State& state) {
   state.counters["digest"] = PositionDigest(mesh);
 }
 
+void BM_RemoveSmallComponents(benchmark::State& state) {
+  const int mm = static_cast<int>(state.range(0));
+  static std::map<int, mesh::Mesh> meshes;
+  if (!meshes.count(mm)) {
+    HullOptions options;
+    options.voxel_size = mm / 1000.0;
+    options.bbox =
+        Box{Eigen::Vector3d(-1.2, -1.2, -0.05), Eigen::Vector3d(1.2, 1.2, 2.2)};
+    meshes[mm] = VisualHull(Synth().rig, options).Compute(Synth().masks).mesh;
+  }
+  mesh::ComponentFilterOptions options;
+  options.min_area_fraction = 0.01;
+  mesh::Mesh mesh;
+  mesh::ComponentFilterStats stats;
+  for (auto _ : state) {
+    state.PauseTiming();
+    mesh = meshes[mm];
+    state.ResumeTiming();
+    stats = mesh::RemoveSmallComponents(&mesh, options);
+    benchmark::DoNotOptimize(mesh.triangles.data());
+  }
+  state.counters["triangles"] = mesh.num_triangles();
+  state.counters["components"] = stats.components;
+  state.counters["removed"] = stats.components_removed;
+}
+
+BENCHMARK(BM_RemoveSmallComponents)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TaubinSmooth)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SmoothInsideHull)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MarchingCubesActorSdf)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
