@@ -6,7 +6,9 @@
 #            frames (the rendered frames looped, bench/loop_take.sh: the
 #            first frames of a run pay for the pages its buffers fault in,
 #            a second a frame on this VM, and a take of a few seconds is
-#            what a studio runs)
+#            what a studio runs); twice: the colour PNG take, and the raw
+#            Bayer one (its PNG mosaics decode in a third of the time, and
+#            the 13 decodes are a fifth of a colour frame)
 #   live     `studio4d live`: the take replayed at 25 fps for 20 s (looped),
 #            half-resolution masks, 1 cm voxels, vertex colours, nothing written;
 #            twice: the take stored as colour PNGs, and the same scene stored
@@ -46,6 +48,12 @@ bash "$(dirname "$0")/loop_take.sh" "$data" "$quality_frames" "$tmp/take"
 /usr/bin/time -f '%e %M' -o "$tmp/quality.time" \
   "$bin" run --capture "$tmp/take" --calib "$data/truth/calib.json" --out "$tmp/quality" \
   --voxel 0.005 --texture atlas >/dev/null
+rm -rf "$tmp/take"
+bash "$(dirname "$0")/loop_take.sh" "$data-bayer" "$quality_frames" "$tmp/take-bayer"
+/usr/bin/time -f '%e %M' -o "$tmp/quality-bayer.time" \
+  "$bin" run --capture "$tmp/take-bayer" --calib "$data-bayer/truth/calib.json" \
+  --out "$tmp/quality-bayer" --voxel 0.005 --texture atlas >/dev/null
+rm -rf "$tmp/take-bayer"
 /usr/bin/time -f '%e %M' -o "$tmp/live.time" \
   "$bin" live --capture "$data" --calib "$data/truth/calib.json" --paced 25 --loop \
   --seconds "$live_seconds" --report "$tmp/live.json" >/dev/null
@@ -62,20 +70,23 @@ def pct(values, q):
 def time_file(name):
     wall, rss_kb = open(os.path.join(tmp, name)).read().split()[-2:]
     return float(wall), int(rss_kb) / 1024
-run = json.load(open(os.path.join(tmp, 'quality', 'report.json')))
-frames = [f for f in run['frames'] if f['ok'] and not f['empty']]
-wall, rss = time_file('quality.time')
-print(f"quality (run: masks at full size, 5 mm, atlas): {len(frames)} frames "
-      f"({rendered} rendered, looped), {wall:.1f} s wall in all, peak RSS {rss:.0f} MiB")
-for stage in ['segment', 'hull', 'cleanup', 'texture', 'write', 'total']:
-    values = [f['ms'].get(stage, 0) for f in frames]
-    print(f"  {stage:8s} median {statistics.median(values):7.1f} ms  "
-          f"p95 {pct(values, 0.95):7.1f} ms")
-frames_s = run.get('frames_seconds', 0)
-if frames_s:
-    print(f"  frames   {frames_s / len(frames):.3f} s a frame wall once set up "
-          f"({len(frames) / frames_s:.2f} fps), {run['seconds'] / len(frames):.3f} s "
-          f"with the set-up ({run['setup_seconds']:.1f} s)")
+def print_quality(name, what):
+    run = json.load(open(os.path.join(tmp, name, 'report.json')))
+    frames = [f for f in run['frames'] if f['ok'] and not f['empty']]
+    wall, rss = time_file(name + '.time')
+    print(f"quality ({what}; run: masks at full size, 5 mm, atlas): {len(frames)} frames "
+          f"({rendered} rendered, looped), {wall:.1f} s wall in all, peak RSS {rss:.0f} MiB")
+    for stage in ['segment', 'hull', 'cleanup', 'texture', 'write', 'total']:
+        values = [f['ms'].get(stage, 0) for f in frames]
+        print(f"  {stage:8s} median {statistics.median(values):7.1f} ms  "
+              f"p95 {pct(values, 0.95):7.1f} ms")
+    frames_s = run.get('frames_seconds', 0)
+    if frames_s:
+        print(f"  frames   {frames_s / len(frames):.3f} s a frame wall once set up "
+              f"({len(frames) / frames_s:.2f} fps), {run['seconds'] / len(frames):.3f} s "
+              f"with the set-up ({run['setup_seconds']:.1f} s)")
+print_quality('quality', 'colour take')
+print_quality('quality-bayer', 'raw Bayer take')
 def print_live(name, what):
     live = json.load(open(os.path.join(tmp, name + '.json')))
     wall, rss = time_file(name + '.time')
