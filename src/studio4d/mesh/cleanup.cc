@@ -142,8 +142,8 @@ ComponentFilterStats RemoveSmallComponents(Mesh* mesh,
     sets.Union(t[0], t[2]);
   }
   // Per component, indexed by its root vertex: triangles and area. Dense
-  // arrays: a hash map's lookup per triangle was most of this filter's time
-  // (2-3 ms of a live frame's 62k triangles).
+  // arrays: a hash map's lookup per triangle was a fifth of this filter's
+  // time on a live frame's 60k triangles.
   const int nv = mesh->num_vertices();
   std::vector<int> root_of_triangle(mesh->triangles.size());
   std::vector<int> count(nv, 0);
