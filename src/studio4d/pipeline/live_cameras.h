@@ -7,9 +7,10 @@
 // `raw`, offered as the cameras' RGGB mosaics (capture::FrameSet::bayer)
 // for the pipeline to halve by quads and balance itself
 // (FrameProcessorOptions::raw_rggb, raw_gains_rgb): no full-size colour
-// image is made, and an instant the pipeline drops costs one copy. A camera whose frame
-// of an instant never comes holds the instant back until its next frame replaces the
-// stale ones: the pipeline never sees a frame set mixed from two instants.
+// image is made, and an instant the pipeline drops costs one copy. A
+// camera whose frame of an instant never comes holds the instant back until
+// its next frame replaces the stale ones: the pipeline never sees a frame
+// set mixed from two instants.
 #pragma once
 
 #include <memory>
