@@ -26,7 +26,9 @@ namespace studio4d::pipeline {
 namespace {
 
 fs::path WriteTinyCapture(synth::ImageFormat format) {
-  static core::TempDir* dir = new core::TempDir();
+  // An object, not a leaked pointer: its destructor at exit removes the
+  // folder, which every run of this test would otherwise leave in /tmp.
+  static core::TempDir dir;
   synth::SynthOptions options;
   options.preset = synth::Preset::kTiny;
   options.frames = 4;
@@ -34,7 +36,7 @@ fs::path WriteTinyCapture(synth::ImageFormat format) {
   options.background_frames = 3;
   options.format = format;
   const fs::path path =
-      dir->path() / (format == synth::ImageFormat::kBayerPng ? "bayer" : "capture");
+      dir.path() / (format == synth::ImageFormat::kBayerPng ? "bayer" : "capture");
   synth::SyntheticStudio(options).WriteCapture(path);
   return path;
 }

@@ -24,15 +24,17 @@ namespace {
 
 // A tiny capture (5 cameras at 320x240, 4 frames), written once.
 const fs::path& TinyCapture() {
-  static core::TempDir* dir = new core::TempDir();
+  // An object, not a leaked pointer: its destructor at exit removes the
+  // folder, which every run of this test would otherwise leave in /tmp.
+  static core::TempDir dir;
   static const fs::path path = [] {
     synth::SynthOptions options;
     options.preset = synth::Preset::kTiny;
     options.frames = 4;
     options.calibration_frames = 4;
     options.background_frames = 3;
-    synth::SyntheticStudio(options).WriteCapture(dir->path() / "capture");
-    return dir->path() / "capture";
+    synth::SyntheticStudio(options).WriteCapture(dir.path() / "capture");
+    return dir.path() / "capture";
   }();
   return path;
 }
