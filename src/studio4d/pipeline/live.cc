@@ -163,8 +163,10 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
   using Process = tbb::flow::function_node<JobPtr, JobPtr>;
   using Order = tbb::flow::sequencer_node<JobPtr>;
   using Deliver = tbb::flow::function_node<JobPtr, tbb::flow::continue_msg>;
+  using Release = tbb::flow::function_node<JobPtr, tbb::flow::continue_msg>;
   std::unique_ptr<Limiter> limiter;
   std::unique_ptr<Process> process_node;
+  std::unique_ptr<Release> release;
   std::unique_ptr<Order> order;
   std::unique_ptr<Deliver> deliver;
   arena.execute([&] {
@@ -217,10 +219,17 @@ LiveReport RunLive(const FrameProcessor& processor, LiveSource& source,
       report.region_overflows += r.region_overflows;
       return tbb::flow::continue_msg();
     });
+    // A frame gives its slot back once processed, not once delivered: one
+    // that waits in `order` behind an earlier, slower frame uses no core, and
+    // while it held its slot arrivals were dropped with a core idle.
+    release = std::make_unique<Release>(*graph, tbb::flow::unlimited, [](const JobPtr&) {
+      return tbb::flow::continue_msg();
+    });
     tbb::flow::make_edge(*limiter, *process_node);
+    tbb::flow::make_edge(*process_node, *release);
+    tbb::flow::make_edge(*release, limiter->decrementer());
     tbb::flow::make_edge(*process_node, *order);
     tbb::flow::make_edge(*order, *deliver);
-    tbb::flow::make_edge(*deliver, limiter->decrementer());
   });
 
   // Before the clock: every frame in flight's state made, and a frame

@@ -9,16 +9,18 @@
 //
 //   source --try_put--> limiter(max_in_flight) -> process (FrameProcessor,
 //   GLB encoding; frames in parallel, cameras in parallel inside each) ->
-//   sequencer (arrival order) -> sink -> back to the limiter
+//   back to the limiter, and on to a sequencer (arrival order) -> sink
 //
-// A frame that arrives while max_in_flight frames are still in the graph is
-// dropped, as a camera drops frames nobody reads in time: latency stays
-// bounded instead of a queue growing. The default of 3 in flight on two
-// cores: with 2, a frame that takes a little longer than two arrivals'
-// time (80 ms at 25 fps) holds its slot into a third, and the arrival that
-// finds no slot is dropped (23.2 fps instead of 24.4 measured at 25
-// offered); the third slot absorbs that at a latency near three frames'
-// work on two cores (p95 about 110 ms).
+// A frame that arrives while max_in_flight frames are still being processed
+// or waiting for a core is dropped, as a camera drops frames nobody reads in
+// time: latency stays bounded instead of a queue growing. A processed frame
+// waiting in the sequencer for an earlier one holds no slot (it uses no
+// core); counted in the same runs, holding it found every slot taken at a
+// third more arrivals (61 against 46 over four 20 s runs at 25 fps). The default of 3 in
+// flight on two cores: with 2, a frame that takes a little longer than two arrivals' time
+// (80 ms at 25 fps) holds its slot into a third, and the arrival that finds no slot is
+// dropped (23.2 fps instead of 24.4 measured at 25 offered); the third slot absorbs that
+// at a latency near three frames' work on two cores (p95 about 110 ms).
 #pragma once
 
 #include <chrono>
