@@ -74,9 +74,7 @@ struct Adjacency {
   std::vector<int> vertex_offsets, vertex_neighbours;
 };
 
-// Without `triangle_pairs` only the vertex neighbours (all the vertex mode
-// needs).
-Adjacency BuildAdjacency(const mesh::Mesh& mesh, bool triangle_pairs) {
+Adjacency BuildAdjacency(const mesh::Mesh& mesh) {
   const int nv = mesh.num_vertices(), nt = mesh.num_triangles();
   std::vector<int> offsets(nv + 1, 0);
   for (const auto& tri : mesh.triangles) {
@@ -91,8 +89,8 @@ Adjacency BuildAdjacency(const mesh::Mesh& mesh, bool triangle_pairs) {
     }
   }
   Adjacency adj;
-  if (triangle_pairs) adj.triangle_pairs.reserve(static_cast<size_t>(nt) * 3 / 2);
-  for (int t = 0; t < nt && triangle_pairs; ++t) {
+  adj.triangle_pairs.reserve(static_cast<size_t>(nt) * 3 / 2);
+  for (int t = 0; t < nt; ++t) {
     const Eigen::Vector3i& tri = mesh.triangles[t];
     for (int k = 0; k < 3; ++k) {
       const int a = tri[k], b = tri[(k + 1) % 3];
@@ -121,6 +119,37 @@ Adjacency BuildAdjacency(const mesh::Mesh& mesh, bool triangle_pairs) {
     }
     // A degenerate triangle (repeated vertex) leaves slots: point them at v.
     while (out < adj.vertex_offsets[v + 1]) adj.vertex_neighbours[out++] = v;
+  }
+  return adj;
+}
+
+// BuildAdjacency's vertex neighbours for the vertices without a colour only
+// (have == 0), the same rows in the same order; the others' rows are empty.
+// DiffuseColors reads no other row, and the vertex mode sees most vertices:
+// the rows of all of them were 2% of a live frame.
+Adjacency UncolouredVertexNeighbours(const mesh::Mesh& mesh,
+                                     const std::vector<uint8_t>& have) {
+  const int nv = mesh.num_vertices();
+  Adjacency adj;
+  adj.vertex_offsets.assign(nv + 1, 0);
+  for (const auto& tri : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) adj.vertex_offsets[tri[k] + 1] += 2 * !have[tri[k]];
+  }
+  for (int v = 0; v < nv; ++v) adj.vertex_offsets[v + 1] += adj.vertex_offsets[v];
+  adj.vertex_neighbours.resize(adj.vertex_offsets[nv]);
+  if (adj.vertex_neighbours.empty()) return adj;
+  std::vector<int> fill(adj.vertex_offsets.begin(), adj.vertex_offsets.end() - 1);
+  for (const auto& tri : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const int v = tri[k];
+      if (have[v]) continue;
+      for (int j = 0; j < 3; ++j) {
+        if (tri[j] != v) adj.vertex_neighbours[fill[v]++] = tri[j];
+      }
+    }
+  }
+  for (int v = 0; v < nv; ++v) {
+    while (fill[v] < adj.vertex_offsets[v + 1]) adj.vertex_neighbours[fill[v]++] = v;
   }
   return adj;
 }
@@ -604,21 +633,23 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   auto phase = Clock::now();
   std::vector<CameraView> views(nc);
   Adjacency adjacency;
-  // The mesh's adjacency alongside the cameras: it needs no view, and one
-  // more task evens out the cores' load.
-  tbb::parallel_invoke(
-      [&] {
-        tbb::parallel_for(0, nc, [&](int c) {
-          if (images[c].empty()) return;
-          const cv::Mat no_mask;
-          const cv::Mat& mask =
-              (!masks.empty() && !masks[c].empty()) ? masks[c] : no_mask;
-          views[c] = impl_->View(rig_.cameras[c], *impl_->rasterizers[c],
-                                 impl_->downscale[c], mesh, face_normals, vertex_normals,
-                                 images[c], mask, options_, per_vertex);
-        });
-      },
-      [&] { adjacency = BuildAdjacency(mesh, !per_vertex); });
+  const auto view_all = [&] {
+    tbb::parallel_for(0, nc, [&](int c) {
+      if (images[c].empty()) return;
+      const cv::Mat no_mask;
+      const cv::Mat& mask = (!masks.empty() && !masks[c].empty()) ? masks[c] : no_mask;
+      views[c] = impl_->View(rig_.cameras[c], *impl_->rasterizers[c], impl_->downscale[c],
+                             mesh, face_normals, vertex_normals, images[c], mask,
+                             options_, per_vertex);
+    });
+  };
+  if (per_vertex) {
+    view_all();  // the neighbours of the vertices left uncoloured come after
+  } else {
+    // The mesh's adjacency alongside the cameras: it needs no view, and one
+    // more task evens out the cores' load.
+    tbb::parallel_invoke(view_all, [&] { adjacency = BuildAdjacency(mesh); });
+  }
   summary.visibility_ms = MsSince(phase);
   for (const CameraView& view : views) summary.splatted_views += view.splatted;
 
@@ -666,7 +697,7 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     for (const auto& tri : mesh.triangles) {
       summary.unseen_triangles += !(have[tri[0]] || have[tri[1]] || have[tri[2]]);
     }
-    if (!DiffuseColors(adjacency, &bgr, &have)) {
+    if (!DiffuseColors(UncolouredVertexNeighbours(mesh, have), &bgr, &have)) {
       summary.warnings.push_back(
           "no camera sees any part of the mesh: flat fallback colour");
     }
