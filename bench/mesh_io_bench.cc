@@ -1,5 +1,6 @@
 // Mesh file IO speed: writing and reading a 100k-triangle frame (positions,
-// normals, colours) as PLY, OBJ and GLB, and a textured GLB (1024x1024
+// normals, colours) as PLY, OBJ and GLB, encoding it as GLB in memory (as
+// live mode does for the viewer), and a textured GLB (1024x1024
 // texture) at several PNG compression levels, which is what a sequence
 // writer pays per frame. Files go to the system temp folder (page cache, so
 // these are encode/decode costs more than disk speed).
@@ -89,6 +90,19 @@ void BM_WriteGlb(benchmark::State& state) {
   state.counters["MB"] = fs::file_size(path) / 1e6;
 }
 BENCHMARK(BM_WriteGlb)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// In memory, with the default options: what `live` sends the viewer for
+// every frame (its meshes are about 31k vertices; this one is 50k).
+void BM_EncodeGlb(benchmark::State& state) {
+  size_t bytes = 0;
+  for (auto _ : state) {
+    const std::string glb = EncodeGlb(Frame());
+    bytes = glb.size();
+    benchmark::DoNotOptimize(glb.data());
+  }
+  state.SetBytesProcessed(state.iterations() * bytes);
+}
+BENCHMARK(BM_EncodeGlb)->Unit(benchmark::kMillisecond);
 
 void BM_ReadGlb(benchmark::State& state) {
   const fs::path path = TempFile("frame.glb");

@@ -138,6 +138,7 @@ class BufferBuilder {
     return static_cast<int>(accessors_.size()) - 1;
   }
   json& accessor(int i) { return accessors_[i]; }
+  void Reserve(size_t bytes) { data_.reserve(bytes); }
   void Pad() { data_.resize((data_.size() + 3) & ~size_t{3}, '\0'); }
 
   std::string& data() { return data_; }
@@ -181,6 +182,12 @@ std::string EncodeGlb(const Mesh& mesh, const GlbWriteOptions& options) {
     const SplitVertices split = SplitByUv(mesh, with_uvs);
     const size_t n = split.source.size();
     json attributes;
+    // Room for every vertex view (at their unquantized size) and the indices
+    // up front: grown by doubling, the chunk was copied over and over (a
+    // percent of a live frame). An atlas's image may still grow it once.
+    buffer.Reserve(
+        n * (12 + (with_normals ? 12 : 0) + (with_colors ? 12 : 0) + (with_uvs ? 8 : 0)) +
+        split.indices.size() * (n < 65535 ? 2 : 4) + 16);
 
     std::vector<float> floats;
     floats.reserve(3 * n);
