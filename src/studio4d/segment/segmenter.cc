@@ -134,10 +134,19 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
       break;
     }
     if (raw.empty()) break;
-    cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
-    raw.copyTo(mask(region));
-    cv::Mat cleaned = mask(padded).clone();
+    // Cleaned within `padded` (the raw mask, 0 around it), then placed in
+    // the whole mask, which is zeroed outside `padded` only: each pixel of
+    // the mask is written once, where zeroing it all and copying the padded
+    // part out and back wrote that part three times.
+    cv::Mat cleaned = cv::Mat::zeros(padded.size(), CV_8UC1);
+    raw.copyTo(cleaned(region - padded.tl()));
     CleanMask(clean_, &cleaned, static_cast<int64_t>(image.area()));
+    cv::Mat mask(frame.size(), CV_8UC1);
+    const int x_end = padded.br().x, y_end = padded.br().y;
+    mask(cv::Rect(0, 0, frame.cols, padded.y)).setTo(0);
+    mask(cv::Rect(0, y_end, frame.cols, frame.rows - y_end)).setTo(0);
+    mask(cv::Rect(0, padded.y, padded.x, padded.height)).setTo(0);
+    mask(cv::Rect(x_end, padded.y, frame.cols - x_end, padded.height)).setTo(0);
     cleaned.copyTo(mask(padded));
     // Foreground on the region's edges, once the noise is cleaned away.
     const cv::Mat kept = mask(region);
