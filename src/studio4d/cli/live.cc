@@ -68,8 +68,10 @@ int RunLive(int argc, char** argv) {
                  "port); default: no viewer");
   app.add_option("--host", host, "address the viewer listens on")->capture_default_str();
   app.add_option("--report", report_path, "write live.json here");
-  app.add_option("--in-flight", live.max_in_flight,
-                 "frames in the pipeline at once; frames arriving beyond are dropped")
+  app.add_option(
+         "--in-flight", live.max_in_flight,
+         "frames being processed or waiting for a core; frames arriving beyond are "
+         "dropped")
       ->capture_default_str();
   app.add_option("--threads", live.threads, "worker threads (0: all cores)")
       ->capture_default_str();

@@ -82,8 +82,8 @@ class ReplaySource : public LiveSource {
 };
 
 struct LiveOptions {
-  // Frames inside the graph at once (default 3; see above). 1 runs frames
-  // one after the other.
+  // Frames being processed or waiting for a core at once (default 3; see
+  // above). 1 runs frames one after the other.
   int max_in_flight = 3;
   // Worker threads (default 0: every core).
   int threads = 0;
