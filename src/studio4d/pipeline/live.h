@@ -16,11 +16,12 @@
 // time: latency stays bounded instead of a queue growing. A processed frame
 // waiting in the sequencer for an earlier one holds no slot (it uses no
 // core); counted in the same runs, holding it found every slot taken at a
-// third more arrivals (61 against 46 over four 20 s runs at 25 fps). The default of 3 in
-// flight on two cores: with 2, a frame that takes a little longer than two arrivals' time
-// (80 ms at 25 fps) holds its slot into a third, and the arrival that finds no slot is
-// dropped (23.2 fps instead of 24.4 measured at 25 offered); the third slot absorbs that
-// at a latency near three frames' work on two cores (p95 about 110 ms).
+// third more arrivals (61 against 46 over four 20 s runs at 25 fps). The
+// default of 3 in flight on two cores: with 2, a frame that takes a little
+// longer than two arrivals' time (80 ms at 25 fps) holds its slot into a
+// third, and the arrival that finds no slot is dropped (23.2 fps instead of
+// 24.4 measured at 25 offered); the third slot absorbs that at a latency
+// near three frames' work on two cores (p95 about 110 ms).
 #pragma once
 
 #include <chrono>

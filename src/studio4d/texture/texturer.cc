@@ -68,13 +68,8 @@ struct CameraView {
   std::vector<Eigen::Vector3f> color;   // per triangle: mean BGR of its corners
 };
 
-// Triangles sharing an edge (pairs t < u), and vertex neighbours (CSR).
-struct Adjacency {
-  std::vector<std::array<int, 2>> triangle_pairs;
-  std::vector<int> vertex_offsets, vertex_neighbours;
-};
-
-Adjacency BuildAdjacency(const mesh::Mesh& mesh) {
+// Triangles sharing an edge: pairs t < u.
+std::vector<std::array<int, 2>> TrianglePairs(const mesh::Mesh& mesh) {
   const int nv = mesh.num_vertices(), nt = mesh.num_triangles();
   std::vector<int> offsets(nv + 1, 0);
   for (const auto& tri : mesh.triangles) {
@@ -88,8 +83,8 @@ Adjacency BuildAdjacency(const mesh::Mesh& mesh) {
       for (int k = 0; k < 3; ++k) incident[fill[mesh.triangles[t][k]]++] = t;
     }
   }
-  Adjacency adj;
-  adj.triangle_pairs.reserve(static_cast<size_t>(nt) * 3 / 2);
+  std::vector<std::array<int, 2>> pairs;
+  pairs.reserve(static_cast<size_t>(nt) * 3 / 2);
   for (int t = 0; t < nt; ++t) {
     const Eigen::Vector3i& tri = mesh.triangles[t];
     for (int k = 0; k < 3; ++k) {
@@ -98,65 +93,53 @@ Adjacency BuildAdjacency(const mesh::Mesh& mesh) {
         const int u = incident[i];
         if (u <= t) continue;
         const Eigen::Vector3i& other = mesh.triangles[u];
-        if (other[0] == b || other[1] == b || other[2] == b)
-          adj.triangle_pairs.push_back({t, u});
+        if (other[0] == b || other[1] == b || other[2] == b) pairs.push_back({t, u});
       }
     }
   }
-  // Vertex neighbours: the other corners of incident triangles (with
-  // repeats, which only reweight the diffusion average slightly).
-  adj.vertex_offsets.assign(nv + 1, 0);
-  for (int v = 0; v < nv; ++v)
-    adj.vertex_offsets[v + 1] = adj.vertex_offsets[v] + 2 * (offsets[v + 1] - offsets[v]);
-  adj.vertex_neighbours.resize(adj.vertex_offsets[nv]);
-  for (int v = 0; v < nv; ++v) {
-    int out = adj.vertex_offsets[v];
-    for (int i = offsets[v]; i < offsets[v + 1]; ++i) {
-      const Eigen::Vector3i& tri = mesh.triangles[incident[i]];
-      for (int k = 0; k < 3; ++k) {
-        if (tri[k] != v) adj.vertex_neighbours[out++] = tri[k];
-      }
-    }
-    // A degenerate triangle (repeated vertex) leaves slots: point them at v.
-    while (out < adj.vertex_offsets[v + 1]) adj.vertex_neighbours[out++] = v;
-  }
-  return adj;
+  return pairs;
 }
 
-// BuildAdjacency's vertex neighbours for the vertices without a colour only
-// (have == 0), the same rows in the same order; the others' rows are empty.
-// DiffuseColors reads no other row, and the vertex mode sees most vertices:
-// the rows of all of them were 2% of a live frame.
-Adjacency UncolouredVertexNeighbours(const mesh::Mesh& mesh,
-                                     const std::vector<uint8_t>& have) {
+// Vertex neighbours (CSR): the other corners of each incident triangle,
+// with repeats, which only reweight the diffusion average slightly.
+struct VertexNeighbours {
+  std::vector<int> offsets, neighbours;
+};
+
+// The neighbours of the vertices without a colour (have == 0) only; the
+// others' rows are empty. DiffuseColors reads no other row, and most
+// vertices have a colour: the rows of all of them were 1.6% of a live frame.
+VertexNeighbours UncolouredVertexNeighbours(const mesh::Mesh& mesh,
+                                            const std::vector<uint8_t>& have) {
   const int nv = mesh.num_vertices();
-  Adjacency adj;
-  adj.vertex_offsets.assign(nv + 1, 0);
+  VertexNeighbours adj;
+  adj.offsets.assign(nv + 1, 0);
   for (const auto& tri : mesh.triangles) {
-    for (int k = 0; k < 3; ++k) adj.vertex_offsets[tri[k] + 1] += 2 * !have[tri[k]];
+    for (int k = 0; k < 3; ++k) adj.offsets[tri[k] + 1] += 2 * !have[tri[k]];
   }
-  for (int v = 0; v < nv; ++v) adj.vertex_offsets[v + 1] += adj.vertex_offsets[v];
-  adj.vertex_neighbours.resize(adj.vertex_offsets[nv]);
-  if (adj.vertex_neighbours.empty()) return adj;
-  std::vector<int> fill(adj.vertex_offsets.begin(), adj.vertex_offsets.end() - 1);
+  for (int v = 0; v < nv; ++v) adj.offsets[v + 1] += adj.offsets[v];
+  adj.neighbours.resize(adj.offsets[nv]);
+  if (adj.neighbours.empty()) return adj;
+  std::vector<int> fill(adj.offsets.begin(), adj.offsets.end() - 1);
   for (const auto& tri : mesh.triangles) {
     for (int k = 0; k < 3; ++k) {
       const int v = tri[k];
       if (have[v]) continue;
       for (int j = 0; j < 3; ++j) {
-        if (tri[j] != v) adj.vertex_neighbours[fill[v]++] = tri[j];
+        if (tri[j] != v) adj.neighbours[fill[v]++] = tri[j];
       }
     }
   }
+  // A degenerate triangle (repeated vertex) leaves slots: point them at v.
   for (int v = 0; v < nv; ++v) {
-    while (fill[v] < adj.vertex_offsets[v + 1]) adj.vertex_neighbours[fill[v]++] = v;
+    while (fill[v] < adj.offsets[v + 1]) adj.neighbours[fill[v]++] = v;
   }
   return adj;
 }
 
 // Colours for vertices without one (have == 0), spread from their coloured
 // neighbours ring by ring. Returns false if no vertex had a colour.
-bool DiffuseColors(const Adjacency& adj, std::vector<Eigen::Vector3f>* colors,
+bool DiffuseColors(const VertexNeighbours& adj, std::vector<Eigen::Vector3f>* colors,
                    std::vector<uint8_t>* have) {
   const int nv = static_cast<int>(colors->size());
   if (std::none_of(have->begin(), have->end(), [](uint8_t h) { return h != 0; }))
@@ -173,8 +156,8 @@ bool DiffuseColors(const Adjacency& adj, std::vector<Eigen::Vector3f>* colors,
     for (int v : frontier) {
       Eigen::Vector3f sum = Eigen::Vector3f::Zero();
       int count = 0;
-      for (int i = adj.vertex_offsets[v]; i < adj.vertex_offsets[v + 1]; ++i) {
-        const int w = adj.vertex_neighbours[i];
+      for (int i = adj.offsets[v]; i < adj.offsets[v + 1]; ++i) {
+        const int w = adj.neighbours[i];
         if ((*have)[w]) {
           sum += (*colors)[w];
           ++count;
@@ -632,7 +615,7 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   const bool per_vertex = options_.mode == Mode::kVertex;
   auto phase = Clock::now();
   std::vector<CameraView> views(nc);
-  Adjacency adjacency;
+  std::vector<std::array<int, 2>> triangle_pairs;
   const auto view_all = [&] {
     tbb::parallel_for(0, nc, [&](int c) {
       if (images[c].empty()) return;
@@ -644,11 +627,11 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     });
   };
   if (per_vertex) {
-    view_all();  // the neighbours of the vertices left uncoloured come after
+    view_all();
   } else {
-    // The mesh's adjacency alongside the cameras: it needs no view, and one
+    // The triangle pairs alongside the cameras: they need no view, and one
     // more task evens out the cores' load.
-    tbb::parallel_invoke(view_all, [&] { adjacency = BuildAdjacency(mesh); });
+    tbb::parallel_invoke(view_all, [&] { triangle_pairs = TrianglePairs(mesh); });
   }
   summary.visibility_ms = MsSince(phase);
   for (const CameraView& view : views) summary.splatted_views += view.splatted;
@@ -796,7 +779,7 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     }
     if (!any) row[nc] = 0;
   });
-  problem.edges = adjacency.triangle_pairs;
+  problem.edges = triangle_pairs;
   problem.weights.assign(
       problem.edges.size(),
       static_cast<int32_t>(std::lround(options_.smoothness * kCostScale)));
@@ -843,14 +826,14 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   std::vector<std::vector<int>> charts;
   {
     std::vector<int> offsets(nt + 1, 0);
-    for (const auto& [a, b] : adjacency.triangle_pairs) {
+    for (const auto& [a, b] : triangle_pairs) {
       ++offsets[a + 1];
       ++offsets[b + 1];
     }
     for (int f = 0; f < nt; ++f) offsets[f + 1] += offsets[f];
     std::vector<int> neighbours(offsets[nt]);
     std::vector<int> fill(offsets.begin(), offsets.end() - 1);
-    for (const auto& [a, b] : adjacency.triangle_pairs) {
+    for (const auto& [a, b] : triangle_pairs) {
       neighbours[fill[a]++] = b;
       neighbours[fill[b]++] = a;
     }
@@ -904,7 +887,7 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
         have[v] = 1;
       }
     }
-    if (!DiffuseColors(adjacency, &vertex_bgr, &have)) {
+    if (!DiffuseColors(UncolouredVertexNeighbours(mesh, have), &vertex_bgr, &have)) {
       summary.warnings.push_back(
           "no camera sees any part of the mesh: flat fallback colour");
     }
