@@ -3,6 +3,9 @@
 // the whole method per image, and the two baselines beside it. The bar is the
 // whole spherical method within 10 ms per image on one core.
 // Run: taskset -c 0 build/bench/segment_bench
+#include <array>
+#include <memory>
+
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 #include <opencv2/core.hpp>
@@ -208,6 +211,36 @@ void BM_RegionCold(benchmark::State& state) {
   state.counters["region_px"] = region.area();
 }
 BENCHMARK(BM_RegionCold)->Unit(benchmark::kMillisecond);
+
+// The live path's whole call per camera: a half-size image segmented within
+// the actor's box (the truth's box widened by 8 pixels, as the previous
+// frame's silhouette gives it), threshold from every 15th row, cleaned, and
+// the whole-image mask made. The masks are kept for 3 iterations, as 3
+// frames in flight keep theirs while later frames are segmented.
+void BM_SegmentWithin(benchmark::State& state) {
+  const cv::Size half(StudioScene().frame.cols / 2, StudioScene().frame.rows / 2);
+  std::vector<cv::Mat> background;
+  for (const cv::Mat& b : StudioScene().background) {
+    background.push_back(core::ShrinkByBlocks(b, 2));
+  }
+  const cv::Mat frame = core::ShrinkByBlocks(StudioScene().frame, 2);
+  cv::Mat truth;
+  cv::resize(StudioScene().truth, truth, half, 0, 0, cv::INTER_NEAREST);
+  const cv::Rect box = cv::boundingRect(truth);
+  const cv::Rect region =
+      cv::Rect(box.x - 8, box.y - 8, box.width + 16, box.height + 16) &
+      cv::Rect(cv::Point(), half);
+  const std::unique_ptr<Segmenter> segmenter =
+      MakeSegmenter(background, SegmentOptions{});
+  std::array<cv::Mat, 3> held;
+  int next = 0;
+  for (auto _ : state) {
+    held[next++ % 3] = segmenter->SegmentWithin(frame, region, 15);
+    benchmark::DoNotOptimize(held[0].data);
+  }
+  state.counters["region_share"] = static_cast<double>(region.area()) / half.area();
+}
+BENCHMARK(BM_SegmentWithin)->Unit(benchmark::kMillisecond);
 
 void BM_GainEstimate(benchmark::State& state) {
   const cv::Mat background =

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 
 #include <fmt/format.h>
@@ -104,6 +105,53 @@ int SampleRowStep(const cv::Size& size) {
   return std::clamp(size.height / rows, 1, kMaxStep);
 }
 
+namespace {
+
+// Zeroes what of the 8-bit `*image` lies outside `keep` (in its own
+// pixels), row by row with memset: cv::Mat::setTo copies a pattern in, which
+// took several times as long on these narrow bands.
+void ZeroOutside(cv::Mat* image, cv::Rect keep) {
+  keep &= cv::Rect(0, 0, image->cols, image->rows);
+  const size_t width = static_cast<size_t>(image->cols);
+  for (int y = 0; y < image->rows; ++y) {
+    uint8_t* row = image->ptr<uint8_t>(y);
+    if (keep.empty() || y < keep.y || y >= keep.br().y) {
+      std::memset(row, 0, width);
+      continue;
+    }
+    std::memset(row, 0, static_cast<size_t>(keep.x));
+    std::memset(row + keep.br().x, 0, width - static_cast<size_t>(keep.br().x));
+  }
+}
+
+// Masks SegmentWithin keeps per segmenter: as many as the frames in flight
+// hold at once, and a few more.
+constexpr size_t kMaskPoolSize = 6;
+
+}  // namespace
+
+cv::Mat Segmenter::ReuseMask(cv::Size size, const cv::Rect& padded) {
+  for (PooledMask& pooled : mask_pool_) {
+    // Held by the pool alone: nobody else can take it meanwhile, since only
+    // this (single-threaded) segmenter hands it out. The count is read as
+    // OpenCV writes it, atomically.
+    if (pooled.mask.size() != size ||
+        __atomic_load_n(&pooled.mask.u->refcount, __ATOMIC_ACQUIRE) != 1) {
+      continue;
+    }
+    // Zero what was written last outside `padded`, within the written box.
+    const cv::Rect written = pooled.written;
+    cv::Mat part = pooled.mask(written);
+    ZeroOutside(&part, padded - written.tl());
+    pooled.written = padded;
+    return pooled.mask;
+  }
+  cv::Mat mask(size, CV_8UC1);
+  ZeroOutside(&mask, padded);
+  if (mask_pool_.size() < kMaskPoolSize) mask_pool_.push_back({mask, padded});
+  return mask;
+}
+
 cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in,
                                  int sample_row_step, SegmentInfo* info,
                                  const Materialize& materialize) {
@@ -135,18 +183,14 @@ cv::Mat Segmenter::SegmentWithin(const cv::Mat& frame, const cv::Rect& region_in
     }
     if (raw.empty()) break;
     // Cleaned within `padded` (the raw mask, 0 around it), then placed in
-    // the whole mask, which is zeroed outside `padded` only: each pixel of
-    // the mask is written once, where zeroing it all and copying the padded
-    // part out and back wrote that part three times.
-    cv::Mat cleaned = cv::Mat::zeros(padded.size(), CV_8UC1);
+    // the whole mask, which is 0 outside `padded`: each pixel of the mask is
+    // written once, where zeroing it all and copying the padded part out and
+    // back wrote that part three times.
+    cv::Mat cleaned(padded.size(), CV_8UC1);
+    ZeroOutside(&cleaned, region - padded.tl());
     raw.copyTo(cleaned(region - padded.tl()));
     CleanMask(clean_, &cleaned, static_cast<int64_t>(image.area()));
-    cv::Mat mask(frame.size(), CV_8UC1);
-    const int x_end = padded.br().x, y_end = padded.br().y;
-    mask(cv::Rect(0, 0, frame.cols, padded.y)).setTo(0);
-    mask(cv::Rect(0, y_end, frame.cols, frame.rows - y_end)).setTo(0);
-    mask(cv::Rect(0, padded.y, padded.x, padded.height)).setTo(0);
-    mask(cv::Rect(x_end, padded.y, frame.cols - x_end, padded.height)).setTo(0);
+    cv::Mat mask = ReuseMask(frame.size(), padded);
     cleaned.copyTo(mask(padded));
     // Foreground on the region's edges, once the noise is cleaned away.
     const cv::Mat kept = mask(region);

@@ -137,6 +137,18 @@ class Segmenter {
   // `within`: the part of the mask that can be non-zero (the rest is 0);
   // empty for the whole mask.
   void Summarize(const cv::Mat& mask, SegmentInfo* info, cv::Rect within = {}) const;
+  // A whole-image mask for SegmentWithin that is 0 outside `padded`, where
+  // the caller writes every pixel. Masks handed out before are taken again
+  // once nobody else holds them, and only what of the rectangle they were
+  // written in last lies outside `padded` is zeroed: the silhouette moves
+  // little from frame to frame, and zeroing each camera's whole half-size
+  // mask, 85% of it outside the region, cost 2% of a live frame.
+  cv::Mat ReuseMask(cv::Size size, const cv::Rect& padded);
+  struct PooledMask {
+    cv::Mat mask;
+    cv::Rect written;  // the mask is 0 outside it
+  };
+  std::vector<PooledMask> mask_pool_;
   CleanOptions clean_;
 };
 

@@ -177,6 +177,55 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   EXPECT_FALSE(info.region_overflow);
 }
 
+TEST(Segmenter, WithinARegionTakesBackOnlyMasksNobodyHoldsAndLeavesNothingBehind) {
+  // SegmentWithin takes its masks back once nobody else holds them: a mask
+  // taken again is 0 outside its new region, and one still held stays as it
+  // was, however many masks are made meanwhile.
+  testing::SceneOptions so;
+  so.width = 812;
+  so.height = 618;
+  const testing::Scene scene = testing::MakeScene(so);
+  auto segmenter = MakeSegmenter(scene.background, SegmentOptions());
+  const cv::Rect box = cv::boundingRect(segmenter->Segment(scene.frame));
+  ASSERT_FALSE(box.empty());
+  const cv::Rect image(0, 0, so.width, so.height);
+  const cv::Rect region =
+      cv::Rect(box.x - 30, box.y - 30, box.width + 60, box.height + 60) & image;
+  // The empty studio, segmented within a region away from the figure.
+  const cv::Mat& empty = scene.background[0];
+  const cv::Rect away = box.x > so.width / 2 ? cv::Rect(4, 4, 100, 100)
+                                             : cv::Rect(so.width - 104, 4, 100, 100);
+  ASSERT_TRUE((away & region).empty());
+  const auto zero_outside = [](const cv::Mat& mask, const cv::Rect& r) {
+    cv::Mat outside = mask.clone();
+    outside(r).setTo(0);
+    return cv::countNonZero(outside) == 0;
+  };
+  SegmentInfo info;
+  cv::Mat held = segmenter->SegmentWithin(scene.frame, region, 8, &info);
+  ASSERT_TRUE(info.within_region);
+  const cv::Mat copy = held.clone();
+  ASSERT_GT(cv::countNonZero(copy), 0);
+  for (int i = 0; i < 10; ++i) {
+    std::vector<cv::Mat> masks(i % 3 + 1);  // some held a while, as frames in flight
+    for (cv::Mat& m : masks) {
+      m = segmenter->SegmentWithin(empty, away, 8, &info);
+      ASSERT_TRUE(info.within_region);
+      EXPECT_TRUE(zero_outside(m, away)) << "round " << i;
+    }
+  }
+  EXPECT_EQ(cv::countNonZero(held != copy), 0);
+  // Let go: the figure's mask is taken again and cleared outside `away`.
+  held.release();
+  for (int i = 0; i < 10; ++i) {
+    const cv::Mat m = segmenter->SegmentWithin(empty, away, 8, &info);
+    EXPECT_TRUE(zero_outside(m, away)) << "round " << i;
+  }
+  // And the figure again, within its region: the first mask to the pixel.
+  const cv::Mat again = segmenter->SegmentWithin(scene.frame, region, 8, &info);
+  EXPECT_EQ(cv::countNonZero(again != copy), 0);
+}
+
 TEST(Segmenter, SampleRowStepKeeps32kPixelsSpreadOverTheImage) {
   // Half-size studio images: 41 rows needed, every 15th gives 41.
   EXPECT_EQ(SampleRowStep(cv::Size(812, 618)), 15);
