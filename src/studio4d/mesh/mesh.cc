@@ -9,10 +9,26 @@ namespace studio4d::mesh {
 
 void Mesh::Check() const {
   const int n = num_vertices();
-  for (size_t i = 0; i < triangles.size(); ++i) {
-    const auto& t = triangles[i];
-    S4D_CHECK(t.minCoeff() >= 0 && t.maxCoeff() < n,
-              "triangle {} has vertex index out of range [0, {})", i, n);
+  // One pass that vectorises (an index is in range when it is below n as an
+  // unsigned number), then the search for the first bad triangle only when
+  // there is one: a check per triangle was 0.7% of a live frame, which
+  // checks each mesh at several stages.
+  const auto in_range = [n](const Eigen::Vector3i& t) {
+    return (static_cast<unsigned>(t[0]) < static_cast<unsigned>(n)) &
+           (static_cast<unsigned>(t[1]) < static_cast<unsigned>(n)) &
+           (static_cast<unsigned>(t[2]) < static_cast<unsigned>(n));
+  };
+  static_assert(sizeof(Eigen::Vector3i) == 3 * sizeof(int));
+  const int* index = triangles.empty() ? nullptr : triangles.data()->data();
+  unsigned out_of_range = 0;
+  for (size_t i = 0; i < 3 * triangles.size(); ++i) {
+    out_of_range |= static_cast<unsigned>(index[i]) >= static_cast<unsigned>(n);
+  }
+  if (out_of_range) {
+    for (size_t i = 0; i < triangles.size(); ++i) {
+      S4D_CHECK(in_range(triangles[i]),
+                "triangle {} has vertex index out of range [0, {})", i, n);
+    }
   }
   S4D_CHECK(normals.empty() || normals.size() == positions.size(),
             "normals has {} entries for {} vertices", normals.size(), positions.size());

@@ -1,7 +1,12 @@
-// Tests of the topology report on hand-made meshes whose answers are known.
+// Tests of the topology report and of Mesh::Check on hand-made meshes whose
+// answers are known.
 #include "studio4d/mesh/topology.h"
 
+#include <string>
+
 #include <gtest/gtest.h>
+
+#include "studio4d/core/error.h"
 
 namespace studio4d::mesh {
 namespace {
@@ -28,6 +33,25 @@ Mesh Tetrahedron(const Eigen::Vector3f& offset = Eigen::Vector3f::Zero(), int ba
                  {base + 0, base + 3, base + 2},
                  {base + 1, base + 2, base + 3}};
   return m;
+}
+
+TEST(MeshTest, CheckNamesTheFirstTriangleWithAnIndexOutOfRange) {
+  Mesh cube = UnitCube();
+  EXPECT_NO_THROW(cube.Check());
+  for (const int bad : {8, -1, 1 << 30}) {
+    Mesh m = cube;
+    m.triangles[5][1] = bad;
+    m.triangles[9][2] = bad;
+    try {
+      m.Check();
+      ADD_FAILURE() << "index " << bad << " passed";
+    } catch (const Error& e) {
+      EXPECT_NE(
+          std::string(e.what()).find("triangle 5 has vertex index out of range [0, 8)"),
+          std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(TopologyTest, ClosedCube) {

@@ -405,20 +405,24 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   view.vertex_ok.assign(nv, 0);
   // The rasterizer's own vertex projections, from its (downscaled) camera
   // back to full-resolution pixels: the inverse of ScaledCamera's
-  // u' = (u + 0.5) / s - 0.5.
+  // u' = (u + 0.5) / s - 0.5. Vertex mode leaves out the vertices that face
+  // the camera less than min_cos (the blend takes no camera there), about
+  // half of them, and the mask's footprint below is that of the others.
   cv::Point2i lo(camera.width, camera.height), hi(-1, -1);
-  std::vector<uint8_t> in_front(nv, 0);
+  std::vector<int> candidates;  // in front, inside the image, facing enough
+  candidates.reserve(nv);
   const float scale = static_cast<float>(downscale);
   const float x_end = camera.width - 0.5f, y_end = camera.height - 0.5f;
   for (int v = 0; v < nv; ++v) {
-    view.depth[v] = rendered.vertex_depth[v];
+    if (per_vertex && !(view.facing[v] >= options.min_cos)) continue;
     const Eigen::Vector2f& scaled = rendered.vertex_pixels[v];
     if (!std::isfinite(scaled.x())) continue;  // nearer than near_m
     const Eigen::Vector2f px((scaled.x() + 0.5f) * scale - 0.5f,
                              (scaled.y() + 0.5f) * scale - 0.5f);
     if (!(px.x() >= -0.5f && px.y() >= -0.5f && px.x() < x_end && px.y() < y_end))
       continue;
-    in_front[v] = 1;
+    candidates.push_back(v);
+    view.depth[v] = rendered.vertex_depth[v];
     view.pixels[v] = px;
     lo.x = std::min(lo.x, static_cast<int>(px.x()));
     lo.y = std::min(lo.y, static_cast<int>(px.y()));
@@ -468,18 +472,11 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   const float half_pixel_per_m =
       splat ? 0.5f / static_cast<float>(raster.camera().fx()) : 0;
   const float min_facing = static_cast<float>(std::max(options.min_cos, 0.05));
-  for (int v = 0; v < nv; ++v) {
-    if (!in_front[v]) continue;
+  for (const int v : candidates) {
     float vertex_tolerance = tolerance;
-    if (per_vertex) {
-      const float facing = view.facing[v];
-      // The blend takes no camera below min_cos: neither its mask nor its
-      // depth need be read.
-      if (!(facing >= options.min_cos)) continue;
-      if (splat) {
-        const float f = std::max(facing, min_facing);
-        vertex_tolerance += half_pixel_per_m * view.depth[v] * std::sqrt(1 - f * f) / f;
-      }
+    if (per_vertex && splat) {
+      const float f = std::max(view.facing[v], min_facing);
+      vertex_tolerance += half_pixel_per_m * view.depth[v] * std::sqrt(1 - f * f) / f;
     }
     const Eigen::Vector2f& px = view.pixels[v];
     // Nearest mask pixel; px >= -0.5 here, so truncation rounds.
