@@ -505,14 +505,25 @@ struct VisualHull::Impl {
   void MarchBlock(const CellRec& block, BlockCorners* corners, mesh::Mesh* mesh) {
     const auto& table = mesh::McCaseTable();
     const int B = options.block_size, L = B + 1;
+    // Each lattice row's inside corners as bits along x: a cell's case is
+    // then two bits from each of its four rows (corner c is at x + (c & 1),
+    // y + (c >> 1 & 1), z + (c >> 2)), not eight label reads.
+    uint32_t row_bits[kMaxSide * kMaxSide];
+    for (int r = 0; r < L * L; ++r) {
+      uint32_t bits = 0;
+      for (int i = 0; i < L; ++i)
+        bits |= uint32_t{corners->label[r * L + i] == kInside} << i;
+      row_bits[r] = bits;
+    }
     for (int sz = 0; sz < B; ++sz) {
       for (int sy = 0; sy < B; ++sy) {
+        const uint32_t r00 = row_bits[sz * L + sy], r10 = row_bits[sz * L + sy + 1],
+                       r01 = row_bits[(sz + 1) * L + sy],
+                       r11 = row_bits[(sz + 1) * L + sy + 1];
         for (int sx = 0; sx < B; ++sx) {
-          int index = 0;
-          for (int c = 0; c < 8; ++c) {
-            const int li = ((sz + (c >> 2)) * L + sy + ((c >> 1) & 1)) * L + sx + (c & 1);
-            if (corners->label[li] == kInside) index |= 1 << c;
-          }
+          const int index =
+              static_cast<int>(((r00 >> sx) & 3) | ((r10 >> sx) & 3) << 2 |
+                               ((r01 >> sx) & 3) << 4 | ((r11 >> sx) & 3) << 6);
           if (index == 0 || index == 255) continue;
           ++summary->surface_cells;
           const mesh::McCase& cell = table[index];
