@@ -177,13 +177,13 @@ S4D_VECTOR_CLONES void ProjectPoints(const LensModel& m, const float* __restrict
 }  // namespace
 
 void Rasterizer::ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& options,
-                                 RenderResult* result,
-                                 const std::vector<uint8_t>* skip) const {
+                                 RenderResult* result, const std::vector<uint8_t>* skip,
+                                 bool records) const {
   if (!result->scratch) result->scratch = std::make_shared<RenderResult::Scratch>();
   RenderResult::Scratch& scratch = *result->scratch;
   std::vector<ProjectedVertex>& vertices = scratch.vertices;
   const size_t count = mesh.positions.size();
-  vertices.resize(count);
+  vertices.resize(records ? count : 0);
   result->vertex_pixels.resize(count);
   result->vertex_depth.resize(count);
   // The lens model in float: pixel positions only bound the triangles' pixel
@@ -215,6 +215,20 @@ void Rasterizer::ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& op
     float *u = arrays + begin, *v = u + count, *z = v + count, *px = z + count,
           *py = px + count;
     ProjectPoints(m, mesh.positions[begin].data(), n, u, v, z, px, py);
+    if (!records) {
+      // The arrays alone, without a branch per vertex: a record per vertex
+      // and camera was a store stream more than the splat reads.
+      float* depth = result->vertex_depth.data() + begin;
+      Eigen::Vector2f* pixel = result->vertex_pixels.data() + begin;
+      const uint8_t* skipped = skip ? skip->data() + begin : nullptr;
+      for (int k = 0; k < n; ++k) {
+        const bool out = skipped != nullptr && skipped[k] != 0;
+        const bool valid = !out && z[k] >= options.near_m;
+        depth[k] = out ? nan : z[k];
+        pixel[k] = valid ? Eigen::Vector2f(px[k], py[k]) : Eigen::Vector2f(nan, nan);
+      }
+      return;
+    }
     for (int k = 0; k < n; ++k) {
       const size_t i = begin + k;
       ProjectedVertex& out = vertices[i];
@@ -486,16 +500,18 @@ float Rasterizer::Splat(const mesh::Mesh& mesh, const RenderOptions& options,
   S4D_CHECK(!skip || skip->size() == mesh.positions.size(),
             "{} skip flags for {} vertices", skip ? skip->size() : 0,
             mesh.positions.size());
-  ProjectVertices(mesh, options, &result, skip);
-  const std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
-  for (const ProjectedVertex& v : vertices) {
+  ProjectVertices(mesh, options, &result, skip, /*records=*/false);
+  // A vertex without a pixel (skipped, nearer than near_m) has NaN there.
+  const std::vector<Eigen::Vector2f>& pixels = result.vertex_pixels;
+  const std::vector<float>& z = result.vertex_depth;
+  for (size_t i = 0; i < pixels.size(); ++i) {
     // Nearest pixel centre; the comparisons also drop NaN positions.
-    if (!(v.valid && v.px >= -0.5f && v.py >= -0.5f && v.px < width - 0.5f &&
-          v.py < height - 0.5f))
+    const float px = pixels[i].x(), py = pixels[i].y();
+    if (!(px >= -0.5f && py >= -0.5f && px < width - 0.5f && py < height - 0.5f))
       continue;
-    float& depth = result.depth.at<float>(static_cast<int>(v.py + 0.5f),
-                                          static_cast<int>(v.px + 0.5f));
-    depth = std::min(depth, v.z);
+    float& depth =
+        result.depth.at<float>(static_cast<int>(py + 0.5f), static_cast<int>(px + 0.5f));
+    depth = std::min(depth, z[i]);
   }
   // The density figure: projected edge lengths of evenly spaced triangles.
   const int nt = mesh.num_triangles();
@@ -505,9 +521,10 @@ float Rasterizer::Splat(const mesh::Mesh& mesh, const RenderOptions& options,
   for (int f = 0; f < nt; f += step) {
     const Eigen::Vector3i& tri = mesh.triangles[f];
     for (int k = 0; k < 3; ++k) {
-      const ProjectedVertex& a = vertices[tri[k]];
-      const ProjectedVertex& b = vertices[tri[(k + 1) % 3]];
-      if (a.valid && b.valid) lengths.push_back(std::hypot(a.px - b.px, a.py - b.py));
+      const Eigen::Vector2f& a = pixels[tri[k]];
+      const Eigen::Vector2f& b = pixels[tri[(k + 1) % 3]];
+      if (!std::isnan(a.x()) && !std::isnan(b.x()))
+        lengths.push_back(std::hypot(a.x() - b.x(), a.y() - b.y()));
     }
   }
   if (lengths.empty()) return std::numeric_limits<float>::infinity();

@@ -124,10 +124,11 @@ class Rasterizer {
   // squared pixel of chord length: widens small triangles' pixel boxes.
   double EdgeBowPerSquaredPixel() const;
   // Step 1 of Render and Splat: every vertex into the camera, into
-  // result->vertex_pixels and vertex_depth, and the scratch's vertices.
+  // result->vertex_pixels and vertex_depth, and (with `records`, which the
+  // triangles of Render need and Splat does not) the scratch's vertices.
   void ProjectVertices(const mesh::Mesh& mesh, const RenderOptions& options,
-                       RenderResult* result,
-                       const std::vector<uint8_t>* skip = nullptr) const;
+                       RenderResult* result, const std::vector<uint8_t>* skip = nullptr,
+                       bool records = true) const;
 
   core::Camera camera_;
   cv::Mat undistorted_;
