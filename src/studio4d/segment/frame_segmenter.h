@@ -20,7 +20,9 @@
 namespace studio4d::segment {
 
 struct FrameMasks {
-  std::vector<cv::Mat> masks;      // CV_8UC1 0/255, per camera
+  // CV_8UC1 0/255, per camera; read-only (a mask made within a region is
+  // written again by its segmenter once released: Segmenter::SegmentWithin).
+  std::vector<cv::Mat> masks;
   std::vector<SegmentInfo> infos;  // per camera
   // What was segmented, when prepared. A camera segmented within its region
   // from an image prepared in parts (Prepare::fill) has only the parts read

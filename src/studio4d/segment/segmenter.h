@@ -111,6 +111,10 @@ class Segmenter {
   // rect.y, rect.y + row_step, ... of it): for each region tried, the
   // sample rows (one call) and the region (step 1); or the whole image.
   // Nothing else of `frame` is read.
+  //
+  // The mask is read-only to the caller: its buffer is the segmenter's, and
+  // a later call writes it again once nobody holds it, zeroing only where
+  // this call wrote. Clone it before changing it.
   using Materialize = std::function<void(const cv::Rect& rect, int row_step)>;
   cv::Mat SegmentWithin(const cv::Mat& frame, const cv::Rect& region, int sample_row_step,
                         SegmentInfo* info = nullptr,
