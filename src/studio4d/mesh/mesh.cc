@@ -13,22 +13,17 @@ void Mesh::Check() const {
   // unsigned number), then the search for the first bad triangle only when
   // there is one: a check per triangle was 0.7% of a live frame, which
   // checks each mesh at several stages.
-  const auto in_range = [n](const Eigen::Vector3i& t) {
-    return (static_cast<unsigned>(t[0]) < static_cast<unsigned>(n)) &
-           (static_cast<unsigned>(t[1]) < static_cast<unsigned>(n)) &
-           (static_cast<unsigned>(t[2]) < static_cast<unsigned>(n));
+  const auto bad = [n](int vertex) {
+    return static_cast<unsigned>(vertex) >= static_cast<unsigned>(n);
   };
   static_assert(sizeof(Eigen::Vector3i) == 3 * sizeof(int));
   const int* index = triangles.empty() ? nullptr : triangles.data()->data();
-  unsigned out_of_range = 0;
-  for (size_t i = 0; i < 3 * triangles.size(); ++i) {
-    out_of_range |= static_cast<unsigned>(index[i]) >= static_cast<unsigned>(n);
-  }
-  if (out_of_range) {
-    for (size_t i = 0; i < triangles.size(); ++i) {
-      S4D_CHECK(in_range(triangles[i]),
-                "triangle {} has vertex index out of range [0, {})", i, n);
-    }
+  unsigned any_bad = 0;  // an unsigned OR, which vectorises where a bool does not
+  for (size_t i = 0; i < 3 * triangles.size(); ++i) any_bad |= bad(index[i]);
+  for (size_t i = 0; any_bad && i < triangles.size(); ++i) {
+    const Eigen::Vector3i& t = triangles[i];
+    S4D_CHECK(!(bad(t[0]) || bad(t[1]) || bad(t[2])),
+              "triangle {} has vertex index out of range [0, {})", i, n);
   }
   S4D_CHECK(normals.empty() || normals.size() == positions.size(),
             "normals has {} entries for {} vertices", normals.size(), positions.size());

@@ -105,25 +105,40 @@ TEST(Segmenter, UniformFramesAreDefined) {
   EXPECT_FALSE(info.warning.empty());
 }
 
+// A figure in a wide image: the studio scene at half the cameras' size.
+testing::Scene HalfSizeScene() {
+  testing::SceneOptions so;
+  so.width = 812;
+  so.height = 618;
+  return testing::MakeScene(so);
+}
+
+// The region a tracked silhouette's box gives: 30 pixels around it.
+cv::Rect RegionAround(const cv::Rect& box, const cv::Mat& image) {
+  return cv::Rect(box.x - 30, box.y - 30, box.width + 60, box.height + 60) &
+         cv::Rect(0, 0, image.cols, image.rows);
+}
+
+// A 100x100 region in a top corner of `image` away from `box`.
+cv::Rect AwayFrom(const cv::Rect& box, const cv::Mat& image) {
+  return box.x > image.cols / 2 ? cv::Rect(4, 4, 100, 100)
+                                : cv::Rect(image.cols - 104, 4, 100, 100);
+}
+
 TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   // A figure in a wide image: segmented within a region around its
   // silhouette, the mask is the whole image's (the threshold from every
   // 8th row is the whole image's statistic to a level or two) and nothing
   // outside; a region that cuts the figure grows, or gives way to the whole
   // image.
-  testing::SceneOptions so;
-  so.width = 812;
-  so.height = 618;
-  const testing::Scene scene = testing::MakeScene(so);
+  const testing::Scene scene = HalfSizeScene();
   auto segmenter = MakeSegmenter(scene.background, SegmentOptions());
   SegmentInfo whole_info;
   const cv::Mat whole = segmenter->Segment(scene.frame, &whole_info);
   const cv::Rect box = cv::boundingRect(whole);
   ASSERT_FALSE(box.empty());
   EXPECT_EQ(whole_info.foreground_box, box);
-  const cv::Rect region =
-      cv::Rect(box.x - 30, box.y - 30, box.width + 60, box.height + 60) &
-      cv::Rect(0, 0, so.width, so.height);
+  const cv::Rect region = RegionAround(box, scene.frame);
   ASSERT_LT(2 * region.area(), static_cast<int>(scene.frame.total()));
   SegmentInfo info;
   const cv::Mat within = segmenter->SegmentWithin(scene.frame, region, 8, &info);
@@ -161,8 +176,7 @@ TEST(Segmenter, WithinARegionIsTheWholeImagesMaskThere) {
   EXPECT_EQ(info.foreground_box, box);
   // A region away from the figure (someone who entered elsewhere): the
   // sample rows find it outside, and the image is segmented whole.
-  const cv::Rect away = box.x > so.width / 2 ? cv::Rect(4, 4, 100, 100)
-                                             : cv::Rect(so.width - 104, 4, 100, 100);
+  const cv::Rect away = AwayFrom(box, scene.frame);
   ASSERT_TRUE((away & box).empty());
   const cv::Mat found = segmenter->SegmentWithin(scene.frame, away, 8, &info);
   EXPECT_TRUE(info.foreground_outside_region);
@@ -181,20 +195,14 @@ TEST(Segmenter, WithinARegionTakesBackOnlyMasksNobodyHoldsAndLeavesNothingBehind
   // SegmentWithin takes its masks back once nobody else holds them: a mask
   // taken again is 0 outside its new region, and one still held stays as it
   // was, however many masks are made meanwhile.
-  testing::SceneOptions so;
-  so.width = 812;
-  so.height = 618;
-  const testing::Scene scene = testing::MakeScene(so);
+  const testing::Scene scene = HalfSizeScene();
   auto segmenter = MakeSegmenter(scene.background, SegmentOptions());
   const cv::Rect box = cv::boundingRect(segmenter->Segment(scene.frame));
   ASSERT_FALSE(box.empty());
-  const cv::Rect image(0, 0, so.width, so.height);
-  const cv::Rect region =
-      cv::Rect(box.x - 30, box.y - 30, box.width + 60, box.height + 60) & image;
+  const cv::Rect region = RegionAround(box, scene.frame);
   // The empty studio, segmented within a region away from the figure.
   const cv::Mat& empty = scene.background[0];
-  const cv::Rect away = box.x > so.width / 2 ? cv::Rect(4, 4, 100, 100)
-                                             : cv::Rect(so.width - 104, 4, 100, 100);
+  const cv::Rect away = AwayFrom(box, scene.frame);
   ASSERT_TRUE((away & region).empty());
   const auto zero_outside = [](const cv::Mat& mask, const cv::Rect& r) {
     cv::Mat outside = mask.clone();
