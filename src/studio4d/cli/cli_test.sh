@@ -52,10 +52,10 @@ one_error_after_progress() {  # the same, after our own log lines: exit != 0, on
 
 check "--version" bash -c "'$bin' --version | grep -q '^studio4d [0-9]'"
 
-# `live` runs itself again with glibc's malloc heaps in transparent huge
-# pages (main.cc), keeping the user's other tunables, unless told not to;
-# not where the kernel has none or a sanitizer owns the allocator; the other
-# commands never.
+# `live` and `run` run themselves again with glibc's malloc heaps in
+# transparent huge pages (main.cc), keeping the user's other tunables, unless
+# told not to; not where the kernel has none or a sanitizer owns the
+# allocator; the other commands never.
 if ! grep -q '\[never\]' /sys/kernel/mm/transparent_hugepage/enabled 2>/dev/null &&
   ! ldd "$bin" | grep -q -E 'lib(a|t)san'; then
   huge_pages() { env -u GLIBC_TUNABLES "$@" STUDIO4D_LOG_LEVEL=debug "$bin" live --help 2>&1; }
@@ -66,8 +66,10 @@ if ! grep -q '\[never\]' /sys/kernel/mm/transparent_hugepage/enabled 2>/dev/null
     grep -q 'GLIBC_TUNABLES=glibc.malloc.trim_threshold=4294967296:glibc.malloc.hugetlb=1)'"
   check "huge pages opted out" bash -c "$(declare -f huge_pages); bin='$bin';
     ! huge_pages GLIBC_TUNABLES=glibc.malloc.hugetlb=0 | grep -q 'huge pages'"
-  check "huge pages for live only" bash -c "! env -u GLIBC_TUNABLES STUDIO4D_LOG_LEVEL=debug \
-    '$bin' run --help 2>&1 | grep -q 'huge pages'"
+  check "huge pages for run too" bash -c "env -u GLIBC_TUNABLES STUDIO4D_LOG_LEVEL=debug \
+    '$bin' run --help 2>&1 | grep -q 'huge pages (GLIBC_TUNABLES=glibc.malloc.hugetlb=1)'"
+  check "huge pages for live and run only" bash -c "! env -u GLIBC_TUNABLES \
+    STUDIO4D_LOG_LEVEL=debug '$bin' reconstruct --help 2>&1 | grep -q 'huge pages'"
 fi
 check "--help lists commands" bash -c "'$bin' --help | grep -q import-calib"
 check "no command is a usage error" bash -c "! '$bin' >/dev/null 2>&1"

@@ -94,15 +94,20 @@ void PrintUsage(std::FILE* out) {
 // glibc's malloc keeps its heaps in transparent huge pages only when the
 // glibc.malloc.hugetlb tunable says so, and it reads tunables from the
 // environment when a process starts. The frame path's working data (each
-// camera's background model, the half-size images, masks, depth buffers,
-// the hull's bricks) is read a few hundred bytes of a row at a time, each
-// row on a 4 KiB page of its own; in 2 MiB pages the live frame took 5-11%
-// less CPU on the 2-core VM (docs/BENCHMARKS.md). So `live` runs itself
-// again, once, with the tunable added, unless the environment already names
-// it (GLIBC_TUNABLES=glibc.malloc.hugetlb=0 opts out), the kernel has no
-// transparent huge pages, or a sanitizer owns the allocator. Only `live`:
-// `run` allocates new blocks every frame, and the kernel's compaction for
-// each new huge page made it 15-25% slower.
+// camera's background model, the images, masks, depth buffers, the hull's
+// bricks) is read a few hundred bytes of a row at a time, each row on a
+// 4 KiB page of its own, and a frame's first pass over new blocks faults
+// them in page by page, which costs some microseconds a page on a VM. In
+// 2 MiB pages on the 2-core VM (docs/BENCHMARKS.md): the live frame took
+// 5-11% less CPU (Intel host), and `run` 10-19% less time a frame at its
+// defaults and 3-10% at 5 mm with the atlas, with half the set-up time (AMD
+// host, memory full of page cache or not). So `live` and `run` run
+// themselves again, once, with the tunable added, unless the environment
+// already names it (GLIBC_TUNABLES=glibc.malloc.hugetlb=0 opts out), the
+// kernel has no transparent huge pages, or a sanitizer owns the allocator.
+// One earlier measurement went the other way: `run` 15-25% slower on the
+// Intel host, where the cause (compaction for each new huge page?) was not
+// found.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define STUDIO4D_SANITIZED 1
 #elif defined(__has_feature)
@@ -114,7 +119,8 @@ constexpr char kHugeTlbTunable[] = "glibc.malloc.hugetlb";
 constexpr char kHugeTlbOn[] = "glibc.malloc.hugetlb=1";
 void RunAgainWithHugePageHeaps(int argc, char** argv) {
 #ifndef STUDIO4D_SANITIZED
-  if (argc < 2 || std::strcmp(argv[1], "live") != 0) return;
+  if (argc < 2 || (std::strcmp(argv[1], "live") != 0 && std::strcmp(argv[1], "run") != 0))
+    return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   if (tunables != nullptr && std::strstr(tunables, kHugeTlbTunable) != nullptr) return;
   std::FILE* mode = std::fopen("/sys/kernel/mm/transparent_hugepage/enabled", "r");
