@@ -9,7 +9,7 @@ packages=(
   libspdlog-dev libfmt-dev nlohmann-json3-dev libcli11-dev
   libtinygltf-dev libstb-dev libmeshoptimizer-dev
   libpng-dev  # core/file_io.cc decodes PNGs with its own error handler
-  libdeflate-dev  # core/png_decode.cc: the PNG fast path's inflate
+  libisal-dev  # core/png_decode.cc: the PNG fast path's inflate (ISA-L)
   libmaxflow-dev  # Boykov-Kolmogorov max-flow: texture view selection
   libgtest-dev libgmock-dev libbenchmark-dev
   libcpp-httplib-dev  # `studio4d view`: the viewer's HTTP server

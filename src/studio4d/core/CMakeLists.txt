@@ -1,12 +1,12 @@
-# libdeflate: the PNG fast path's inflate (png_decode.cc).
+# ISA-L: the PNG fast path's inflate and CRC-32 (png_decode.cc).
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
+pkg_check_modules(LIBISAL REQUIRED IMPORTED_TARGET GLOBAL libisal)
 
 studio4d_add_library(NAME core
   SRCS camera.cc error.cc file_io.cc fingerprint.cc logging.cc memory.cc rig.cc rig_formats.cc
     png_decode.cc shrink.cc
   PUBLIC_DEPS Eigen3::Eigen fmt::fmt spdlog::spdlog
-  PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_imgproc PNG::PNG PkgConfig::LIBDEFLATE
+  PRIVATE_DEPS opencv_core opencv_imgcodecs opencv_imgproc PNG::PNG PkgConfig::LIBISAL
     nlohmann_json::nlohmann_json
 )
 target_include_directories(studio4d_core PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -1,7 +1,8 @@
-// PNG fast path: chunk walk, one libdeflate inflate, row unfiltering.
+// PNG fast path: chunk walk, one ISA-L inflate, row unfiltering.
 #include "studio4d/core/png_decode.h"
 
-#include <libdeflate.h>
+#include <isa-l/crc.h>
+#include <isa-l/igzip_lib.h>
 
 #include <cstdint>
 #include <cstdlib>
@@ -24,20 +25,16 @@ uint32_t Big32(const unsigned char* p) {
          uint32_t{p[3]};
 }
 
-struct DecompressorDeleter {
-  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
-};
-
 // Per thread: a capture's frames are decoded one after another on each
 // worker, and fresh buffers of a frame's size cost a page fault every 4 KiB.
+// ISA-L's inflate state holds its decoding tables (some 20 KB).
 struct Scratch {
-  std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> decompressor;
+  std::unique_ptr<inflate_state> inflater = std::make_unique<inflate_state>();
   std::vector<unsigned char> zlib, rows, zeros;
 };
 
 Scratch& ThreadScratch() {
   thread_local Scratch scratch;
-  if (!scratch.decompressor) scratch.decompressor.reset(libdeflate_alloc_decompressor());
   return scratch;
 }
 
@@ -137,7 +134,6 @@ bool DecodeCommonPng(const std::string& bytes, cv::Mat* image) {
   size_t idat_bytes = 0, idat_chunks = 0;
   bool idat_done = false, ended = false;
   Scratch& scratch = ThreadScratch();
-  if (!scratch.decompressor) return false;
   scratch.zlib.clear();
   for (size_t p = 8; p + 12 <= size && !ended;) {
     const uint32_t length = Big32(data + p);
@@ -145,7 +141,8 @@ bool DecodeCommonPng(const std::string& bytes, cv::Mat* image) {
     const unsigned char* type = data + p + 4;
     const unsigned char* body = data + p + 8;
     const bool critical = (type[0] & 0x20) == 0;
-    if (critical && libdeflate_crc32(0, type, length + 4) != Big32(body + length)) {
+    // crc32_gzip_refl from 0 is PNG's (and zlib's) CRC-32.
+    if (critical && crc32_gzip_refl(0, type, length + 4) != Big32(body + length)) {
       return false;
     }
     const bool is_idat = std::memcmp(type, "IDAT", 4) == 0;
@@ -197,11 +194,19 @@ bool DecodeCommonPng(const std::string& bytes, cv::Mat* image) {
   scratch.rows.resize(inflated);
   scratch.zeros.assign(stride, 0);
   const unsigned char* in = idat_chunks == 1 ? single_idat : scratch.zlib.data();
-  size_t used_in = 0, used_out = 0;
-  const libdeflate_result result =
-      libdeflate_zlib_decompress_ex(scratch.decompressor.get(), in, idat_bytes,
-                                    scratch.rows.data(), inflated, &used_in, &used_out);
-  bool ok = result == LIBDEFLATE_SUCCESS && used_in == idat_bytes && used_out == inflated;
+  // ISA-L's lengths are 32-bit; DecodeImage's limits keep a frame far below.
+  if (idat_bytes > UINT32_MAX || inflated > UINT32_MAX) return false;
+  // ISAL_ZLIB: the zlib header parsed and the Adler-32 of the output checked.
+  inflate_state& state = *scratch.inflater;
+  isal_inflate_init(&state);
+  state.crc_flag = ISAL_ZLIB;
+  state.next_in = const_cast<unsigned char*>(in);
+  state.avail_in = static_cast<uint32_t>(idat_bytes);
+  state.next_out = scratch.rows.data();
+  state.avail_out = static_cast<uint32_t>(inflated);
+  const int result = isal_inflate_stateless(&state);
+  bool ok = result == ISAL_DECOMP_OK && state.block_state == ISAL_BLOCK_FINISH &&
+            state.avail_in == 0 && state.total_out == inflated;
   if (ok) {
     cv::Mat out(static_cast<int>(height), static_cast<int>(width), CV_8UC(channels));
     const int h = static_cast<int>(height);

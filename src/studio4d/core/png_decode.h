@@ -1,5 +1,5 @@
 // The fast path of PNG decoding: the kind of PNG that captures hold, inflated
-// by libdeflate in one call and unfiltered here.
+// by ISA-L in one call and unfiltered here.
 #pragma once
 
 #include <string>
@@ -11,9 +11,11 @@ namespace studio4d::core {
 // Decodes an 8-bit grey, RGB or RGBA PNG that is not interlaced and has no
 // transparency chunk (what OpenCV, libpng's defaults and camera tools write)
 // into `image`: grey as one channel, colour as BGR or BGRA, the layout
-// DecodeImage gives. The zlib stream is inflated by libdeflate in one call,
-// about 1.5x zlib's inflate on a 1624x1236 frame, and the rows are unfiltered
-// here (PNG specification, section 9: filter types 0-4).
+// DecodeImage gives. The zlib stream is inflated by ISA-L (Intel's Storage
+// Acceleration Library) in one call, and the rows are unfiltered here (PNG
+// specification, section 9: filter types 0-4). On a 1624x1236 colour frame
+// ISA-L's inflate took 7.9 ms against libdeflate's 13.9 and zlib's about 21.
+
 //
 // Returns false, with `image` untouched, for every other PNG and for any file
 // this path cannot decode whole: another bit depth or colour type, a bad

@@ -190,6 +190,9 @@ TEST(PngDecode, HandMadeFilesAreDecodedOrLeftToLibpng) {
       "palette with grey");
   refused(kSignature + header + Chunk("XXXX", "") + Chunk("IDAT", z) + end,
           "unknown critical chunk");
+  std::string bad_adler = z;  // the stream's own checksum, under a good CRC
+  bad_adler.back() = static_cast<char>(bad_adler.back() ^ 1);
+  refused(kSignature + header + Chunk("IDAT", bad_adler) + end, "zlib's Adler-32");
   refused(kSignature + header + Chunk("IDAT", z), "no IEND");
   refused(kSignature + header + end, "no IDAT");
   refused(kSignature + Header(4, 2, 16, 0) + Chunk("IDAT", z) + end, "16 bits");
