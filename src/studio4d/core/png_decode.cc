@@ -27,7 +27,7 @@ uint32_t Big32(const unsigned char* p) {
 
 // Per thread: a capture's frames are decoded one after another on each
 // worker, and fresh buffers of a frame's size cost a page fault every 4 KiB.
-// ISA-L's inflate state holds its decoding tables (some 20 KB).
+// ISA-L's inflate state holds its decoding tables (85 KiB).
 struct Scratch {
   std::unique_ptr<inflate_state> inflater = std::make_unique<inflate_state>();
   std::vector<unsigned char> zlib, rows, zeros;
