@@ -159,6 +159,10 @@ TEST(RunTest, WithoutAFloorViewTheWorldFallsBackToACameraFrame) {
   options.preset = synth::Preset::kTiny;
   options.frames = 1;
   options.background_frames = 2;
+  // 24 board poses of the tiny preset's 57: each camera still sees the board
+  // in 3 or more of them (12 left cam00 with 2), in 7 s of chessboard
+  // detection and calibration instead of 18.
+  options.calibration_frames = 24;
   const synth::SyntheticStudio studio(options);
   studio.WriteCapture(dir.path() / "capture");
   // The last board pose lies on the floor and sets the world frame: gone.
