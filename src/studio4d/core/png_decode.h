@@ -15,7 +15,6 @@ namespace studio4d::core {
 // Acceleration Library) in one call, and the rows are unfiltered here (PNG
 // specification, section 9: filter types 0-4). On a 1624x1236 colour frame
 // ISA-L's inflate took 7.9 ms against libdeflate's 13.9 and zlib's about 21.
-
 //
 // Returns false, with `image` untouched, for every other PNG and for any file
 // this path cannot decode whole: another bit depth or colour type, a bad
