@@ -6,6 +6,7 @@
 #include <new>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
@@ -473,6 +474,11 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
       result.mesh = std::move(mesh);
     }
     result.times.texture_ms = MsSince(phase);
+    // Where a frame's cleanup and texture time went, for STUDIO4D_LOG_LEVEL=debug.
+    if (result.smoothing.vertices > 0)
+      spdlog::debug("frame {}: {}", index, result.smoothing.ToString());
+    if (texturer && !result.empty)
+      spdlog::debug("frame {}: {}", index, result.texture.ToString());
     if (options.keep_masks) result.masks = std::move(masks);
   };
   // The stages run in a cancellation group of their own. When the driver's

@@ -57,9 +57,11 @@ constexpr int kBlockRows = 4096;
 // symmetric, in compressed rows), each of b's three columns its own system
 // (own step lengths and stopping test, ||r|| <= tolerance ||b||), sharing
 // each iteration's pass over the matrix. An iteration is three passes over
-// the rows: q = A p with p.q; the updates of x, r and z with r.z and r.r;
-// then p. (Eigen's whole-matrix expressions made ten, and their column sums
-// of these row-major arrays read with a stride: more time than the product.)
+// the rows: q = A p with p.q; the updates of x and r with r.z and r.r;
+// then p. z = D^-1 r is recomputed where it is needed rather than stored:
+// the passes are bound by memory, and the same product gives the same bits.
+// (Eigen's whole-matrix expressions made ten, and their column sums of these
+// row-major arrays read with a stride: more time than the product.)
 // Returns the iterations of the slowest column.
 int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
                   const std::vector<double>& values, const std::vector<double>& diagonal,
@@ -68,7 +70,7 @@ int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
   const int n = static_cast<int>(b.rows());
   RowMatrixX3d& x = *x_out;
   x.setZero(n, 3);
-  RowMatrixX3d r = b, z(n, 3), p(n, 3), q(n, 3);
+  RowMatrixX3d r = b, p(n, 3), q(n, 3);
   std::vector<double> inverse_diagonal(n);
   const int blocks = (n + kBlockRows - 1) / kBlockRows;
   std::vector<Eigen::RowVector3d> share_a(blocks), share_b(blocks);
@@ -87,9 +89,9 @@ int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
     Eigen::RowVector3d rz = Eigen::RowVector3d::Zero(), bb = Eigen::RowVector3d::Zero();
     for (int i = begin; i < end; ++i) {
       inverse_diagonal[i] = 1.0 / diagonal[i];
-      z.row(i) = inverse_diagonal[i] * r.row(i);
-      p.row(i) = z.row(i);
-      rz += r.row(i).cwiseProduct(z.row(i));
+      const Eigen::RowVector3d z = inverse_diagonal[i] * r.row(i);
+      p.row(i) = z;
+      rz += r.row(i).cwiseProduct(z);
       bb += r.row(i).cwiseAbs2();
     }
     share_a[k] = rz;
@@ -124,8 +126,8 @@ int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
       for (int i = begin; i < end; ++i) {
         x.row(i) += p.row(i).cwiseProduct(alpha);
         r.row(i) -= q.row(i).cwiseProduct(alpha);
-        z.row(i) = inverse_diagonal[i] * r.row(i);
-        rz_next += r.row(i).cwiseProduct(z.row(i));
+        const Eigen::RowVector3d z = inverse_diagonal[i] * r.row(i);
+        rz_next += r.row(i).cwiseProduct(z);
         residual += r.row(i).cwiseAbs2();
       }
       share_a[k] = rz_next;
@@ -142,7 +144,10 @@ int SolveChannels(const std::vector<int>& outer, const std::vector<int>& inner,
       beta[c] = rz_next[c] / rz[c];
     }
     for_blocks([&](int, int begin, int end) {
-      for (int i = begin; i < end; ++i) p.row(i) = z.row(i) + p.row(i).cwiseProduct(beta);
+      for (int i = begin; i < end; ++i) {
+        const Eigen::RowVector3d z = inverse_diagonal[i] * r.row(i);
+        p.row(i) = z + p.row(i).cwiseProduct(beta);
+      }
     });
     rz = rz_next;
     ++iterations;
@@ -251,26 +256,50 @@ std::vector<Eigen::Vector3f> LevelSeams(
     }
     out->resize(merged);
   };
-  std::vector<int> outer(unknowns + 1, 0);
-  tbb::parallel_for(tbb::blocked_range<int>(0, unknowns, 2048), [&](const auto& range) {
+  // Each row is built once: block by block into the block's own buffers,
+  // then laid end to end (a pass counting the rows before one filling them
+  // sorted every row twice, a third of the levelling).
+  struct RowBlock {
+    std::vector<int> lengths, columns;
+    std::vector<double> weights;
+  };
+  const int row_blocks = (unknowns + kBlockRows - 1) / kBlockRows;
+  std::vector<RowBlock> built(row_blocks);
+  tbb::parallel_for(0, row_blocks, [&](int k) {
+    RowBlock& block = built[k];
+    const int begin = k * kBlockRows, end = std::min(unknowns, begin + kBlockRows);
+    block.lengths.reserve(end - begin);
     std::vector<std::pair<int, double>> entries;
-    for (int i = range.begin(); i < range.end(); ++i) {
+    for (int i = begin; i < end; ++i) {
       row_entries(i, &entries);
-      outer[i + 1] = static_cast<int>(entries.size()) + 1;  // + the diagonal
+      block.lengths.push_back(static_cast<int>(entries.size()));
+      for (const auto& [j, w] : entries) {
+        block.columns.push_back(j);
+        block.weights.push_back(w);
+      }
     }
   });
-  for (int i = 0; i < unknowns; ++i) outer[i + 1] += outer[i];
+  std::vector<int> outer(unknowns + 1, 0);
+  for (int k = 0; k < row_blocks; ++k) {
+    for (size_t r = 0; r < built[k].lengths.size(); ++r) {
+      const int i = k * kBlockRows + static_cast<int>(r);
+      outer[i + 1] = outer[i] + built[k].lengths[r] + 1;  // + the diagonal
+    }
+  }
   std::vector<int> inner(outer[unknowns]);
   std::vector<double> values(outer[unknowns]), diagonal(unknowns);
   RowMatrixX3d rhs(unknowns, 3);
-  tbb::parallel_for(tbb::blocked_range<int>(0, unknowns, 2048), [&](const auto& range) {
-    std::vector<std::pair<int, double>> entries;
-    for (int i = range.begin(); i < range.end(); ++i) {
-      row_entries(i, &entries);
+  tbb::parallel_for(0, row_blocks, [&](int k) {
+    const RowBlock& block = built[k];
+    size_t entry = 0;
+    for (size_t r = 0; r < block.lengths.size(); ++r) {
+      const int i = k * kBlockRows + static_cast<int>(r);
       double sum = w_regular;
       int out = outer[i];
       bool placed = false;  // the diagonal, in column order
-      for (const auto& [j, w] : entries) {
+      for (int e = 0; e < block.lengths[r]; ++e, ++entry) {
+        const int j = block.columns[entry];
+        const double w = block.weights[entry];
         if (!placed && j > i) {
           inner[out++] = i;
           placed = true;
@@ -280,8 +309,8 @@ std::vector<Eigen::Vector3f> LevelSeams(
         sum += w;
       }
       if (!placed) inner[out++] = i;
-      for (int k = outer[i]; k < outer[i + 1]; ++k) {
-        if (inner[k] == i) values[k] = sum;
+      for (int e = outer[i]; e < outer[i + 1]; ++e) {
+        if (inner[e] == i) values[e] = sum;
       }
       diagonal[i] = sum;
       // Seam equations g_i - g_j = f_j - f_i, summed over i's partners.
@@ -292,6 +321,7 @@ std::vector<Eigen::Vector3f> LevelSeams(
       rhs.row(i) = b;
     }
   });
+  built.clear();
   double before = 0;
   int seam_pairs = 0;
   for (int v = 0; v < nv; ++v) {

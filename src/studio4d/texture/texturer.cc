@@ -284,8 +284,9 @@ std::string TextureSummary::ToString() const {
   }
   s += fmt::format(", unseen {:.2f}%", 100 * unseen_share());
   if (leveling.seam_vertices > 0) {
-    s += fmt::format(", seams {:.1f} -> {:.1f} levels RMS", leveling.seam_rms_before,
-                     leveling.seam_rms_after);
+    s += fmt::format(", seams {:.1f} -> {:.1f} levels RMS ({} unknowns, {} iterations)",
+                     leveling.seam_rms_before, leveling.seam_rms_after, leveling.unknowns,
+                     leveling.iterations);
   }
   s += fmt::format(
       " ({:.0f} ms: visibility {:.0f}, labels {:.0f}, levelling {:.0f}, atlas {:.0f})",
@@ -805,12 +806,14 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
 
   // 3. Seam levelling.
   phase = Clock::now();
-  std::vector<std::vector<Eigen::Vector2f>> vertex_pixels(nc);
-  for (int c = 0; c < nc; ++c) vertex_pixels[c] = views[c].pixels;
   std::vector<Eigen::Vector3f> corner_offsets;
   if (options_.seam_leveling) {
+    // Lent to the levelling and given back: a copy was 13 MB a 5 mm frame.
+    std::vector<std::vector<Eigen::Vector2f>> vertex_pixels(nc);
+    for (int c = 0; c < nc; ++c) vertex_pixels[c] = std::move(views[c].pixels);
     corner_offsets = LevelSeams(mesh, result.labels, vertex_pixels, images,
                                 options_.leveling, &summary.leveling);
+    for (int c = 0; c < nc; ++c) views[c].pixels = std::move(vertex_pixels[c]);
   } else {
     corner_offsets.assign(3 * static_cast<size_t>(nt), Eigen::Vector3f::Zero());
   }
@@ -867,15 +870,24 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     unseen.push_back(f);
   }
   if (!unseen.empty()) {
+    // Only the unseen triangles' corners read these colours, directly or
+    // through the diffusion (an uncoloured vertex's neighbours are corners
+    // of its triangles, all unseen): the others are counted, not sampled
+    // (sampling every seen corner was 760k samples a 5 mm frame).
+    std::vector<uint8_t> needed(nv, 0);
+    for (int f : unseen) {
+      for (int k = 0; k < 3; ++k) needed[mesh.triangles[f][k]] = 1;
+    }
     std::vector<float> count(nv, 0);
     for (int f = 0; f < nt; ++f) {
       const int c = result.labels[f];
       if (c < 0) continue;
       for (int k = 0; k < 3; ++k) {
         const int v = mesh.triangles[f][k];
+        count[v] += 1;
+        if (!needed[v]) continue;
         const Eigen::Vector2f& px = views[c].pixels[v];
         vertex_bgr[v] += SampleBgr(images[c], px.x(), px.y()) + corner_offsets[3 * f + k];
-        count[v] += 1;
       }
     }
     for (int v = 0; v < nv; ++v) {
