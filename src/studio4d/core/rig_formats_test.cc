@@ -333,5 +333,36 @@ TEST(OpenCvYaml, OneCameraWithARoundedRotationLoadsAndAWrongOneIsNamed) {
                   "cam07.yml: camera 'cam07': R is not a rotation");
 }
 
+// OpenCV 4.6's YAML parser never returns from a line indented less than the
+// document's first (found by fuzzing); such files are refused before it sees
+// them, and a file indented as a whole, or wrapping a matrix over lines, is not.
+TEST(OpenCvYaml, ALineIndentedLessThanTheFirstIsRefusedNotParsed) {
+  const TempDir dir;
+  const fs::path path = dir.path() / "cam07.yml";
+  WriteFileAtomic(path, "%YAML:1.0\n r:3\n:s--\ni");
+  ExpectUserError([&] { ReadOpenCvYaml(path, "cam07"); },
+                  "cam07.yml: line 3 is indented less than the document's first line");
+  ExpectUserError([&] { ImportCalibration({path}, {}); }, "line 3 is indented less");
+
+  // As OpenCV writes it: long matrices wrapped over lines, indented less
+  // than their first line inside the brackets.
+  const Camera truth = TestCamera(1);
+  {
+    cv::Mat K(3, 3, CV_64F);
+    for (int i = 0; i < 9; ++i) K.at<double>(i / 3, i % 3) = truth.K(i / 3, i % 3);
+    K.at<double>(1, 2) += 5e-7;  // more digits: longer lines
+    cv::FileStorage out(path.string(), cv::FileStorage::WRITE);
+    out << "image_width" << 640 << "image_height" << 480 << "camera_matrix" << K
+        << "distortion_coefficients" << cv::Mat::zeros(1, 5, CV_64F);
+  }
+  const std::string text = ReadTextFile(path);
+  ASSERT_NE(text.find(",\n"), std::string::npos) << "no wrapped matrix:\n" << text;
+  WriteFileAtomic(path, text + "# a comment with a [ in it\n");
+  const Camera read = ReadOpenCvYaml(path, "cam07");
+  EXPECT_EQ(read.width, 640);
+  EXPECT_NEAR(read.K(0, 0), truth.K(0, 0), 1e-9);
+  EXPECT_NEAR(read.K(1, 2), truth.K(1, 2) + 5e-7, 1e-9);
+}
+
 }  // namespace
 }  // namespace studio4d::core
