@@ -335,7 +335,7 @@ TEST(OpenCvYaml, OneCameraWithARoundedRotationLoadsAndAWrongOneIsNamed) {
 
 // OpenCV 4.6's YAML parser never returns from a line indented less than the
 // document's first (found by fuzzing); such files are refused before it sees
-// them, and a file indented as a whole, or wrapping a matrix over lines, is not.
+// them, and files as OpenCV writes them, matrices wrapped over lines, are not.
 TEST(OpenCvYaml, ALineIndentedLessThanTheFirstIsRefusedNotParsed) {
   const TempDir dir;
   const fs::path path = dir.path() / "cam07.yml";
@@ -344,8 +344,8 @@ TEST(OpenCvYaml, ALineIndentedLessThanTheFirstIsRefusedNotParsed) {
                   "cam07.yml: line 3 is indented less than the document's first line");
   ExpectUserError([&] { ImportCalibration({path}, {}); }, "line 3 is indented less");
 
-  // As OpenCV writes it: long matrices wrapped over lines, indented less
-  // than their first line inside the brackets.
+  // As OpenCV writes it, a long matrix wrapped over lines inside its
+  // brackets; and a comment whose bracket opens nothing.
   const Camera truth = TestCamera(1);
   {
     cv::Mat K(3, 3, CV_64F);

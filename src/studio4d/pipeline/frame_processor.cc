@@ -474,11 +474,14 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
       result.mesh = std::move(mesh);
     }
     result.times.texture_ms = MsSince(phase);
-    // Where a frame's cleanup and texture time went, for STUDIO4D_LOG_LEVEL=debug.
-    if (result.smoothing.vertices > 0)
-      spdlog::debug("frame {}: {}", index, result.smoothing.ToString());
-    if (texturer && !result.empty)
-      spdlog::debug("frame {}: {}", index, result.texture.ToString());
+    // Where a frame's cleanup and texture time went, for STUDIO4D_LOG_LEVEL=debug
+    // (the summaries formatted only then: live calls this 25 times a second).
+    if (spdlog::should_log(spdlog::level::debug)) {
+      if (result.smoothing.vertices > 0)
+        spdlog::debug("frame {}: {}", index, result.smoothing.ToString());
+      if (texturer && !result.empty)
+        spdlog::debug("frame {}: {}", index, result.texture.ToString());
+    }
     if (options.keep_masks) result.masks = std::move(masks);
   };
   // The stages run in a cancellation group of their own. When the driver's
