@@ -4,6 +4,8 @@
 // 248k), truth masks. The timed loop is
 // Texturer::Texture (depth buffers, visibility, labelling, seam levelling,
 // atlas) on all cores TBB sees; the atlas' JPEG encoding is timed apart.
+// BM_TextureAtlas5mmSingleTriangles labels triangle by triangle instead of
+// in groups (AlphaExpansionOptions::group_size).
 // Counters give the time per phase (ms) and the atlas size.
 //
 //   build/bench/texture_bench --benchmark_counters_tabular=true
@@ -74,11 +76,13 @@ double PeakRssMb() {
   return usage.ru_maxrss / 1024.0;
 }
 
+// group_size 0: the texturer's default (AlphaExpansionOptions::group_size).
 void BM_Texture(benchmark::State& state, Mode mode, bool splat = true,
-                const Frame& f = StudioFrame()) {
+                const Frame& f = StudioFrame(), int group_size = 0) {
   TextureOptions options;
   options.mode = mode;
   options.splat_visibility = splat;
+  if (group_size > 0) options.expansion.group_size = group_size;
   const Texturer texturer(f.rig, options);
   TextureSummary summary;
   std::vector<double> phases(4, 0.0);
@@ -119,6 +123,7 @@ void BM_Texture(benchmark::State& state, Mode mode, bool splat = true,
           ? 100.0 * (summary.initial_energy - summary.final_energy) /
                 summary.initial_energy
           : 0.0;
+  state.counters["energy"] = static_cast<double>(summary.final_energy);
   state.counters["unseen_pct"] = 100 * summary.unseen_share();
   state.counters["splatted"] = summary.splatted_views;
   state.counters["jpeg_MB"] = bytes / 1e6;
@@ -129,6 +134,12 @@ void BM_TextureAtlas(benchmark::State& state) { BM_Texture(state, Mode::kAtlas);
 void BM_TextureVertex(benchmark::State& state) { BM_Texture(state, Mode::kVertex); }
 void BM_TextureAtlas5mm(benchmark::State& state) {
   BM_Texture(state, Mode::kAtlas, true, StudioFrame5mm());
+}
+// The labelling's moves on single triangles rather than groups: the ratio to
+// BM_TextureAtlas5mm in labels_ms is what the grouping saves, and in energy
+// what it costs.
+void BM_TextureAtlas5mmSingleTriangles(benchmark::State& state) {
+  BM_Texture(state, Mode::kAtlas, true, StudioFrame5mm(), 1);
 }
 // Vertex mode with its visibility from rasterized triangles instead of
 // splatted vertices: the ratio to BM_TextureVertex is what splatting saves.
@@ -149,6 +160,9 @@ void BM_AtlasJpeg(benchmark::State& state) {
 
 BENCHMARK(BM_TextureAtlas)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TextureAtlas5mm)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_TextureAtlas5mmSingleTriangles)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_TextureVertex)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_TextureVertexRasterized)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AtlasJpeg)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <limits>
 #include <memory>
+#include <utility>
 
 #include <maxflow/graph.h>
 
@@ -96,6 +97,7 @@ void LabelingProblem::Check() const {
 
 void AlphaExpansionOptions::Check() const {
   S4D_CHECK(max_cycles >= 0, "AlphaExpansionOptions::max_cycles must be >= 0");
+  S4D_CHECK(group_size >= 1, "AlphaExpansionOptions::group_size must be >= 1");
   S4D_CHECK(min_relative_decrease >= 0,
             "AlphaExpansionOptions::min_relative_decrease must be >= 0");
 }
@@ -134,18 +136,15 @@ std::vector<int> CheapestLabels(const LabelingProblem& problem) {
   return labels;
 }
 
-AlphaExpansionSummary AlphaExpansion(const LabelingProblem& problem,
-                                     std::vector<int>* labels_in_out,
-                                     const AlphaExpansionOptions& options) {
-  problem.Check();
-  options.Check();
-  std::vector<int>& labels = *labels_in_out;
-  AlphaExpansionSummary summary;
-  int64_t energy = LabelingEnergy(problem, labels);
-  S4D_CHECK(energy != kInfiniteEnergy,
-            "AlphaExpansion: the initial labelling uses an infeasible label");
-  summary.energies.push_back(energy);
+namespace {
 
+// The expansion cycles from `labels`, whose energy is `energy`: the moves of
+// AlphaExpansion on the problem as given.
+void Expand(const LabelingProblem& problem, const AlphaExpansionOptions& options,
+            int64_t energy, std::vector<int>* labels_in_out,
+            AlphaExpansionSummary* summary_out) {
+  std::vector<int>& labels = *labels_in_out;
+  AlphaExpansionSummary& summary = *summary_out;
   const int n = problem.num_nodes;
   // Neighbours of each node (CSR) with the weight of the shared edge.
   std::vector<int> offsets(n + 1, 0);
@@ -265,6 +264,173 @@ AlphaExpansionSummary AlphaExpansion(const LabelingProblem& problem,
         options.min_relative_decrease *
             static_cast<double>(std::max<int64_t>(cycle_start, 1)))
       break;
+  }
+}
+
+}  // namespace
+
+GroupedProblem GroupNeighbours(const LabelingProblem& problem, int max_group_size) {
+  S4D_CHECK(max_group_size >= 1, "GroupNeighbours: max_group_size must be >= 1");
+  const int n = problem.num_nodes, num_labels = problem.num_labels;
+  GroupedProblem grouped;
+  grouped.group_of.assign(n, -1);
+
+  // Neighbours (CSR) with the weight of each edge.
+  std::vector<int> offsets(n + 1, 0);
+  for (const auto& [p, q] : problem.edges) {
+    ++offsets[p + 1];
+    ++offsets[q + 1];
+  }
+  for (int p = 0; p < n; ++p) offsets[p + 1] += offsets[p];
+  std::vector<int> neighbours(offsets[n]);
+  std::vector<int32_t> neighbour_weights(offsets[n]);
+  {
+    std::vector<int> fill(offsets.begin(), offsets.end() - 1);
+    for (size_t e = 0; e < problem.edges.size(); ++e) {
+      const auto& [p, q] = problem.edges[e];
+      neighbours[fill[p]] = q;
+      neighbour_weights[fill[p]++] = problem.weights[e];
+      neighbours[fill[q]] = p;
+      neighbour_weights[fill[q]++] = problem.weights[e];
+    }
+  }
+  const auto row = [&](int p) {
+    return &problem.data[static_cast<size_t>(p) * num_labels];
+  };
+  // Which labels are feasible, folded into 64 bits (compared in full when
+  // the folds agree), and the largest feasible cost.
+  std::vector<uint64_t> feasible_bits(n);
+  int32_t largest = 0;
+  for (int p = 0; p < n; ++p) {
+    const int32_t* d = row(p);
+    uint64_t bits = 0;
+    int32_t most = 0;
+    for (int l = 0; l < num_labels; ++l) {
+      const bool feasible = d[l] != kInfeasible;
+      bits |= uint64_t{feasible} << (l & 63);
+      most = std::max(most, feasible ? d[l] : 0);
+    }
+    feasible_bits[p] = bits;
+    largest = std::max(largest, most);
+  }
+  const auto same_feasible = [&](int p, int q) {
+    if (feasible_bits[p] != feasible_bits[q]) return false;
+    if (num_labels <= 64) return true;
+    const int32_t *a = row(p), *b = row(q);
+    for (int l = 0; l < num_labels; ++l) {
+      if ((a[l] == kInfeasible) != (b[l] == kInfeasible)) return false;
+    }
+    return true;
+  };
+  // A group's summed costs must stay below kInfeasible.
+  const int group_size = static_cast<int>(
+      std::min<int64_t>(max_group_size, largest > 0 ? (kInfeasible - 1) / largest : n));
+
+  // Groups grown breadth first from each node not yet in one, in node
+  // order; `members` holds them one after another, `starts` where each
+  // begins.
+  std::vector<int> members, starts;
+  members.reserve(n);
+  starts.reserve(n / std::max(group_size / 2, 1) + 2);
+  for (int seed = 0; seed < n; ++seed) {
+    if (grouped.group_of[seed] >= 0) continue;
+    const int g = static_cast<int>(starts.size());
+    const size_t start = members.size();
+    starts.push_back(static_cast<int>(start));
+    grouped.group_of[seed] = g;
+    members.push_back(seed);
+    for (size_t next = start; next < members.size(); ++next) {
+      const int u = members[next];
+      for (int k = offsets[u]; k < offsets[u + 1]; ++k) {
+        if (members.size() - start >= static_cast<size_t>(group_size)) break;
+        const int q = neighbours[k];
+        if (grouped.group_of[q] >= 0 || !same_feasible(seed, q)) continue;
+        grouped.group_of[q] = g;
+        members.push_back(q);
+      }
+    }
+  }
+  const int groups = static_cast<int>(starts.size());
+  starts.push_back(n);
+
+  LabelingProblem& coarse = grouped.problem;
+  coarse.num_nodes = groups;
+  coarse.num_labels = num_labels;
+  coarse.data.assign(static_cast<size_t>(groups) * num_labels, 0);
+  coarse.edges.reserve(problem.edges.size() / 2);
+  coarse.weights.reserve(problem.edges.size() / 2);
+  // Edges to groups of higher index, merged per pair of groups (a group has
+  // a dozen neighbours at most: a linear search finds repeats).
+  std::vector<std::pair<int, int32_t>> around;
+  for (int g = 0; g < groups; ++g) {
+    int32_t* d = &coarse.data[static_cast<size_t>(g) * num_labels];
+    around.clear();
+    for (int i = starts[g]; i < starts[g + 1]; ++i) {
+      const int p = members[i];
+      const int32_t* dp = row(p);
+      for (int l = 0; l < num_labels; ++l)
+        d[l] = dp[l] == kInfeasible ? kInfeasible : d[l] + dp[l];
+      for (int k = offsets[p]; k < offsets[p + 1]; ++k) {
+        const int h = grouped.group_of[neighbours[k]];
+        if (h <= g) continue;
+        auto it = std::find_if(around.begin(), around.end(),
+                               [h](const auto& e) { return e.first == h; });
+        if (it == around.end()) {
+          around.emplace_back(h, neighbour_weights[k]);
+        } else {
+          it->second += neighbour_weights[k];
+        }
+      }
+    }
+    for (const auto& [h, w] : around) {
+      coarse.edges.push_back({g, h});
+      coarse.weights.push_back(w);
+    }
+  }
+  return grouped;
+}
+
+AlphaExpansionSummary AlphaExpansion(const LabelingProblem& problem,
+                                     std::vector<int>* labels_in_out,
+                                     const AlphaExpansionOptions& options) {
+  problem.Check();
+  options.Check();
+  std::vector<int>& labels = *labels_in_out;
+  AlphaExpansionSummary summary;
+  const int64_t energy = LabelingEnergy(problem, labels);
+  S4D_CHECK(energy != kInfiniteEnergy,
+            "AlphaExpansion: the initial labelling uses an infeasible label");
+  summary.energies.push_back(energy);
+  if (options.group_size == 1) {
+    Expand(problem, options, energy, &labels, &summary);
+    return summary;
+  }
+
+  const GroupedProblem grouped = GroupNeighbours(problem, options.group_size);
+  const LabelingProblem& coarse = grouped.problem;
+  const std::vector<int>& group_of = grouped.group_of;
+  // Each group starts at the member's label that costs the group least
+  // (the members' feasible labels are the same).
+  std::vector<int> group_labels(coarse.num_nodes, -1);
+  for (int p = 0; p < problem.num_nodes; ++p) {
+    int& label = group_labels[group_of[p]];
+    if (label < 0 ||
+        coarse.Data(group_of[p], labels[p]) < coarse.Data(group_of[p], label))
+      label = labels[p];
+  }
+  // The moves on the groups, from their own starting energy.
+  AlphaExpansionSummary on_groups;
+  on_groups.energies.push_back(LabelingEnergy(coarse, group_labels));
+  Expand(coarse, options, on_groups.energies.back(), &group_labels, &on_groups);
+  summary.expansions = on_groups.expansions;
+  summary.cycles = on_groups.cycles;
+  summary.move_energies = std::move(on_groups.move_energies);
+  if (on_groups.energies.back() < energy) {
+    for (int p = 0; p < problem.num_nodes; ++p) labels[p] = group_labels[group_of[p]];
+    summary.energies.insert(summary.energies.end(), on_groups.energies.begin() + 1,
+                            on_groups.energies.end());
+  } else {
+    summary.energies.push_back(energy);
   }
   return summary;
 }

@@ -7,7 +7,10 @@
 // The energy is E(f) = sum_p D_p(f_p) + sum_(p,q) w_pq [f_p != f_q] (Potts),
 // integer costs, so energies are exact and comparable. A label may be
 // infeasible for a node (kInfeasible): expansions never move a node onto it.
-// The texturer uses it with triangles as nodes and cameras as labels.
+// The texturer uses it with triangles as nodes and cameras as labels, and
+// lets the moves label groups of neighbouring triangles (GroupNeighbours),
+// as graph cuts over superpixels do for images: the cuts run through a
+// fraction of the nodes where the labels form large regions anyway.
 #pragma once
 
 #include <array>
@@ -47,6 +50,14 @@ struct AlphaExpansionOptions {
   // Default 1e-3: the last passes of a labelling that has settled move a
   // few triangles for no visible change.
   double min_relative_decrease = 1e-3;
+  // The most nodes solved as one (default 1: the moves work on the nodes
+  // themselves). Above 1, neighbouring nodes with the same feasible labels
+  // are grouped first (GroupNeighbours), up to this many, and the moves
+  // label whole groups: a move's cut then runs through a fraction of the
+  // nodes. The energy stays the problem's own, over the labellings constant
+  // on each group; the result is kept only if it is lower than the initial
+  // labelling's.
+  int group_size = 1;
   void Check() const;
 };
 
@@ -69,6 +80,23 @@ int64_t LabelingEnergy(const LabelingProblem& problem, const std::vector<int>& l
 AlphaExpansionSummary AlphaExpansion(const LabelingProblem& problem,
                                      std::vector<int>* labels,
                                      const AlphaExpansionOptions& options = {});
+
+// A problem over groups of a finer one's nodes, each group taking one label.
+struct GroupedProblem {
+  LabelingProblem problem;    // nodes: the groups
+  std::vector<int> group_of;  // the finer problem's node -> its group
+};
+
+// Groups connected nodes of the same feasible labels, up to
+// `max_group_size` a group: each node not yet in a group, in node order,
+// starts one, which grows breadth first over the neighbours that share the
+// starting node's feasible labels. A group's data cost is its members' sum,
+// and the weight between two groups the sum over the edges between them;
+// edges within a group fall away (its members always agree). So for every
+// labelling of the groups, LabelingEnergy of the grouped problem equals
+// that of the finer problem labelled through group_of. Groups are kept
+// small enough that their summed costs stay below kInfeasible.
+GroupedProblem GroupNeighbours(const LabelingProblem& problem, int max_group_size);
 
 // Each node's cheapest feasible label (ties: the lowest label); -1 for a
 // node with none.

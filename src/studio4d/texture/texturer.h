@@ -88,7 +88,13 @@ struct TextureOptions {
   // median are rejected outright when at least three cameras see the
   // triangle (default 40; 0 disables).
   double outlier_distance = 40.0;
-  AlphaExpansionOptions expansion;
+  // The moves label groups of up to 16 neighbouring triangles that the same
+  // cameras see (AlphaExpansionOptions::group_size). On the studio preset
+  // at 5 mm (250k triangles, 13 cameras) that halves the labelling's time,
+  // 178 -> 87 ms a frame on one core, and the leave-one-out PSNR over 24
+  // held-out views is 29.77 dB against 29.78 for single triangles
+  // (docs/BENCHMARKS.md): the labels are smooth, 700 charts a frame.
+  AlphaExpansionOptions expansion{.group_size = 16};
   // Global colour adjustment over the seams (default on).
   bool seam_leveling = true;
   // Offsets that close the seams, fading within a few triangles
