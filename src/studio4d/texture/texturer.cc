@@ -725,58 +725,77 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     facing_of[c] = views[c].facing.data();
     color_of[c] = views[c].color.data();
   }
-  tbb::parallel_for(0, nt, [&](int f) {
-    // The candidates (cameras that see some of the triangle), the first 32
-    // of them with their colours for the median.
-    float best_area = 0, best_cos = -1;
-    float channel[3][32];
-    int candidates = 0;
+  // In blocks of triangles, each camera's arrays copied into the block's
+  // buffers first, as the vertex blend does and for the same reason: three
+  // arrays of 13 cameras read triangle by triangle are more streams than the
+  // prefetcher follows. The arithmetic per triangle is as it was.
+  constexpr int kTriangleBlock = 1024;
+  const auto data_costs = [&](const tbb::blocked_range<int>& range) {
+    const int f0 = range.begin(), n = range.end() - f0;
+    std::vector<float> block_area(static_cast<size_t>(nc) * n),
+        block_facing(block_area.size());
+    std::vector<Eigen::Vector3f> block_color(block_area.size());
     for (int c = 0; c < nc; ++c) {
       if (area_of[c] == nullptr) continue;
-      const float area = area_of[c][f];
-      best_area = std::max(best_area, area);
-      if (area > 0 && facing_of[c][f] > best_cos) {
-        best_cos = facing_of[c][f];
-        best_facing[f] = c;
+      std::copy(area_of[c] + f0, area_of[c] + f0 + n, block_area.begin() + c * n);
+      std::copy(facing_of[c] + f0, facing_of[c] + f0 + n, block_facing.begin() + c * n);
+      std::copy(color_of[c] + f0, color_of[c] + f0 + n, block_color.begin() + c * n);
+    }
+    for (int t = 0; t < n; ++t) {
+      const int f = f0 + t;
+      // The candidates (cameras that see some of the triangle), the first 32
+      // of them with their colours for the median.
+      float best_area = 0, best_cos = -1;
+      float channel[3][32];
+      int candidates = 0;
+      for (int c = 0; c < nc; ++c) {
+        if (area_of[c] == nullptr) continue;
+        const float area = block_area[c * n + t];
+        best_area = std::max(best_area, area);
+        if (area > 0 && block_facing[c * n + t] > best_cos) {
+          best_cos = block_facing[c * n + t];
+          best_facing[f] = c;
+        }
+        if (area > 0 && candidates < 32) {
+          for (int k = 0; k < 3; ++k) channel[k][candidates] = block_color[c * n + t][k];
+          ++candidates;
+        }
       }
-      if (area > 0 && candidates < 32) {
-        for (int k = 0; k < 3; ++k) channel[k][candidates] = color_of[c][f][k];
-        ++candidates;
+      int32_t* row = &problem.data[static_cast<size_t>(f) * (nc + 1)];
+      if (best_area <= 0) {
+        row[nc] = 0;
+        continue;
       }
-    }
-    int32_t* row = &problem.data[static_cast<size_t>(f) * (nc + 1)];
-    if (best_area <= 0) {
-      row[nc] = 0;
-      return;
-    }
-    // The median colour over the candidates, per channel: a dozen values,
-    // sorted by insertion (nth_element's set-up cost more than the sort).
-    Eigen::Vector3f median;
-    for (int k = 0; k < 3; ++k) {
-      float* v = channel[k];
-      for (int i = 1; i < candidates; ++i) {
-        const float x = v[i];
-        int j = i;
-        for (; j > 0 && v[j - 1] > x; --j) v[j] = v[j - 1];
-        v[j] = x;
+      // The median colour over the candidates, per channel: a dozen values,
+      // sorted by insertion (nth_element's set-up cost more than the sort).
+      Eigen::Vector3f median;
+      for (int k = 0; k < 3; ++k) {
+        float* v = channel[k];
+        for (int i = 1; i < candidates; ++i) {
+          const float x = v[i];
+          int j = i;
+          for (; j > 0 && v[j - 1] > x; --j) v[j] = v[j - 1];
+          v[j] = x;
+        }
+        median[k] = v[candidates / 2];
       }
-      median[k] = v[candidates / 2];
+      const bool reject = options_.outlier_distance > 0 && candidates >= 3;
+      bool any = false;
+      for (int c = 0; c < nc; ++c) {
+        if (area_of[c] == nullptr || block_area[c * n + t] <= 0) continue;
+        const double distance = (block_color[c * n + t] - median).norm();
+        if (reject && distance > options_.outlier_distance) continue;
+        any = true;
+        int32_t cost = static_cast<int32_t>(
+            std::lround(kCostScale * (1.0 - block_area[c * n + t] / best_area +
+                                      options_.photo_consistency * distance / 100.0)));
+        if (previous_label[f] >= 0 && previous_label[f] != c) cost += temporal_cost;
+        row[c] = cost;
+      }
+      if (!any) row[nc] = 0;
     }
-    const bool reject = options_.outlier_distance > 0 && candidates >= 3;
-    bool any = false;
-    for (int c = 0; c < nc; ++c) {
-      if (area_of[c] == nullptr || area_of[c][f] <= 0) continue;
-      const double distance = (color_of[c][f] - median).norm();
-      if (reject && distance > options_.outlier_distance) continue;
-      any = true;
-      int32_t cost = static_cast<int32_t>(
-          std::lround(kCostScale * (1.0 - area_of[c][f] / best_area +
-                                    options_.photo_consistency * distance / 100.0)));
-      if (previous_label[f] >= 0 && previous_label[f] != c) cost += temporal_cost;
-      row[c] = cost;
-    }
-    if (!any) row[nc] = 0;
-  });
+  };
+  tbb::parallel_for(tbb::blocked_range<int>(0, nt, kTriangleBlock), data_costs);
   problem.edges = triangle_pairs;
   problem.weights.assign(
       problem.edges.size(),
