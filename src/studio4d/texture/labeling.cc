@@ -138,6 +138,34 @@ std::vector<int> CheapestLabels(const LabelingProblem& problem) {
 
 namespace {
 
+// Neighbours of each node (CSR) with the weight of the shared edge.
+struct Neighbourhood {
+  std::vector<int> offsets, neighbours;
+  std::vector<int32_t> weights;
+};
+
+Neighbourhood NeighbourhoodOf(const LabelingProblem& problem) {
+  const int n = problem.num_nodes;
+  Neighbourhood r;
+  r.offsets.assign(n + 1, 0);
+  for (const auto& [p, q] : problem.edges) {
+    ++r.offsets[p + 1];
+    ++r.offsets[q + 1];
+  }
+  for (int p = 0; p < n; ++p) r.offsets[p + 1] += r.offsets[p];
+  r.neighbours.resize(r.offsets[n]);
+  r.weights.resize(r.offsets[n]);
+  std::vector<int> fill(r.offsets.begin(), r.offsets.end() - 1);
+  for (size_t e = 0; e < problem.edges.size(); ++e) {
+    const auto& [p, q] = problem.edges[e];
+    r.neighbours[fill[p]] = q;
+    r.weights[fill[p]++] = problem.weights[e];
+    r.neighbours[fill[q]] = p;
+    r.weights[fill[q]++] = problem.weights[e];
+  }
+  return r;
+}
+
 // The expansion cycles from `labels`, whose energy is `energy`: the moves of
 // AlphaExpansion on the problem as given.
 void Expand(const LabelingProblem& problem, const AlphaExpansionOptions& options,
@@ -146,25 +174,10 @@ void Expand(const LabelingProblem& problem, const AlphaExpansionOptions& options
   std::vector<int>& labels = *labels_in_out;
   AlphaExpansionSummary& summary = *summary_out;
   const int n = problem.num_nodes;
-  // Neighbours of each node (CSR) with the weight of the shared edge.
-  std::vector<int> offsets(n + 1, 0);
-  for (const auto& [p, q] : problem.edges) {
-    ++offsets[p + 1];
-    ++offsets[q + 1];
-  }
-  for (int p = 0; p < n; ++p) offsets[p + 1] += offsets[p];
-  std::vector<int> neighbours(offsets[n]);
-  std::vector<int32_t> neighbour_weights(offsets[n]);
-  {
-    std::vector<int> fill(offsets.begin(), offsets.end() - 1);
-    for (size_t e = 0; e < problem.edges.size(); ++e) {
-      const auto& [p, q] = problem.edges[e];
-      neighbours[fill[p]] = q;
-      neighbour_weights[fill[p]++] = problem.weights[e];
-      neighbours[fill[q]] = p;
-      neighbour_weights[fill[q]++] = problem.weights[e];
-    }
-  }
+  const Neighbourhood csr = NeighbourhoodOf(problem);
+  const std::vector<int>& offsets = csr.offsets;
+  const std::vector<int>& neighbours = csr.neighbours;
+  const std::vector<int32_t>& neighbour_weights = csr.weights;
 
   // The nodes that can take each label (CSR by label): a move visits only
   // these, not every node (a camera sees a fraction of the mesh).
@@ -275,25 +288,10 @@ GroupedProblem GroupNeighbours(const LabelingProblem& problem, int max_group_siz
   GroupedProblem grouped;
   grouped.group_of.assign(n, -1);
 
-  // Neighbours (CSR) with the weight of each edge.
-  std::vector<int> offsets(n + 1, 0);
-  for (const auto& [p, q] : problem.edges) {
-    ++offsets[p + 1];
-    ++offsets[q + 1];
-  }
-  for (int p = 0; p < n; ++p) offsets[p + 1] += offsets[p];
-  std::vector<int> neighbours(offsets[n]);
-  std::vector<int32_t> neighbour_weights(offsets[n]);
-  {
-    std::vector<int> fill(offsets.begin(), offsets.end() - 1);
-    for (size_t e = 0; e < problem.edges.size(); ++e) {
-      const auto& [p, q] = problem.edges[e];
-      neighbours[fill[p]] = q;
-      neighbour_weights[fill[p]++] = problem.weights[e];
-      neighbours[fill[q]] = p;
-      neighbour_weights[fill[q]++] = problem.weights[e];
-    }
-  }
+  const Neighbourhood csr = NeighbourhoodOf(problem);
+  const std::vector<int>& offsets = csr.offsets;
+  const std::vector<int>& neighbours = csr.neighbours;
+  const std::vector<int32_t>& neighbour_weights = csr.weights;
   const auto row = [&](int p) {
     return &problem.data[static_cast<size_t>(p) * num_labels];
   };
@@ -331,7 +329,6 @@ GroupedProblem GroupNeighbours(const LabelingProblem& problem, int max_group_siz
   // begins.
   std::vector<int> members, starts;
   members.reserve(n);
-  starts.reserve(n / std::max(group_size / 2, 1) + 2);
   for (int seed = 0; seed < n; ++seed) {
     if (grouped.group_of[seed] >= 0) continue;
     const int g = static_cast<int>(starts.size());
