@@ -16,6 +16,7 @@
 #include <tbb/parallel_for.h>
 
 #include "studio4d/core/error.h"
+#include "studio4d/core/vector_clones.h"
 #include "studio4d/mesh/topology.h"
 
 namespace studio4d::mesh {
@@ -188,6 +189,62 @@ ComponentFilterStats RemoveSmallComponents(Mesh* mesh,
   return stats;
 }
 
+namespace {
+
+// Neighbour slots of a vertex's fixed-width row: most rows, then the wider
+// ones (a marching-cubes vertex has 3 to 12 neighbours; about 1.5% of a
+// 5 mm hull's have more than 8).
+constexpr int kUmbrellaSlots = 8;
+constexpr int kWideUmbrellaSlots = 16;
+
+// Four doubles in one register where the target has them (GCC's vector
+// extension: 256-bit in the AVX2 clone, two SSE2 halves in the baseline).
+typedef double Double4 __attribute__((vector_size(32)));
+
+// One umbrella step for vertex v: next = p + factor (mean of the neighbours
+// - p), positions as 4 doubles a vertex, its neighbours in kSlots slots of
+// `row` padded with the zero vertex. Summed slot by slot and divided, as a
+// Vector3d loop would, so that every clone gives the same bits (no FMA in
+// either target). Loads through memcpy: the positions are 8-byte aligned
+// only, and a function returning a 256-bit vector would change the
+// baseline's ABI.
+template <int kSlots>
+[[gnu::always_inline]] inline void UmbrellaVertex(const double* p, const int* row, int v,
+                                                  double count, double factor,
+                                                  double* next) {
+  Double4 mean = {0, 0, 0, 0}, q, x;
+  for (int i = 0; i < kSlots; ++i) {
+    std::memcpy(&q, p + 4 * static_cast<size_t>(row[i]), sizeof q);
+    mean += q;
+  }
+  std::memcpy(&x, p + 4 * static_cast<size_t>(v), sizeof x);
+  const Double4 y = x + factor * (mean / count - x);
+  std::memcpy(next + 4 * static_cast<size_t>(v), &y, sizeof y);
+}
+
+// Vertices [begin, end), row v at slots + kUmbrellaSlots v.
+S4D_VECTOR_CLONES void UmbrellaStep(const double* p, const int* slots,
+                                    const double* count, int begin, int end,
+                                    double factor, double* next) {
+  for (int v = begin; v < end; ++v) {
+    UmbrellaVertex<kUmbrellaSlots>(p, slots + static_cast<size_t>(v) * kUmbrellaSlots, v,
+                                   count[v], factor, next);
+  }
+}
+
+// The m vertices of `wide`, row j at slots + kWideUmbrellaSlots j.
+S4D_VECTOR_CLONES void WideUmbrellaStep(const double* p, const int* wide,
+                                        const int* slots, const double* count, int m,
+                                        double factor, double* next) {
+  for (int j = 0; j < m; ++j) {
+    UmbrellaVertex<kWideUmbrellaSlots>(
+        p, slots + static_cast<size_t>(j) * kWideUmbrellaSlots, wide[j], count[wide[j]],
+        factor, next);
+  }
+}
+
+}  // namespace
+
 void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
   options.Check();
   S4D_CHECK(mesh != nullptr, "mesh is null");
@@ -235,58 +292,86 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
   neighbours.resize(kept);
 
   // Double precision: the two steps nearly cancel, and float round-off over
-  // many iterations would drift the volume.
-  std::vector<Eigen::Vector3d> p(n + 1), next(n + 1);
-  for (int v = 0; v < n; ++v) p[v] = mesh->positions[v].cast<double>();
-  // p[n] stays zero: the padding of the fixed-width rows below.
-  p[n] = next[n] = Eigen::Vector3d::Zero();
-  // Each row padded to kSlots neighbours with index n: a loop of fixed
-  // length has no exit to mispredict (a marching-cubes vertex has 3 to 12
-  // neighbours), and adding zeros after a row's own sum leaves it as it was.
-  constexpr int kSlots = 8;
-  std::vector<int> slots(static_cast<size_t>(n) * kSlots, n);
+  // many iterations would drift the volume. Four doubles a vertex (x, y, z,
+  // 0), so that a neighbour is one 256-bit load in the AVX2 clone of the
+  // step; index n is a zero vertex, the padding of the fixed-width rows.
+  std::vector<double> p(4 * static_cast<size_t>(n + 1), 0.0), next(p.size(), 0.0);
   for (int v = 0; v < n; ++v) {
-    if (row[v + 1] - row[v] > kSlots) continue;
-    std::copy(neighbours.begin() + row[v], neighbours.begin() + row[v + 1],
-              slots.begin() + static_cast<size_t>(v) * kSlots);
+    for (int k = 0; k < 3; ++k) p[4 * v + k] = mesh->positions[v][k];
+  }
+  // Each row padded to kUmbrellaSlots neighbours with index n, the zero
+  // vertex: a loop of fixed length has no exit to mispredict, and adding
+  // zeros after a row's own sum leaves it as it was. The longer rows are
+  // redone afterwards in kWideUmbrellaSlots, and those longer still, or
+  // empty (an isolated vertex stays), from their full rows.
+  std::vector<int> slots(static_cast<size_t>(n) * kUmbrellaSlots, n);
+  std::vector<double> count(n);
+  std::vector<int> wide, wide_slots, irregular;
+  for (int v = 0; v < n; ++v) {
+    const int c = row[v + 1] - row[v];
+    // Rows redone later get a count that does not trap: any.
+    count[v] = c == 0 ? 1 : c;
+    std::vector<int>::iterator out;
+    if (c == 0 || c > kWideUmbrellaSlots) {
+      irregular.push_back(v);
+      continue;
+    } else if (c > kUmbrellaSlots) {
+      wide.push_back(v);
+      wide_slots.resize(wide_slots.size() + kWideUmbrellaSlots, n);
+      out = wide_slots.end() - kWideUmbrellaSlots;
+    } else {
+      out = slots.begin() + static_cast<size_t>(v) * kUmbrellaSlots;
+    }
+    std::copy(neighbours.begin() + row[v], neighbours.begin() + row[v + 1], out);
   }
   auto step = [&](double factor) {
     // Each vertex reads the previous positions only: vertices in parallel.
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 4096), [&](const auto& range) {
-      for (int v = range.begin(); v < range.end(); ++v) {
-        const int count = row[v + 1] - row[v];
-        if (count == 0) {
-          next[v] = p[v];
-          continue;
-        }
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        if (count <= kSlots) {
-          const int* s = &slots[static_cast<size_t>(v) * kSlots];
-          for (int i = 0; i < kSlots; ++i) mean += p[s[i]];
-        } else {
-          for (int i = row[v]; i < row[v + 1]; ++i) mean += p[neighbours[i]];
-        }
-        mean /= count;
-        next[v] = p[v] + factor * (mean - p[v]);
-      }
+      UmbrellaStep(p.data(), slots.data(), count.data(), range.begin(), range.end(),
+                   factor, next.data());
     });
+    WideUmbrellaStep(p.data(), wide.data(), wide_slots.data(), count.data(),
+                     static_cast<int>(wide.size()), factor, next.data());
+    for (int v : irregular) {
+      double mean[3] = {0, 0, 0};
+      for (int i = row[v]; i < row[v + 1]; ++i) {
+        for (int k = 0; k < 3; ++k) mean[k] += p[4 * neighbours[i] + k];
+      }
+      const int c = row[v + 1] - row[v];
+      for (int k = 0; k < 3; ++k) {
+        const double x = p[4 * v + k];
+        next[4 * v + k] = c == 0 ? x : x + factor * (mean[k] / c - x);
+      }
+    }
     p.swap(next);
   };
-  std::vector<Eigen::Vector3d> before;
+  // The constraint's view of the positions, copied out and back only when
+  // it runs (every few pairs).
+  auto unpack = [&](std::vector<Eigen::Vector3d>* out) {
+    out->resize(n);
+    for (int v = 0; v < n; ++v)
+      (*out)[v] = Eigen::Vector3d(p[4 * v], p[4 * v + 1], p[4 * v + 2]);
+  };
+  std::vector<Eigen::Vector3d> before, after;
   const int every = std::max(1, options.constrain_every);
   for (int i = 0; i < options.iterations; ++i) {
-    if (options.constrain && i % every == 0) before.assign(p.begin(), p.begin() + n);
+    if (options.constrain && i % every == 0) unpack(&before);
     step(options.lambda);
     step(options.mu);
     if (options.constrain && ((i + 1) % every == 0 || i + 1 == options.iterations)) {
-      // The callback sees the n vertices only, not the padding.
-      p.pop_back();
-      options.constrain(before, &p);
-      S4D_CHECK(static_cast<int>(p.size()) == n, "the constraint resized the positions");
-      p.emplace_back(Eigen::Vector3d::Zero());
+      unpack(&after);
+      options.constrain(before, &after);
+      S4D_CHECK(static_cast<int>(after.size()) == n,
+                "the constraint resized the positions");
+      for (int v = 0; v < n; ++v) {
+        for (int k = 0; k < 3; ++k) p[4 * v + k] = after[v][k];
+      }
     }
   }
-  for (int v = 0; v < n; ++v) mesh->positions[v] = p[v].cast<float>();
+  for (int v = 0; v < n; ++v) {
+    mesh->positions[v] =
+        Eigen::Vector3d(p[4 * v], p[4 * v + 1], p[4 * v + 2]).cast<float>();
+  }
   if (options.update_normals && mesh->has_normals()) mesh->ComputeNormals();
 }
 

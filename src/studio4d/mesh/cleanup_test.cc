@@ -161,6 +161,10 @@ std::vector<Eigen::Vector3d> PlainTaubin(const Mesh& mesh, const TaubinOptions& 
   for (int i = 0; i < options.iterations; ++i) {
     for (const double factor : {options.lambda, options.mu}) {
       for (int v = 0; v < n; ++v) {
+        if (neighbours[v].empty()) {  // an isolated vertex stays
+          next[v] = p[v];
+          continue;
+        }
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         for (int u : neighbours[v]) mean += p[u];
         mean /= static_cast<double>(neighbours[v].size());
@@ -173,9 +177,15 @@ std::vector<Eigen::Vector3d> PlainTaubin(const Mesh& mesh, const TaubinOptions& 
 }
 
 TEST(CleanupTest, TaubinIsThePlainStepsBitForBitWithHighValencePoles) {
-  // The poles of a UV sphere have as many neighbours as it has segments
-  // (24): more than the fixed-width rows hold, so both paths are taken.
+  // The poles of a UV sphere have as many neighbours as it has segments: 12
+  // take the wide rows, 24 the full ones, the rest of the vertices the
+  // 8-slot rows; and an isolated vertex stays where it is.
   Mesh mesh = MakeUvSphere(12, 24);
+  Mesh twelve = MakeUvSphere(6, 12);
+  for (Eigen::Vector3f& p : twelve.positions) p += Eigen::Vector3f(3, 0, 0);
+  Append(&mesh, twelve);
+  mesh.positions.emplace_back(0, 5, 0);
+  if (mesh.has_normals()) mesh.normals.emplace_back(0, 1, 0);
   std::mt19937 rng(5);
   std::normal_distribution<float> noise(0.0f, 0.02f);
   for (Eigen::Vector3f& p : mesh.positions) p += p.normalized() * noise(rng);
@@ -200,6 +210,7 @@ TEST(CleanupTest, TaubinIsThePlainStepsBitForBitWithHighValencePoles) {
   for (int v = 0; v < mesh.num_vertices(); ++v) {
     ASSERT_EQ(smoothed.positions[v], plain[v].cast<float>()) << "vertex " << v;
   }
+  EXPECT_EQ(smoothed.positions.back(), mesh.positions.back());
 }
 
 TEST(CleanupTest, TaubinOptionsCheckNamesField) {
