@@ -613,6 +613,17 @@ float CameraSilhouette::FirstBackground(float ua, float va, float za, float ub, 
   return s * za / (s * za + (1.0f - s) * zb);
 }
 
+// A camera and its mask as the vectorised point tests read them.
+struct PointModel {
+  float r[9], t[3];
+  float fx, fy, cx, cy, skew, k1, k2, p1, p2, k3;
+  float region[4];
+  // For the votes (PointVotesBody): the image and the mask's box, as the
+  // ProjectionModel has them.
+  float width, height;
+  int32_t box_x0, box_y0, box_cols, box_rows, zero_bit;
+};
+
 namespace {
 
 // TestPoint's projection for a run of points, as plain loops for the AVX2
@@ -620,16 +631,12 @@ namespace {
 // the trusted region (`region`: xmin, ymin, xmax, ymax). The arithmetic is
 // TestPoint's, operation for operation (this library is built without
 // contraction into fused multiply-adds).
-struct PointModel {
-  float r[9], t[3];
-  float fx, fy, cx, cy, skew, k1, k2, p1, p2, k3;
-  float region[4];
-};
-
 template <bool kDistorted>
-inline void ProjectPointsBody(const PointModel& m, const float* __restrict points, int n,
-                              float* __restrict u, float* __restrict v,
-                              uint8_t* __restrict ok) {
+[[gnu::always_inline]] inline void ProjectPointsBody(const PointModel& m,
+                                                     const float* __restrict points,
+                                                     int n, float* __restrict u,
+                                                     float* __restrict v,
+                                                     int32_t* __restrict ok) {
   for (int i = 0; i < n; ++i) {
     const float px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
     const float x = m.r[0] * px + m.r[1] * py + m.r[2] * pz + m.t[0];
@@ -651,19 +658,64 @@ inline void ProjectPointsBody(const PointModel& m, const float* __restrict point
   }
 }
 
-S4D_VECTOR_CLONES void ProjectPointsDistorted(const PointModel& m, const float* points,
-                                              int n, float* u, float* v, uint8_t* ok) {
-  ProjectPointsBody<true>(m, points, n, u, v, ok);
+// The votes of one camera on n <= 512 points: TestPoint's projection and
+// ViewOfPixel's nearest pixel as branch-free lanes (the bit of a pixel
+// outside the mask's box is the zero word's, as in ProjectPoints), then the
+// mask bits gathered 32 at a time, as AddVotesN does. The same verdicts as
+// TestPoint, without a branch per point and camera.
+template <bool kDistorted>
+[[gnu::always_inline]] inline void PointVotesBody(const PointModel& model,
+                                                  const AliasedWord32* __restrict words,
+                                                  const float* __restrict points, int n,
+                                                  int32_t* __restrict seen_count,
+                                                  int32_t* __restrict background_count) {
+  // A local copy: stores to the int32 lanes could otherwise alias the
+  // model's int32 fields, and GCC did not vectorise the pixel loop.
+  const PointModel m = model;
+  alignas(64) float u[512], v[512];
+  alignas(64) int32_t ok[512], seen[512], bit[512];
+  // Three loops, each of which GCC vectorises (fused, it did not).
+  ProjectPointsBody<kDistorted>(m, points, n, u, v, ok);
+  for (int i = 0; i < n; ++i) {
+    const float px = u[i] + 0.5f, py = v[i] + 0.5f;
+    const int32_t in_image =
+        ok[i] & static_cast<int32_t>(px >= 0.0f) & static_cast<int32_t>(py >= 0.0f) &
+        static_cast<int32_t>(px < m.width) & static_cast<int32_t>(py < m.height);
+    // The clamps keep the conversion defined (and the lane harmless) where
+    // the point is not seen.
+    const int32_t lx =
+        static_cast<int32_t>(std::min(std::max(0.0f, px), m.width)) - m.box_x0;
+    const int32_t ly =
+        static_cast<int32_t>(std::min(std::max(0.0f, py), m.height)) - m.box_y0;
+    const int32_t in_box =
+        in_image & static_cast<int32_t>(lx >= 0) & static_cast<int32_t>(lx < m.box_cols) &
+        static_cast<int32_t>(ly >= 0) & static_cast<int32_t>(ly < m.box_rows);
+    seen[i] = in_image;
+    bit[i] = in_box ? ly * m.box_cols + lx : m.zero_bit;
+  }
+  for (int i = 0; i < n; ++i) {
+    const int32_t b = bit[i];
+    const int32_t fg = static_cast<int32_t>(words[b >> 5] >> (b & 31)) & 1;
+    seen_count[i] += seen[i];
+    background_count[i] += seen[i] & (fg ^ 1);
+  }
 }
-S4D_VECTOR_CLONES void ProjectPointsPinhole(const PointModel& m, const float* points,
-                                            int n, float* u, float* v, uint8_t* ok) {
-  ProjectPointsBody<false>(m, points, n, u, v, ok);
+
+S4D_VECTOR_CLONES void PointVotesDistorted(const PointModel& m,
+                                           const AliasedWord32* words,
+                                           const float* points, int n, int32_t* seen,
+                                           int32_t* background) {
+  PointVotesBody<true>(m, words, points, n, seen, background);
+}
+S4D_VECTOR_CLONES void PointVotesPinhole(const PointModel& m, const AliasedWord32* words,
+                                         const float* points, int n, int32_t* seen,
+                                         int32_t* background) {
+  PointVotesBody<false>(m, words, points, n, seen, background);
 }
 
 }  // namespace
 
-void CameraSilhouette::TestPoints(const float* points, int count,
-                                  PointView* views) const {
+PointModel CameraSilhouette::PointModelOf() const {
   PointModel m;
   std::copy(r_, r_ + 9, m.r);
   std::copy(t_, t_ + 3, m.t);
@@ -678,15 +730,25 @@ void CameraSilhouette::TestPoints(const float* points, int count,
   m.p2 = p2_;
   m.k3 = k3_;
   std::copy(region_, region_ + 4, m.region);
+  m.width = width_f_;
+  m.height = height_f_;
+  m.box_x0 = box_x0_;
+  m.box_y0 = box_y0_;
+  m.box_cols = 64 * words_per_row_;
+  m.box_rows = box_y1_ - box_y0_ + 1;
+  m.zero_bit = static_cast<int32_t>(64 * (bits_.size() - 1));
+  return m;
+}
+
+void CameraSilhouette::AddPointVotes(const float* points, int count, int32_t* seen,
+                                     int32_t* background) const {
+  const PointModel m = PointModelOf();
+  const auto* words = reinterpret_cast<const AliasedWord32*>(bits_.data());
   constexpr int kChunk = 512;
-  alignas(64) float u[kChunk], v[kChunk];
-  alignas(64) uint8_t ok[kChunk];
   for (int begin = 0; begin < count; begin += kChunk) {
     const int n = std::min(kChunk, count - begin);
-    (distorted_ ? ProjectPointsDistorted : ProjectPointsPinhole)(m, points + 3 * begin, n,
-                                                                 u, v, ok);
-    for (int i = 0; i < n; ++i)
-      views[begin + i] = ok[i] ? ViewOfPixel(u[i], v[i]) : PointView::kUnseen;
+    (distorted_ ? PointVotesDistorted : PointVotesPinhole)(
+        m, words, points + 3 * begin, n, seen + begin, background + begin);
   }
 }
 

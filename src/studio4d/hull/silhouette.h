@@ -65,6 +65,7 @@ struct Lattice {
 };
 
 struct ProjectionModel;  // silhouette.cc
+struct PointModel;       // silhouette.cc
 
 class CameraSilhouette {
  public:
@@ -107,9 +108,13 @@ class CameraSilhouette {
                 int32_t* background, uint64_t* carvers) const;
 
   PointView TestPoint(const Eigen::Vector3f& point) const;
-  // TestPoint of `count` points (x, y, z triplets) into views[0..count), the
-  // projections vectorised over the points: the same verdicts.
-  void TestPoints(const float* points, int count, PointView* views) const;
+  // The votes of TestPoint's verdicts on `count` points (x, y, z triplets),
+  // added up: seen[i] += 1 where point i is seen, background[i] += 1 where
+  // it is seen as background. Vectorised over the points, the pixel lookup
+  // included (a branch-free gather of the mask bits), for the many-point
+  // tests of the smoothing (VisualHull::AreInside).
+  void AddPointVotes(const float* points, int count, int32_t* seen,
+                     int32_t* background) const;
   // The parameter t in [0, 1] of the first point of the segment a -> b that
   // this camera sees as background (1 if none), found by walking the pixels
   // that the segment's image crosses (Amanatides & Woo, "A fast voxel
@@ -133,6 +138,7 @@ class CameraSilhouette {
  private:
   // The camera and mask as the vectorised projection reads them.
   ProjectionModel Model(const Eigen::Vector3f& origin, float step) const;
+  PointModel PointModelOf() const;
   // Pixel position and depth; false when not in the trusted region.
   bool ProjectPoint(const Eigen::Vector3f& p, float* u, float* v, float* z) const;
   bool InRegion(float xn, float yn) const {

@@ -788,19 +788,13 @@ void VisualHull::AreInside(const Eigen::Vector3f* points, int count,
   // PointInside with every camera undecided, the votes counted in full
   // (its early exit changes no verdict).
   constexpr int kChunk = 512;
-  PointView views[kChunk];
   int32_t seen[kChunk], background[kChunk];
   for (int begin = 0; begin < count; begin += kChunk) {
     const int n = std::min(kChunk, count - begin);
     std::fill_n(seen, n, 0);
     std::fill_n(background, n, 0);
-    for (int c = 0; c < impl_->num_cameras; ++c) {
-      impl_->cameras[c].TestPoints(points[begin].data(), n, views);
-      for (int i = 0; i < n; ++i) {
-        seen[i] += views[i] != PointView::kUnseen;
-        background[i] += views[i] == PointView::kBackground;
-      }
-    }
+    for (int c = 0; c < impl_->num_cameras; ++c)
+      impl_->cameras[c].AddPointVotes(points[begin].data(), n, seen, background);
     for (int i = 0; i < n; ++i) {
       inside[begin + i] = background[i] <= impl_->options.max_missing &&
                           seen[i] >= impl_->options.min_views;
