@@ -701,13 +701,13 @@ template <bool kDistorted>
   }
 }
 
-S4D_VECTOR_CLONES void PointVotesDistorted(const PointModel& m,
+S4D_WIDE_CLONES void PointVotesDistorted(const PointModel& m,
                                            const AliasedWord32* words,
                                            const float* points, int n, int32_t* seen,
                                            int32_t* background) {
   PointVotesBody<true>(m, words, points, n, seen, background);
 }
-S4D_VECTOR_CLONES void PointVotesPinhole(const PointModel& m, const AliasedWord32* words,
+S4D_WIDE_CLONES void PointVotesPinhole(const PointModel& m, const AliasedWord32* words,
                                          const float* points, int n, int32_t* seen,
                                          int32_t* background) {
   PointVotesBody<false>(m, words, points, n, seen, background);
