@@ -701,15 +701,14 @@ template <bool kDistorted>
   }
 }
 
-S4D_WIDE_CLONES void PointVotesDistorted(const PointModel& m,
-                                           const AliasedWord32* words,
-                                           const float* points, int n, int32_t* seen,
-                                           int32_t* background) {
+S4D_WIDE_CLONES void PointVotesDistorted(const PointModel& m, const AliasedWord32* words,
+                                         const float* points, int n, int32_t* seen,
+                                         int32_t* background) {
   PointVotesBody<true>(m, words, points, n, seen, background);
 }
 S4D_WIDE_CLONES void PointVotesPinhole(const PointModel& m, const AliasedWord32* words,
-                                         const float* points, int n, int32_t* seen,
-                                         int32_t* background) {
+                                       const float* points, int n, int32_t* seen,
+                                       int32_t* background) {
   PointVotesBody<false>(m, words, points, n, seen, background);
 }
 

@@ -330,6 +330,7 @@ struct Texturer::Impl {
   CameraView View(const core::Camera& camera, const render::Rasterizer& raster,
                   int downscale, const mesh::Mesh& mesh,
                   const std::vector<Eigen::Vector3f>& face_normals,
+                  const std::vector<Eigen::Vector3f>& face_centroids,
                   const std::vector<Eigen::Vector3f>& vertex_normals,
                   const cv::Mat& image, const cv::Mat& mask,
                   const TextureOptions& options, bool per_vertex) const;
@@ -360,6 +361,7 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
                                 const render::Rasterizer& raster, int downscale,
                                 const mesh::Mesh& mesh,
                                 const std::vector<Eigen::Vector3f>& face_normals,
+                                const std::vector<Eigen::Vector3f>& face_centroids,
                                 const std::vector<Eigen::Vector3f>& vertex_normals,
                                 const cv::Mat& image, const cv::Mat& mask,
                                 const TextureOptions& options, bool per_vertex) const {
@@ -514,9 +516,7 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
     const Eigen::Vector3i& tri = mesh.triangles[f];
     if (!(view.vertex_ok[tri[0]] && view.vertex_ok[tri[1]] && view.vertex_ok[tri[2]]))
       continue;
-    const Eigen::Vector3f centroid =
-        (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) / 3.0f;
-    const float facing = face_normals[f].dot((centre - centroid).normalized());
+    const float facing = face_normals[f].dot((centre - face_centroids[f]).normalized());
     if (!(facing >= options.min_cos)) continue;
     const Eigen::Vector2f a = view.pixels[tri[1]] - view.pixels[tri[0]];
     const Eigen::Vector2f b = view.pixels[tri[2]] - view.pixels[tri[0]];
@@ -594,6 +594,9 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   // faceted; the face normals decide facing).
   std::vector<Eigen::Vector3f> face_normals(nt);
   std::vector<Eigen::Vector3f> vertex_normals(nv, Eigen::Vector3f::Zero());
+  // Face centroids, once for all the cameras' facing tests rather than once
+  // in each camera's.
+  std::vector<Eigen::Vector3f> face_centroids(nt);
   for (int f = 0; f < nt; ++f) {
     const Eigen::Vector3i& tri = mesh.triangles[f];
     const Eigen::Vector3f n = (mesh.positions[tri[1]] - mesh.positions[tri[0]])
@@ -602,6 +605,8 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     face_normals[f] =
         length > 1e-12f ? Eigen::Vector3f(n / length) : Eigen::Vector3f::Zero();
     if (!(length > 1e-12f)) ++summary.degenerate_triangles;
+    face_centroids[f] =
+        (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) / 3.0f;
     for (int k = 0; k < 3; ++k) vertex_normals[tri[k]] += n;
   }
   for (auto& n : vertex_normals) {
@@ -620,8 +625,8 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
       const cv::Mat no_mask;
       const cv::Mat& mask = (!masks.empty() && !masks[c].empty()) ? masks[c] : no_mask;
       views[c] = impl_->View(rig_.cameras[c], *impl_->rasterizers[c], impl_->downscale[c],
-                             mesh, face_normals, vertex_normals, images[c], mask,
-                             options_, per_vertex);
+                             mesh, face_normals, face_centroids, vertex_normals,
+                             images[c], mask, options_, per_vertex);
     });
   };
   if (per_vertex) {
