@@ -285,9 +285,36 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   // 2. Triangle setup and binning into tiles.
   const int tile = options.tile_size;
   const int tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
+  // One triangle's pixels in [x0, x1] x [y0, y1]: depth test on z, ids.
+  auto draw = [&](const SetupTriangle& s, int x0, int x1, int y0, int y1) {
+    for (int y = y0; y <= y1; ++y) {
+      const cv::Vec2f* uv = undistorted_.ptr<cv::Vec2f>(y);
+      float* depth = result.depth.ptr<float>(y);
+      int32_t* ids = result.triangle_id.ptr<int32_t>(y);
+      for (int x = x0; x <= x1; ++x) {
+        const float u = uv[x][0], v = uv[x][1];
+        const float l0 = s.a[0] * u + s.b[0] * v + s.c[0];
+        const float l1 = s.a[1] * u + s.b[1] * v + s.c[1];
+        const float l2 = s.a[2] * u + s.b[2] * v + s.c[2];
+        // NaN (pixels with no undistortion) fails these comparisons.
+        if (!(l0 >= 0 && l1 >= 0 && l2 >= 0)) continue;
+        const float z = 1.0f / (l0 * s.inv_z[0] + l1 * s.inv_z[1] + l2 * s.inv_z[2]);
+        if (z < depth[x]) {
+          depth[x] = z;
+          ids[x] = s.id;
+        }
+      }
+    }
+  };
+  // On one thread the triangles are drawn as they are set up, in index
+  // order: each pixel then sees them in the order the tiles' bins would
+  // give (ties in depth go to the lower index either way), without the
+  // setups stored and binned (most of a 5 mm hull's triangles cover one or
+  // two pixels, and storing, binning and reading them back cost more).
+  const bool immediate = !options.parallel;
   std::vector<SetupTriangle>& setups = result.scratch->setups;
   setups.clear();
-  setups.reserve(mesh.triangles.size());
+  if (!immediate) setups.reserve(mesh.triangles.size());
   const bool distorted = camera_.HasDistortion();
   for (int id = 0; id < mesh.num_triangles(); ++id) {
     const Eigen::Vector3i& tri = mesh.triangles[id];
@@ -357,54 +384,35 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
       s.inv_z[i] = 1.0f / p[i]->z;
     }
     s.id = id;
-    setups.push_back(s);
-  }
-  std::vector<std::vector<int>>& bins = result.scratch->bins;
-  bins.resize(size_t(tiles_x) * tiles_y);
-  for (auto& bin : bins) bin.clear();
-  for (int i = 0; i < static_cast<int>(setups.size()); ++i) {
-    const SetupTriangle& s = setups[i];
-    for (int ty = s.y0 / tile; ty <= s.y1 / tile; ++ty) {
-      for (int tx = s.x0 / tile; tx <= s.x1 / tile; ++tx)
-        bins[ty * tiles_x + tx].push_back(i);
+    if (immediate) {
+      draw(s, s.x0, s.x1, s.y0, s.y1);
+    } else {
+      setups.push_back(s);
     }
   }
-
-  // 3. Rasterize each tile: depth test on z, ids.
-  auto raster_tile = [&](int tile_index) {
-    const int tx = tile_index % tiles_x, ty = tile_index / tiles_x;
-    const int tile_x0 = tx * tile, tile_y0 = ty * tile;
-    const int tile_x1 = std::min(width, tile_x0 + tile) - 1;
-    const int tile_y1 = std::min(height, tile_y0 + tile) - 1;
-    for (int index : bins[tile_index]) {
-      const SetupTriangle& s = setups[index];
-      const int x0 = std::max(s.x0, tile_x0), x1 = std::min(s.x1, tile_x1);
-      const int y0 = std::max(s.y0, tile_y0), y1 = std::min(s.y1, tile_y1);
-      for (int y = y0; y <= y1; ++y) {
-        const cv::Vec2f* uv = undistorted_.ptr<cv::Vec2f>(y);
-        float* depth = result.depth.ptr<float>(y);
-        int32_t* ids = result.triangle_id.ptr<int32_t>(y);
-        for (int x = x0; x <= x1; ++x) {
-          const float u = uv[x][0], v = uv[x][1];
-          const float l0 = s.a[0] * u + s.b[0] * v + s.c[0];
-          const float l1 = s.a[1] * u + s.b[1] * v + s.c[1];
-          const float l2 = s.a[2] * u + s.b[2] * v + s.c[2];
-          // NaN (pixels with no undistortion) fails these comparisons.
-          if (!(l0 >= 0 && l1 >= 0 && l2 >= 0)) continue;
-          const float z = 1.0f / (l0 * s.inv_z[0] + l1 * s.inv_z[1] + l2 * s.inv_z[2]);
-          if (z < depth[x]) {
-            depth[x] = z;
-            ids[x] = s.id;
-          }
-        }
+  if (!immediate) {
+    std::vector<std::vector<int>>& bins = result.scratch->bins;
+    bins.resize(size_t(tiles_x) * tiles_y);
+    for (auto& bin : bins) bin.clear();
+    for (int i = 0; i < static_cast<int>(setups.size()); ++i) {
+      const SetupTriangle& s = setups[i];
+      for (int ty = s.y0 / tile; ty <= s.y1 / tile; ++ty) {
+        for (int tx = s.x0 / tile; tx <= s.x1 / tile; ++tx)
+          bins[ty * tiles_x + tx].push_back(i);
       }
     }
-  };
-  const int num_tiles = tiles_x * tiles_y;
-  if (options.parallel) {
-    tbb::parallel_for(0, num_tiles, raster_tile);
-  } else {
-    for (int i = 0; i < num_tiles; ++i) raster_tile(i);
+    // 3. Rasterize each tile in parallel: depth test on z, ids.
+    tbb::parallel_for(0, tiles_x * tiles_y, [&](int tile_index) {
+      const int tx = tile_index % tiles_x, ty = tile_index / tiles_x;
+      const int tile_x0 = tx * tile, tile_y0 = ty * tile;
+      const int tile_x1 = std::min(width, tile_x0 + tile) - 1;
+      const int tile_y1 = std::min(height, tile_y0 + tile) - 1;
+      for (int index : bins[tile_index]) {
+        const SetupTriangle& s = setups[index];
+        draw(s, std::max(s.x0, tile_x0), std::min(s.x1, tile_x1), std::max(s.y0, tile_y0),
+             std::min(s.y1, tile_y1));
+      }
+    });
   }
   if (!options.shade) {
     result.color.release();

@@ -213,6 +213,41 @@ TEST(Rasterizer, NearerSurfaceWinsAndIdsAgreeWithDepth) {
   }
 }
 
+TEST(Rasterizer, OneThreadDrawsExactlyTheTiledBuffers) {
+  // On one thread the triangles are drawn as they are set up, not binned
+  // into tiles: the same depth and ids, pixel for pixel, with dense grids
+  // whose triangles cover a pixel or less, large boxes crossing many tiles,
+  // and two coplanar grids whose equal depths go to the lower index.
+  const core::Camera camera = StudioCamera(true);
+  const Rasterizer rasterizer(camera);
+  mesh::Mesh scene = Box({-0.1f, -0.1f, 0.8f}, {0.1f, 0.1f, 1.0f});
+  Append(Box({-0.8f, -0.8f, 0.0f}, {-0.5f, 0.8f, 1.8f}), &scene);
+  const mesh::Mesh grid = Grid({-0.4f, 0.3f, 0.2f}, {0, 0, 1.4f}, {0.8f, 0, 0}, 150);
+  Append(grid, &scene);
+  Append(grid, &scene);
+  RenderOptions tiled;
+  tiled.shade = false;
+  RenderOptions one_thread = tiled;
+  one_thread.parallel = false;
+  const RenderResult a = rasterizer.Render(scene, tiled);
+  const RenderResult b = rasterizer.Render(scene, one_thread);
+  int covered = 0, by_first_grid = 0;
+  const int first_grid = scene.num_triangles() - 2 * grid.num_triangles();
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      ASSERT_EQ(a.triangle_id.at<int>(y, x), b.triangle_id.at<int>(y, x))
+          << x << " " << y;
+      const float da = a.depth.at<float>(y, x), db = b.depth.at<float>(y, x);
+      ASSERT_TRUE(da == db || (std::isinf(da) && std::isinf(db))) << x << " " << y;
+      const int id = a.triangle_id.at<int>(y, x);
+      covered += id >= 0;
+      by_first_grid += id >= first_grid && id < first_grid + grid.num_triangles();
+    }
+  }
+  EXPECT_GT(covered, 10000);
+  EXPECT_GT(by_first_grid, 1000);  // the copy behind it at equal depth never wins
+}
+
 TEST(Rasterizer, SplattedVerticesGiveTheDepthOfADenseSurface) {
   const core::Camera camera = StudioCamera(true);
   const Rasterizer rasterizer(camera);
