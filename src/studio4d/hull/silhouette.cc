@@ -345,6 +345,33 @@ struct ProjectionModel {
 
 namespace {
 
+// The nearest pixel of the distorted position (u, v), as ViewOfPixel() finds
+// it: floor(u + 0.5), which is the truncation where it is in the image.
+// `seen`: in_region and inside the image; `bit`: the pixel's bit in the
+// mask's box, or the zero word's outside it. Branch-free, for the vectorised
+// loops of both models (ProjectionModel, PointModel: the same image and box
+// fields); the clamps keep the conversion defined (and the lane harmless)
+// where the point is not seen.
+struct PixelBit {
+  int32_t seen, bit;
+};
+template <typename Model>
+[[gnu::always_inline]] inline PixelBit NearestPixelBit(const Model& c, float u, float v,
+                                                       int32_t in_region) {
+  const float px = u + 0.5f, py = v + 0.5f;
+  const int32_t in_image =
+      in_region & static_cast<int32_t>(px >= 0.0f) & static_cast<int32_t>(py >= 0.0f) &
+      static_cast<int32_t>(px < c.width) & static_cast<int32_t>(py < c.height);
+  const int32_t lx =
+      static_cast<int32_t>(std::min(std::max(0.0f, px), c.width)) - c.box_x0;
+  const int32_t ly =
+      static_cast<int32_t>(std::min(std::max(0.0f, py), c.height)) - c.box_y0;
+  const int32_t in_box =
+      in_image & static_cast<int32_t>(lx >= 0) & static_cast<int32_t>(lx < c.box_cols) &
+      static_cast<int32_t>(ly >= 0) & static_cast<int32_t>(ly < c.box_rows);
+  return {in_image, in_box ? ly * c.box_cols + lx : c.zero_bit};
+}
+
 // Projects `kCount` lattice points. Branch-free so that it vectorises: points
 // behind the camera are projected from the near plane and masked by `front`.
 // The stores go through restrict pointers: they alias neither the model nor
@@ -392,22 +419,9 @@ template <int kCount, bool kPixels = false>
     ofront[p] = front;
     oregion[p] = region;
     if constexpr (kPixels) {
-      // The nearest pixel, as ViewOfPixel() finds it: floor(u + 0.5), which
-      // is the truncation where it is in the image. The clamp keeps the
-      // conversion defined (and the lane harmless) elsewhere.
-      const float px = u + 0.5f, py = v + 0.5f;
-      const int32_t seen =
-          region & static_cast<int32_t>(px >= 0.0f) & static_cast<int32_t>(py >= 0.0f) &
-          static_cast<int32_t>(px < c.width) & static_cast<int32_t>(py < c.height);
-      const int32_t lx =
-          static_cast<int32_t>(std::min(std::max(0.0f, px), c.width)) - c.box_x0;
-      const int32_t ly =
-          static_cast<int32_t>(std::min(std::max(0.0f, py), c.height)) - c.box_y0;
-      const int32_t in_box =
-          seen & static_cast<int32_t>(lx >= 0) & static_cast<int32_t>(lx < c.box_cols) &
-          static_cast<int32_t>(ly >= 0) & static_cast<int32_t>(ly < c.box_rows);
-      oseen[p] = seen;
-      obit[p] = in_box ? ly * c.box_cols + lx : c.zero_bit;
+      const PixelBit pixel = NearestPixelBit(c, u, v, region);
+      oseen[p] = pixel.seen;
+      obit[p] = pixel.bit;
     }
   }
 }
@@ -677,21 +691,9 @@ template <bool kDistorted>
   // Three loops, each of which GCC vectorises (fused, it did not).
   ProjectPointsBody<kDistorted>(m, points, n, u, v, ok);
   for (int i = 0; i < n; ++i) {
-    const float px = u[i] + 0.5f, py = v[i] + 0.5f;
-    const int32_t in_image =
-        ok[i] & static_cast<int32_t>(px >= 0.0f) & static_cast<int32_t>(py >= 0.0f) &
-        static_cast<int32_t>(px < m.width) & static_cast<int32_t>(py < m.height);
-    // The clamps keep the conversion defined (and the lane harmless) where
-    // the point is not seen.
-    const int32_t lx =
-        static_cast<int32_t>(std::min(std::max(0.0f, px), m.width)) - m.box_x0;
-    const int32_t ly =
-        static_cast<int32_t>(std::min(std::max(0.0f, py), m.height)) - m.box_y0;
-    const int32_t in_box =
-        in_image & static_cast<int32_t>(lx >= 0) & static_cast<int32_t>(lx < m.box_cols) &
-        static_cast<int32_t>(ly >= 0) & static_cast<int32_t>(ly < m.box_rows);
-    seen[i] = in_image;
-    bit[i] = in_box ? ly * m.box_cols + lx : m.zero_bit;
+    const PixelBit pixel = NearestPixelBit(m, u[i], v[i], ok[i]);
+    seen[i] = pixel.seen;
+    bit[i] = pixel.bit;
   }
   for (int i = 0; i < n; ++i) {
     const int32_t b = bit[i];
