@@ -594,9 +594,10 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   // faceted; the face normals decide facing).
   std::vector<Eigen::Vector3f> face_normals(nt);
   std::vector<Eigen::Vector3f> vertex_normals(nv, Eigen::Vector3f::Zero());
-  // Face centroids, once for all the cameras' facing tests rather than once
-  // in each camera's.
-  std::vector<Eigen::Vector3f> face_centroids(nt);
+  // Face centroids for the atlas's facing tests (vertex mode has none),
+  // once for all the cameras rather than once in each camera's.
+  const bool per_vertex = options_.mode == Mode::kVertex;
+  std::vector<Eigen::Vector3f> face_centroids(per_vertex ? 0 : nt);
   for (int f = 0; f < nt; ++f) {
     const Eigen::Vector3i& tri = mesh.triangles[f];
     const Eigen::Vector3f n = (mesh.positions[tri[1]] - mesh.positions[tri[0]])
@@ -605,8 +606,11 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
     face_normals[f] =
         length > 1e-12f ? Eigen::Vector3f(n / length) : Eigen::Vector3f::Zero();
     if (!(length > 1e-12f)) ++summary.degenerate_triangles;
-    face_centroids[f] =
-        (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) / 3.0f;
+    if (!per_vertex) {
+      face_centroids[f] =
+          (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) /
+          3.0f;
+    }
     for (int k = 0; k < 3; ++k) vertex_normals[tri[k]] += n;
   }
   for (auto& n : vertex_normals) {
@@ -615,7 +619,6 @@ TextureResult Texturer::Texture(const mesh::Mesh& mesh,
   }
 
   // 1. Visibility per camera.
-  const bool per_vertex = options_.mode == Mode::kVertex;
   auto phase = Clock::now();
   std::vector<CameraView> views(nc);
   std::vector<std::array<int, 2>> triangle_pairs;
