@@ -84,6 +84,29 @@ BENCHMARK(BM_Render100k)
     ->Args({1, 1})
     ->Unit(benchmark::kMillisecond);
 
+// A depth test's render as the texturer makes it, 13 a frame: one thread,
+// no shading, into buffers kept from the render before; with and without
+// the triangle ids.
+void BM_DepthTest100k(benchmark::State& state) {
+  const mesh::Mesh actor = ActorSizedEllipsoid(100000);
+  const render::Rasterizer rasterizer(StudioCamera());
+  render::RenderOptions options;
+  options.parallel = false;
+  options.shade = false;
+  options.triangle_ids = state.range(0) != 0;
+  render::RenderResult result;
+  for (auto _ : state) {
+    rasterizer.Render(actor, options, &result);
+    benchmark::DoNotOptimize(result.depth.data);
+  }
+  state.counters["covered_px"] = cv::countNonZero(result.Mask());
+}
+BENCHMARK(BM_DepthTest100k)
+    ->ArgName("ids")
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond);
+
 void BM_RasterizerSetup(benchmark::State& state) {
   const core::Camera camera = StudioCamera();
   for (auto _ : state) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -19,11 +20,12 @@ void RenderOptions::Check() const {
   S4D_CHECK(tile_size >= 8 && tile_size <= 1024,
             "RenderOptions::tile_size must be in [8, 1024]");
   S4D_CHECK(ambient >= 0, "RenderOptions::ambient must be >= 0");
+  S4D_CHECK(triangle_ids || !shade, "RenderOptions: shading needs triangle_ids");
 }
 
 cv::Mat RenderResult::Mask() const {
   cv::Mat mask;
-  if (triangle_id.empty()) {  // a splat: the pixels that hold a vertex
+  if (triangle_id.empty()) {  // a splat (the pixels that hold a vertex), or no ids
     cv::compare(depth, std::numeric_limits<float>::infinity(), mask, cv::CMP_LT);
   } else {
     cv::compare(triangle_id, 0, mask, cv::CMP_GE);
@@ -275,8 +277,12 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   RenderResult& result = *output;
   result.depth.create(height, width, CV_32F);
   result.depth.setTo(std::numeric_limits<float>::infinity());
-  result.triangle_id.create(height, width, CV_32S);
-  result.triangle_id.setTo(-1);
+  if (options.triangle_ids) {
+    result.triangle_id.create(height, width, CV_32S);
+    result.triangle_id.setTo(-1);
+  } else {
+    result.triangle_id.release();
+  }
 
   // 1. Vertices into the camera.
   ProjectVertices(mesh, options, &result);
@@ -286,11 +292,12 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   const int tile = options.tile_size;
   const int tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
   // One triangle's pixels in [x0, x1] x [y0, y1]: depth test on z, ids.
-  auto draw = [&](const SetupTriangle& s, int x0, int x1, int y0, int y1) {
+  auto draw_pixels = [&](auto with_ids, const SetupTriangle& s, int x0, int x1, int y0,
+                         int y1) {
     for (int y = y0; y <= y1; ++y) {
       const cv::Vec2f* uv = undistorted_.ptr<cv::Vec2f>(y);
       float* depth = result.depth.ptr<float>(y);
-      int32_t* ids = result.triangle_id.ptr<int32_t>(y);
+      int32_t* ids = with_ids ? result.triangle_id.ptr<int32_t>(y) : nullptr;
       for (int x = x0; x <= x1; ++x) {
         const float u = uv[x][0], v = uv[x][1];
         const float l0 = s.a[0] * u + s.b[0] * v + s.c[0];
@@ -301,9 +308,16 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
         const float z = 1.0f / (l0 * s.inv_z[0] + l1 * s.inv_z[1] + l2 * s.inv_z[2]);
         if (z < depth[x]) {
           depth[x] = z;
-          ids[x] = s.id;
+          if constexpr (with_ids) ids[x] = s.id;
         }
       }
+    }
+  };
+  auto draw = [&](const SetupTriangle& s, int x0, int x1, int y0, int y1) {
+    if (options.triangle_ids) {
+      draw_pixels(std::true_type(), s, x0, x1, y0, y1);
+    } else {
+      draw_pixels(std::false_type(), s, x0, x1, y0, y1);
     }
   };
   // On one thread the triangles are drawn as they are set up, in index

@@ -45,6 +45,11 @@ struct RenderOptions {
   // Produce the colour image (the deferred shading pass). Depth and ids only
   // when false, which is all silhouettes need.
   bool shade = true;
+  // Write RenderResult::triangle_id (default true; shading needs it). A depth
+  // test needs the depth only: without the ids a render clears and writes
+  // half the bytes (13 cameras' buffers a textured frame), and Mask() is
+  // the same, from the depth.
+  bool triangle_ids = true;
   // Lambert shading: colour = albedo * (ambient + sum_l intensity_l * max(0, n.l)).
   // With no lights the albedo is output unshaded.
   float ambient = 0.35f;

@@ -248,6 +248,42 @@ TEST(Rasterizer, OneThreadDrawsExactlyTheTiledBuffers) {
   EXPECT_GT(by_first_grid, 1000);  // the copy behind it at equal depth never wins
 }
 
+TEST(Rasterizer, DepthOnlyRendersTheSameDepthAndMask) {
+  // Without the triangle ids, on one thread and tiled: the depth buffer is
+  // the one rendered with them, pixel for pixel, and so is Mask() (from the
+  // depth then). Rendered into a result that held ids before, as the
+  // texturer's pooled buffers do.
+  const core::Camera camera = StudioCamera(true);
+  const Rasterizer rasterizer(camera);
+  mesh::Mesh scene = Box({-0.1f, -0.1f, 0.8f}, {0.1f, 0.1f, 1.0f});
+  Append(Grid({-0.4f, 0.3f, 0.2f}, {0, 0, 1.4f}, {0.8f, 0, 0}, 150), &scene);
+  for (const bool parallel : {false, true}) {
+    RenderOptions with_ids;
+    with_ids.shade = false;
+    with_ids.parallel = parallel;
+    RenderOptions depth_only = with_ids;
+    depth_only.triangle_ids = false;
+    const RenderResult a = rasterizer.Render(scene, with_ids);
+    RenderResult b = rasterizer.Render(scene, with_ids);
+    rasterizer.Render(scene, depth_only, &b);
+    EXPECT_TRUE(b.triangle_id.empty());
+    ASSERT_EQ(a.depth.size(), b.depth.size());
+    int covered = 0;
+    for (int y = 0; y < camera.height; ++y) {
+      for (int x = 0; x < camera.width; ++x) {
+        const float da = a.depth.at<float>(y, x), db = b.depth.at<float>(y, x);
+        ASSERT_TRUE(da == db || (std::isinf(da) && std::isinf(db))) << x << " " << y;
+        covered += a.triangle_id.at<int>(y, x) >= 0;
+      }
+    }
+    EXPECT_GT(covered, 2000);
+    EXPECT_EQ(cv::countNonZero(a.Mask() != b.Mask()), 0);
+  }
+  RenderOptions shaded_without_ids;
+  shaded_without_ids.triangle_ids = false;
+  EXPECT_THROW(rasterizer.Render(scene, shaded_without_ids), std::exception);
+}
+
 TEST(Rasterizer, SplattedVerticesGiveTheDepthOfADenseSurface) {
   const core::Camera camera = StudioCamera(true);
   const Rasterizer rasterizer(camera);

@@ -370,7 +370,8 @@ CameraView Texturer::Impl::View(const core::Camera& camera,
   const int nv = mesh.num_vertices(), nt = mesh.num_triangles();
   render::RenderOptions render_options;
   render_options.shade = false;
-  render_options.parallel = false;  // cameras already run in parallel
+  render_options.parallel = false;      // cameras already run in parallel
+  render_options.triangle_ids = false;  // the depth test and Mask() need the depth only
   // Buffers from a pool, reused frame after frame (fresh pages cost more
   // than the rendering on this VM). A pool, not thread-local storage:
   // OpenCV's erode below may run another camera's View on this thread.
