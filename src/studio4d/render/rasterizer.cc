@@ -288,10 +288,11 @@ void Rasterizer::Render(const mesh::Mesh& mesh, const RenderOptions& options,
   ProjectVertices(mesh, options, &result);
   const std::vector<ProjectedVertex>& vertices = result.scratch->vertices;
 
-  // 2. Triangle setup and binning into tiles.
+  // 2. Triangle setup, and (in parallel) binning into tiles.
   const int tile = options.tile_size;
   const int tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
-  // One triangle's pixels in [x0, x1] x [y0, y1]: depth test on z, ids.
+  // One triangle's pixels in [x0, x1] x [y0, y1]: depth test on z, and the
+  // ids with_ids (options.triangle_ids).
   auto draw_pixels = [&](auto with_ids, const SetupTriangle& s, int x0, int x1, int y0,
                          int y1) {
     for (int y = y0; y <= y1; ++y) {
