@@ -225,6 +225,38 @@ void BM_SmoothInsideHull(benchmark::State& state) {
   state.counters["digest"] = PositionDigest(mesh);
 }
 
+// The 5 mm hull filtered and smoothed as `run` does it, then decimated to the
+// triangles a frame keeps (Arg), its collapses chosen on the positions before
+// the normal round (mesh::Decimate's collapse_positions). The topology
+// reports that keep the mesh closed are inside the timed loop.
+void BM_Decimate5mm(benchmark::State& state) {
+  static const std::pair<mesh::Mesh, std::vector<Eigen::Vector3f>> smoothed = [] {
+    const Hull5mm& h = StudioHull5mm();
+    std::pair<mesh::Mesh, std::vector<Eigen::Vector3f>> out;
+    out.first = h.mesh;
+    mesh::RemoveSmallComponents(&out.first, mesh::ComponentFilterOptions{});
+    SmoothInsideHull(*h.hull, 0.005, HullSmoothingOptions{}, &out.first, &out.second);
+    return out;
+  }();
+  mesh::DecimateOptions options;
+  options.target_triangles = static_cast<int>(state.range(0));
+  mesh::Mesh mesh;
+  mesh::DecimateStats stats;
+  for (auto _ : state) {
+    state.PauseTiming();
+    mesh = smoothed.first;
+    state.ResumeTiming();
+    stats = mesh::Decimate(&mesh, options, &smoothed.second);
+    benchmark::DoNotOptimize(mesh.triangles.data());
+  }
+  state.counters["before"] = stats.triangles_before;
+  state.counters["after"] = stats.triangles_after;
+  state.counters["stopped"] = stats.stopped_for_topology;
+  state.counters["guarded"] = stats.guarded_passes;
+  state.counters["guarded_tris"] = stats.guarded_triangles;
+  state.counters["error_mm"] = 1e3 * stats.error;
+}
+
 void BM_RemoveSmallComponents(benchmark::State& state) {
   const int mm = static_cast<int>(state.range(0));
   static std::map<int, mesh::Mesh> meshes;
@@ -253,6 +285,11 @@ void BM_RemoveSmallComponents(benchmark::State& state) {
 
 BENCHMARK(BM_RemoveSmallComponents)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TaubinSmooth)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Decimate5mm)
+    ->Arg(150000)
+    ->Arg(100000)
+    ->Arg(60000)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SmoothInsideHull)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MarchingCubesActorSdf)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HullSynthStudioBox)->Arg(20)->Arg(10)->Arg(5)->Unit(benchmark::kMillisecond);

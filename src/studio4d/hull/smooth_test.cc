@@ -4,11 +4,15 @@
 // inside the hull up to the tolerance, and the mesh stays closed.
 #include "studio4d/hull/smooth.h"
 
+#include <cstdio>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "studio4d/core/error.h"
 #include "studio4d/eval/mesh_distance.h"
 #include "studio4d/eval/silhouette_iou.h"
+#include "studio4d/mesh/cleanup.h"
 #include "studio4d/mesh/topology.h"
 #include "studio4d/synth/studio.h"
 
@@ -145,9 +149,19 @@ TEST_F(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
 // at `run`'s 1 cm: the faceting mostly gone (a median face-normal error of
 // at most 6 degrees) with the silhouettes and the distance to the true
 // surface no worse than the unsmoothed hull's.
+// The studio preset's frame 0, rendered once for the tests below.
+struct StudioFrame {
+  synth::SyntheticStudio studio{OneFrame(synth::Preset::kStudio)};
+  synth::FrameImages images = studio.RenderFrame(0);
+};
+const StudioFrame& Studio() {
+  static const StudioFrame* frame = new StudioFrame();
+  return *frame;
+}
+
 TEST(SmoothInsideHullStudio, DefaultsAtOneCentimetreKeepTheOutline) {
-  const synth::SyntheticStudio studio(OneFrame(synth::Preset::kStudio));
-  const synth::FrameImages images = studio.RenderFrame(0);
+  const synth::SyntheticStudio& studio = Studio().studio;
+  const synth::FrameImages& images = Studio().images;
   HullOptions options;
   options.voxel_size = 0.01;
   VisualHull hull(studio.rig(), options);
@@ -176,6 +190,49 @@ TEST(SmoothInsideHullStudio, DefaultsAtOneCentimetreKeepTheOutline) {
   EXPECT_LE(d_after, d_before);
   const int outside = VerticesOutside(hull, smoothed, stats);
   EXPECT_LT(outside, smoothed.num_vertices() / 100) << outside << " vertices outside";
+}
+
+// The chain `run` follows at 5 mm: small components out, smoothed inside
+// the hull, decimated on the positions before the normal round. The
+// smoothed 5 mm hull has thin gaps (arms by the body): with meshoptimizer
+// 0.18 the first pass to 40k triangles joins two sides of one at an edge,
+// so Decimate redoes it with the original triangles kept around that spot,
+// and reaches the target, closed and in one piece, near the truth.
+TEST(SmoothInsideHullStudio, DecimatingTheSmoothedHullAt5mmKeepsItClosed) {
+  const synth::SyntheticStudio& studio = Studio().studio;
+  const synth::FrameImages& images = Studio().images;
+  HullOptions options;
+  options.voxel_size = 0.005;
+  VisualHull hull(studio.rig(), options);
+  mesh::Mesh smoothed = hull.Compute(images.masks).mesh;
+  mesh::RemoveSmallComponents(&smoothed, mesh::ComponentFilterOptions());
+  std::vector<Eigen::Vector3f> before_round;
+  SmoothInsideHull(hull, options.voxel_size, HullSmoothingOptions(), &smoothed,
+                   &before_round);
+  const mesh::TopologyReport smoothed_topology = mesh::AnalyzeTopology(smoothed);
+  ASSERT_TRUE(smoothed_topology.IsClosedManifold()) << smoothed_topology.ToString();
+
+  mesh::Mesh decimated = smoothed;
+  mesh::DecimateOptions decimate;
+  decimate.target_triangles = 40000;
+  const mesh::DecimateStats stats = mesh::Decimate(&decimated, decimate, &before_round);
+  const mesh::TopologyReport topology = mesh::AnalyzeTopology(decimated);
+  std::printf("5 mm: %d -> %d triangles, %d guarded pass(es) keeping %d; %s\n",
+              stats.triangles_before, stats.triangles_after, stats.guarded_passes,
+              stats.guarded_triangles, topology.ToString().c_str());
+  EXPECT_FALSE(stats.stopped_for_topology);
+  EXPECT_GE(stats.guarded_passes, 1);
+  EXPECT_LE(decimated.num_triangles(), 40000);
+  EXPECT_GE(decimated.num_triangles(), 39000);
+  EXPECT_TRUE(topology.IsClosedManifold()) << topology.ToString();
+  EXPECT_EQ(topology.components, smoothed_topology.components);
+  ASSERT_TRUE(stats.topology_checked);
+  EXPECT_EQ(stats.topology.ToString(), topology.ToString());
+
+  const double d_smoothed = eval::Chamfer(smoothed, images.mesh).mean();
+  const double d_decimated = eval::Chamfer(decimated, images.mesh).mean();
+  std::printf("distance to truth %.2f -> %.2f mm\n", 1e3 * d_smoothed, 1e3 * d_decimated);
+  EXPECT_LT(d_decimated, d_smoothed + 0.0005);
 }
 
 TEST(SmoothInsideHullOptions, BadOptionsAreUserErrors) {

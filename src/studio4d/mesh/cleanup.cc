@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <numeric>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -110,6 +111,21 @@ double TriangleArea(const Mesh& mesh, const Eigen::Vector3i& t) {
   return 0.5 * (mesh.positions[t[1]].cast<double>() - a)
                    .cross(mesh.positions[t[2]].cast<double>() - a)
                    .norm();
+}
+
+// Components connected through shared vertices, over the vertices that
+// triangles use (TopologyReport::components, for a fraction of its cost).
+int CountComponents(const Mesh& mesh) {
+  DisjointSets sets(mesh.num_vertices());
+  std::vector<char> used(mesh.num_vertices(), 0);
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    sets.Union(t[0], t[1]);
+    sets.Union(t[1], t[2]);
+    used[t[0]] = used[t[1]] = used[t[2]] = 1;
+  }
+  int count = 0;
+  for (int v = 0; v < mesh.num_vertices(); ++v) count += used[v] && sets.Find(v) == v;
+  return count;
 }
 
 }  // namespace
@@ -378,46 +394,78 @@ void TaubinSmooth(Mesh* mesh, const TaubinOptions& options) {
 namespace {
 
 // One meshoptimizer pass towards `target` triangles; returns the index list.
+// With `lock_border` the vertices on open edges of `indices` stay.
 std::vector<unsigned int> Simplify(const std::vector<Eigen::Vector3f>& positions,
                                    const std::vector<unsigned int>& indices, int target,
-                                   const DecimateOptions& options,
+                                   const DecimateOptions& options, bool lock_border,
                                    float* relative_error) {
   std::vector<unsigned int> simplified(indices.size());
   const size_t count = meshopt_simplify(
       simplified.data(), indices.data(), indices.size(), positions[0].data(),
       positions.size(), sizeof(Eigen::Vector3f), 3 * static_cast<size_t>(target),
       static_cast<float>(options.max_relative_error),
-      options.lock_border ? meshopt_SimplifyLockBorder : 0, relative_error);
+      lock_border ? meshopt_SimplifyLockBorder : 0, relative_error);
   simplified.resize(count);
   return simplified;
 }
 
-// The mesh with these triangles (and only the vertices they use). The
-// simplifier can fold a thin region into a flap: two triangles on the same
-// three vertices, back to back, hanging on a non-manifold edge. A flap
-// encloses nothing, so both go (of n copies, n % 2 stay).
+// The mesh with these triangles (and only the vertices they use, in their
+// order). The simplifier can fold a thin region into a flap: two triangles
+// on the same three vertices, back to back, hanging on a non-manifold edge.
+// A flap encloses nothing, so both go (of n copies, n % 2 stay: the first).
+// Copies are found by sorting the triangles' vertex sets, not by hashing, and
+// only the vertices kept are copied: a hash map and a copy of the whole
+// mesh made this a fifth of a decimation.
 Mesh WithTriangles(const Mesh& mesh, const std::vector<unsigned int>& indices) {
-  Mesh out = mesh;
-  out.triangles.clear();
-  std::unordered_map<uint64_t, int> copies;
-  const auto key = [&](size_t t) {
-    std::array<uint64_t, 3> v = {indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]};
-    std::sort(v.begin(), v.end());
-    return (v[0] << 42) ^ (v[1] << 21) ^ v[2];
-  };
-  for (size_t t = 0; t < indices.size() / 3; ++t) ++copies[key(t)];
-  for (size_t t = 0; t < indices.size() / 3; ++t) {
-    int& count = copies[key(t)];
-    // The first of an odd number of copies stays (marked by the sign); the
-    // rest, and all of an even number, go.
-    const bool keep = count > 0 && count % 2 == 1;
-    count = -1;
-    if (!keep) continue;
-    out.triangles.emplace_back(static_cast<int>(indices[3 * t]),
-                               static_cast<int>(indices[3 * t + 1]),
-                               static_cast<int>(indices[3 * t + 2]));
+  const size_t n = indices.size() / 3;
+  // The sorted vertex set, then the triangle's index.
+  std::vector<std::array<uint32_t, 4>> keys(n);
+  for (size_t t = 0; t < n; ++t) {
+    std::array<uint32_t, 4>& key = keys[t];
+    key = {indices[3 * t], indices[3 * t + 1], indices[3 * t + 2],
+           static_cast<uint32_t>(t)};
+    std::sort(key.begin(), key.begin() + 3);
   }
-  RemoveUnreferencedVertices(&out);
+  std::sort(keys.begin(), keys.end());
+  const auto same_vertices = [](const std::array<uint32_t, 4>& a,
+                                const std::array<uint32_t, 4>& b) {
+    return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+  };
+  std::vector<char> keep(n, 0);
+  for (size_t i = 0; i < n;) {
+    size_t j = i + 1;
+    while (j < n && same_vertices(keys[j], keys[i])) ++j;
+    if ((j - i) % 2 == 1) keep[keys[i][3]] = 1;  // the lowest index of the copies
+    i = j;
+  }
+  std::vector<int> new_index(mesh.positions.size(), -1);
+  for (size_t t = 0; t < n; ++t) {
+    if (!keep[t]) continue;
+    for (int k = 0; k < 3; ++k) new_index[indices[3 * t + k]] = 0;
+  }
+  int count = 0;
+  for (int& index : new_index) {
+    if (index == 0) index = count++;
+  }
+  Mesh out;
+  const auto gather = [&](const std::vector<Eigen::Vector3f>& from,
+                          std::vector<Eigen::Vector3f>* to) {
+    if (from.empty()) return;
+    to->resize(count);
+    for (size_t v = 0; v < from.size(); ++v) {
+      if (new_index[v] >= 0) (*to)[new_index[v]] = from[v];
+    }
+  };
+  gather(mesh.positions, &out.positions);
+  gather(mesh.normals, &out.normals);
+  gather(mesh.colors, &out.colors);
+  out.texture = mesh.texture;
+  out.triangles.reserve(n);
+  for (size_t t = 0; t < n; ++t) {
+    if (!keep[t]) continue;
+    out.triangles.emplace_back(new_index[indices[3 * t]], new_index[indices[3 * t + 1]],
+                               new_index[indices[3 * t + 2]]);
+  }
   return out;
 }
 
@@ -446,34 +494,103 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options,
     for (int k = 0; k < 3; ++k)
       indices[3 * t + k] = static_cast<unsigned int>(mesh->triangles[t][k]);
   }
-  const TopologyReport before = AnalyzeTopology(*mesh);
-  const bool keep_topology = before.IsClosedManifold();
+  // The output's report is needed anyway (the caller can take it); the
+  // input's full report, a third of the cost of a pass at 250k triangles,
+  // only when the output fails, to tell whether the input was closed.
+  const int components_before = CountComponents(*mesh);
+  std::optional<bool> input_closed;
+  std::vector<int> defects;  // of the last trial that failed, its vertex indices
   const auto keeps = [&](const Mesh& m) {
-    if (!keep_topology) return true;
-    const TopologyReport after = AnalyzeTopology(m);
-    return after.IsClosedManifold() && after.components == before.components;
+    stats.topology = AnalyzeTopology(m, &defects);
+    stats.topology_checked = true;
+    if (stats.topology.IsClosedManifold() &&
+        stats.topology.components == components_before)
+      return true;
+    if (!input_closed) input_closed = AnalyzeTopology(*mesh).IsClosedManifold();
+    return !*input_closed;  // an input that is not closed has nothing to keep
   };
   float relative_error = 0;
-  Mesh best = WithTriangles(*mesh, Simplify(positions, indices, options.target_triangles,
-                                            options, &relative_error));
-  if (!keeps(best)) {
+  Mesh best =
+      WithTriangles(*mesh, Simplify(positions, indices, options.target_triangles, options,
+                                    options.lock_border, &relative_error));
+  bool kept = keeps(best);
+  // A collapse across a thin gap (an arm close to the body) joins the two
+  // sides at an edge or a vertex, which then has two fans. Where a pass did
+  // that, the next one leaves the original triangles within a ball around
+  // it alone (cut out, their rim a locked border) and simplifies the rest;
+  // a ball that was not enough grows. A few passes, each the cost of one.
+  struct Ball {
+    Eigen::Vector3f centre;
+    float radius;
+  };
+  std::vector<Ball> balls;
+  constexpr int kMaxGuardedPasses = 3;
+  for (int pass = 0; !kept && pass < kMaxGuardedPasses; ++pass) {
+    for (Ball& ball : balls) ball.radius *= 1.5f;
+    // Each defect's ball reaches twice its longest edge in the failed trial:
+    // the span of the collapses that made it.
+    std::vector<float> reach(best.num_vertices(), -1.0f);
+    for (int v : defects) reach[v] = 0;
+    for (const Eigen::Vector3i& t : best.triangles) {
+      for (int k = 0; k < 3; ++k) {
+        if (reach[t[k]] < 0) continue;
+        const float a = (best.positions[t[k]] - best.positions[t[(k + 1) % 3]]).norm();
+        const float b = (best.positions[t[k]] - best.positions[t[(k + 2) % 3]]).norm();
+        reach[t[k]] = std::max({reach[t[k]], a, b});
+      }
+    }
+    for (int v : defects) balls.push_back({best.positions[v], 2 * reach[v]});
+    std::vector<char> guarded(mesh->num_vertices(), 0);
+    for (int v = 0; v < mesh->num_vertices(); ++v) {
+      for (const Ball& ball : balls) {
+        if ((mesh->positions[v] - ball.centre).squaredNorm() <=
+            ball.radius * ball.radius) {
+          guarded[v] = 1;
+          break;
+        }
+      }
+    }
+    std::vector<unsigned int> rest, kept_as_is;
+    for (size_t t = 0; t < mesh->triangles.size(); ++t) {
+      const Eigen::Vector3i& tri = mesh->triangles[t];
+      std::vector<unsigned int>& to =
+          guarded[tri[0]] || guarded[tri[1]] || guarded[tri[2]] ? kept_as_is : rest;
+      to.insert(to.end(), {indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]});
+    }
+    const int kept_triangles = static_cast<int>(kept_as_is.size() / 3);
+    // Balls that hold a large share of the mesh would keep it near its size.
+    if (kept_triangles > options.target_triangles / 4) break;
+    std::vector<unsigned int> trial_indices =
+        Simplify(positions, rest, options.target_triangles - kept_triangles, options,
+                 /*lock_border=*/true, &relative_error);
+    trial_indices.insert(trial_indices.end(), kept_as_is.begin(), kept_as_is.end());
+    Mesh trial = WithTriangles(*mesh, trial_indices);
+    stats.guarded_passes = pass + 1;
+    stats.guarded_triangles = kept_triangles;
+    kept = keeps(trial);
+    best = std::move(trial);
+  }
+  if (!kept) {
     // Collapses that pinch the surface come late, at low counts: search for
     // the smallest target that keeps it closed, between the one that failed
     // and the mesh as it is (which keeps it, trivially). A dozen passes.
     int bad = options.target_triangles, good = mesh->num_triangles();
     best = *mesh;
+    stats.topology = AnalyzeTopology(*mesh);
     float best_error = 0;
     while (good - bad > std::max(16, good / 64)) {
       const int mid = bad + (good - bad) / 2;
       float error = 0;
-      Mesh trial =
-          WithTriangles(*mesh, Simplify(positions, indices, mid, options, &error));
+      Mesh trial = WithTriangles(
+          *mesh, Simplify(positions, indices, mid, options, options.lock_border, &error));
+      const TopologyReport last = stats.topology;
       if (keeps(trial)) {
         good = mid;
         best = std::move(trial);
         best_error = error;
       } else {
         bad = mid;
+        stats.topology = last;  // the report of the best mesh so far
       }
     }
     relative_error = best_error;

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include "studio4d/mesh/mesh.h"
+#include "studio4d/mesh/topology.h"
 
 namespace studio4d::mesh {
 
@@ -120,15 +121,28 @@ struct DecimateStats {
   // smallest count found that keeps both is used instead and this is set
   // (triangles_after is then above the target).
   bool stopped_for_topology = false;
+  // Passes that kept the original triangles around where an earlier pass
+  // pinched the surface, and how many triangles the last one kept (0 when
+  // the first pass kept the topology).
+  int guarded_passes = 0;
+  int guarded_triangles = 0;
+  // The output's topology report, when it was computed to check the output
+  // (an input that is a closed 2-manifold); a caller that needs one can take it.
+  bool topology_checked = false;
+  TopologyReport topology;
 };
 
 // Edge-collapse simplification by meshoptimizer (quadric error metric). The
 // surviving vertices are a subset of the original ones, unmoved, so their
 // normals and colours are kept as they were. Duplicated vertices along a
 // seam count as an open border that cannot collapse, so weld first.
-// A closed 2-manifold input stays one, with as many components (see
-// stopped_for_topology). Precondition: no corner UVs (decimate before
-// texturing; a texture atlas would not survive collapses).
+// A closed 2-manifold input stays one, with as many components: meshoptimizer
+// does not test the link condition, so a collapse across a thin gap can join
+// its two sides at an edge or a vertex; the pass is then redone with the
+// original triangles around each such spot kept as they are (at most three
+// guarded passes, see guarded_passes), and only if that fails does it stop
+// above the target (stopped_for_topology). Precondition: no corner UVs
+// (decimate before texturing; a texture atlas would not survive collapses).
 //
 // With `collapse_positions` (one per vertex), the collapses are chosen and
 // their error measured on those positions, and the mesh keeps its own: a

@@ -54,9 +54,10 @@ std::string TopologyReport::ToString() const {
       degenerate_triangles, duplicate_triangles, num_unreferenced_vertices);
 }
 
-TopologyReport AnalyzeTopology(const Mesh& mesh) {
+TopologyReport AnalyzeTopology(const Mesh& mesh, std::vector<int>* defect_vertices) {
   mesh.Check();
   TopologyReport r;
+  if (defect_vertices != nullptr) defect_vertices->clear();
   const int nv = mesh.num_vertices();
   const int nt = mesh.num_triangles();
   r.num_triangles = nt;
@@ -120,14 +121,25 @@ TopologyReport AnalyzeTopology(const Mesh& mesh) {
     while (j < half_edges.size() && half_edges[j].key == half_edges[i].key) ++j;
     const size_t count = j - i;
     ++r.num_edges;
+    // Both ends of a boundary or inconsistent edge are defects.
+    const auto flag_ends = [&] {
+      if (defect_vertices == nullptr) return;
+      const HalfEdge& e = half_edges[i];
+      defect_vertices->push_back(mesh.triangles[e.triangle][e.slot_from]);
+      defect_vertices->push_back(mesh.triangles[e.triangle][e.slot_to]);
+    };
     if (count == 1) {
       ++r.boundary_edges;
+      flag_ends();
     } else if (count > 2) {
       ++r.non_manifold_edges;
     } else {
       const HalfEdge& a = half_edges[i];
       const HalfEdge& b = half_edges[i + 1];
-      if (a.forward == b.forward) ++r.inconsistent_edges;
+      if (a.forward == b.forward) {
+        ++r.inconsistent_edges;
+        flag_ends();
+      }
       // The same vertex sits at a.slot_from in a's triangle and, depending on
       // the direction, at b.slot_from or b.slot_to in b's.
       const int b_same_as_a_from = a.forward == b.forward ? b.slot_from : b.slot_to;
@@ -150,6 +162,7 @@ TopologyReport AnalyzeTopology(const Mesh& mesh) {
       } else if (first_root[v] != root && !flagged[v]) {
         flagged[v] = 1;
         ++r.non_manifold_vertices;
+        if (defect_vertices != nullptr) defect_vertices->push_back(v);
       }
     }
   }
@@ -182,6 +195,11 @@ TopologyReport AnalyzeTopology(const Mesh& mesh) {
   }
   r.euler_characteristic = r.num_vertices - r.num_edges + r.num_triangles;
   for (long long c : chi) r.genus += static_cast<int>((2 - c) / 2);
+  if (defect_vertices != nullptr) {
+    std::sort(defect_vertices->begin(), defect_vertices->end());
+    defect_vertices->erase(std::unique(defect_vertices->begin(), defect_vertices->end()),
+                           defect_vertices->end());
+  }
   return r;
 }
 

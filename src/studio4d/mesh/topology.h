@@ -13,6 +13,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "studio4d/mesh/mesh.h"
 
@@ -46,7 +47,12 @@ struct TopologyReport {
   std::string ToString() const;
 };
 
-TopologyReport AnalyzeTopology(const Mesh& mesh);
+// With `defect_vertices`, also the vertices where the mesh is not a closed
+// oriented 2-manifold, ascending: those whose triangles form more than one
+// fan (both ends of every edge shared by three or more triangles are among
+// them) and the ends of boundary and inconsistent edges.
+TopologyReport AnalyzeTopology(const Mesh& mesh,
+                               std::vector<int>* defect_vertices = nullptr);
 
 // Signed volume enclosed by the triangles (divergence theorem). Positive for a
 // closed mesh whose triangles are counter-clockwise seen from outside.

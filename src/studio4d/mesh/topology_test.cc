@@ -2,7 +2,9 @@
 // answers are known.
 #include "studio4d/mesh/topology.h"
 
+#include <algorithm>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -64,6 +66,10 @@ TEST(TopologyTest, ClosedCube) {
   EXPECT_EQ(r.components, 1);
   EXPECT_EQ(r.genus, 0);
   EXPECT_NEAR(SignedVolume(cube), 1.0, 1e-9);
+  std::vector<int> defects = {5};  // cleared
+  const TopologyReport listed = AnalyzeTopology(cube, &defects);
+  EXPECT_EQ(listed.ToString(), r.ToString());
+  EXPECT_TRUE(defects.empty());
 }
 
 TEST(TopologyTest, OpenMeshHasBoundary) {
@@ -74,6 +80,13 @@ TEST(TopologyTest, OpenMeshHasBoundary) {
   EXPECT_EQ(r.boundary_edges, 3);
   EXPECT_TRUE(r.manifold());
   EXPECT_TRUE(r.oriented());
+  // The hole's rim: the removed triangle's corners.
+  std::vector<int> defects;
+  AnalyzeTopology(m, &defects);
+  std::vector<int> rim = {UnitCube().triangles.back()[0], UnitCube().triangles.back()[1],
+                          UnitCube().triangles.back()[2]};
+  std::sort(rim.begin(), rim.end());
+  EXPECT_EQ(defects, rim);
 }
 
 TEST(TopologyTest, FlippedTriangleIsInconsistent) {
@@ -83,6 +96,9 @@ TEST(TopologyTest, FlippedTriangleIsInconsistent) {
   EXPECT_TRUE(r.closed());
   EXPECT_EQ(r.inconsistent_edges, 3);
   EXPECT_FALSE(r.IsClosedManifold());
+  std::vector<int> defects;
+  AnalyzeTopology(m, &defects);
+  EXPECT_EQ(defects, (std::vector<int>{0, 1, 2}));
   EXPECT_GT(SignedVolume(Tetrahedron()), 0);
 }
 
@@ -93,6 +109,11 @@ TEST(TopologyTest, EdgeWithThreeTriangles) {
   const TopologyReport r = AnalyzeTopology(m);
   EXPECT_EQ(r.non_manifold_edges, 1);
   EXPECT_FALSE(r.manifold());
+  // Both ends of the shared edge have more than one fan; the new triangle's
+  // other edges are open.
+  std::vector<int> defects;
+  AnalyzeTopology(m, &defects);
+  EXPECT_EQ(defects, (std::vector<int>{1, 2, 4}));
 }
 
 TEST(TopologyTest, TwoTetrahedraTouchingAtAVertex) {
@@ -109,6 +130,9 @@ TEST(TopologyTest, TwoTetrahedraTouchingAtAVertex) {
   EXPECT_EQ(r.non_manifold_edges, 0);
   EXPECT_EQ(r.non_manifold_vertices, 1);
   EXPECT_EQ(r.components, 1);
+  std::vector<int> defects;
+  AnalyzeTopology(a, &defects);
+  EXPECT_EQ(defects, (std::vector<int>{3}));
 }
 
 TEST(TopologyTest, ComponentsAndGenusAdd) {

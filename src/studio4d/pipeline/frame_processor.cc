@@ -428,30 +428,38 @@ FrameResult FrameProcessor::Impl::Run(int index, const std::vector<cv::Mat>* ima
     // Smoothed inside the hull (smooth.h), then decimated, its collapses
     // chosen on the mesh before the normal rounds (mesh::Decimate).
     std::vector<Eigen::Vector3f> after_pairs;
+    const bool decimate_it =
+        cleanup.target_triangles > 0 && mesh.num_triangles() > cleanup.target_triangles;
     if (cleanup.smooth_iterations > 0) {
       hull::HullSmoothingOptions smoothing;
       smoothing.iterations = cleanup.smooth_iterations;
       smoothing.normal_rounds = cleanup.normal_rounds;
       result.smoothing = hull::SmoothInsideHull(
           *state->hull, result.hull.voxel_size, smoothing, &mesh,
-          cleanup.target_triangles > 0 && cleanup.normal_rounds > 0 ? &after_pairs
-                                                                    : nullptr);
+          decimate_it && cleanup.normal_rounds > 0 ? &after_pairs : nullptr);
     }
-    if (cleanup.target_triangles > 0 && mesh.num_triangles() > cleanup.target_triangles) {
+    bool topology_known = false;
+    if (decimate_it) {
       mesh::DecimateOptions decimate;
       decimate.target_triangles = cleanup.target_triangles;
       const mesh::DecimateStats decimated =
           mesh::Decimate(&mesh, decimate, after_pairs.empty() ? nullptr : &after_pairs);
+      if (decimated.topology_checked) {
+        result.topology = decimated.topology;
+        topology_known = true;
+      }
       if (mesh.has_normals()) mesh.ComputeNormals();
       if (decimated.stopped_for_topology) {
         result.warnings.push_back(
             fmt::format("--decimate {}: stopped at {} triangles, the fewest that keep "
                         "the mesh closed and in {} piece(s)",
                         cleanup.target_triangles, decimated.triangles_after,
-                        mesh::AnalyzeTopology(mesh).components));
+                        decimated.topology.components));
       }
     }
-    if (options.analyze_topology) result.topology = mesh::AnalyzeTopology(mesh);
+    if (options.analyze_topology && !topology_known) {
+      result.topology = mesh::AnalyzeTopology(mesh);
+    }
     result.empty = mesh.num_triangles() == 0;
     if (result.empty) result.warnings.push_back(kEmptyHullWarning);
     if (!result.empty && result.hull.CutAboveTheFloor()) {
