@@ -2,7 +2,8 @@
 # End-to-end workloads on the studio preset (13 cameras at 1624x1236), the
 # truth calibration given, on every core of this machine:
 #   quality  `studio4d run`: full-resolution masks, 5 mm voxels, graph-cut
-#            atlas texture, GLBs written, over a take of QUALITY_FRAMES
+#            atlas texture, the 5 mm hull's 250k triangles decimated to
+#            run's default 100k, GLBs written, over a take of QUALITY_FRAMES
 #            frames (the rendered frames looped, bench/loop_take.sh: the
 #            first frames of a run pay for the pages its buffers fault in,
 #            a second a frame on this VM, and a take of a few seconds is
@@ -74,8 +75,13 @@ def print_quality(name, what):
     run = json.load(open(os.path.join(tmp, name, 'report.json')))
     frames = [f for f in run['frames'] if f['ok'] and not f['empty']]
     wall, rss = time_file(name + '.time')
+    triangles = statistics.median([f['triangles'] for f in frames])
+    mb = statistics.median([f['bytes'] for f in frames]) / 1e6
+    decimate = run['options'].get('decimate', 0)
     print(f"quality ({what}; run: masks at full size, 5 mm, atlas): {len(frames)} frames "
           f"({rendered} rendered, looped), {wall:.1f} s wall in all, peak RSS {rss:.0f} MiB")
+    print(f"  meshes   {triangles:.0f} triangles a frame (--decimate {decimate}), "
+          f"GLB {mb:.2f} MB a frame (median)")
     for stage in ['segment', 'hull', 'cleanup', 'texture', 'write', 'total']:
         values = [f['ms'].get(stage, 0) for f in frames]
         print(f"  {stage:8s} median {statistics.median(values):7.1f} ms  "

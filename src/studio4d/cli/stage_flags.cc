@@ -109,7 +109,7 @@ void AddCleanupFlags(CLI::App& app, pipeline::CleanupOptions* options) {
                  "the cones (0: off; 5 with --voxel 0.005 for the smoothest shading)")
       ->capture_default_str();
   app.add_option("--decimate", options->target_triangles,
-                 "decimate to at most this many triangles (0: off)")
+                 "decimate to at most this many triangles, the mesh kept closed (0: off)")
       ->capture_default_str();
 }
 

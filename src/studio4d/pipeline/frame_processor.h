@@ -45,8 +45,13 @@ struct CleanupOptions {
   // takes the studio preset at 1 cm from 5.8 to 5.4 degrees of normal error;
   // 5 suit 5 mm voxels).
   int normal_rounds = 1;
-  // Decimate to at most this many triangles (default 0: off).
-  int target_triangles = 0;
+  // Decimate to at most this many triangles (mesh::Decimate; 0: off).
+  // Default 100000: a 5 mm hull's 250k triangles halve the texturer's work
+  // and a frame's GLB (9.5 -> 4.1 MB, 100 MB/s to stream at 25 fps) for 0.4
+  // degrees of normal error and 0.1 dB of texture PSNR on the studio
+  // preset, with the distance to the truth and the silhouettes unchanged; a
+  // 1 cm hull (about 60k) is left as it is.
+  int target_triangles = 100000;
   void Check() const;  // InputError naming the field
 };
 

@@ -111,6 +111,7 @@ FrameProcessorOptions LiveProcessorDefaults() {
   o.downscale = 2;
   o.hull.voxel_size = 0.01;
   o.cleanup.smooth_iterations = 0;
+  o.cleanup.target_triangles = 0;  // a 1 cm hull is below any budget worth its time
   o.texture = TextureChoice::kVertex;
   o.analyze_topology = false;
   o.track_regions = true;

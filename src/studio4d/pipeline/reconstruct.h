@@ -35,11 +35,13 @@ struct ReconstructOptions {
   // {"volume": {"min": [x, y, z], "max": [x, y, z]}}) is used if present,
   // otherwise the box is found from the silhouette cones.
   hull::HullOptions hull;
-  // Cleanup, as in `run` but unsmoothed by default (smooth_iterations 0:
-  // the meshes are the hull's own surface, sub-voxel crossings and all).
+  // Cleanup, as in `run` but unsmoothed and undecimated by default
+  // (smooth_iterations and target_triangles 0: the meshes are the hull's own
+  // surface, sub-voxel crossings and all).
   CleanupOptions cleanup = [] {
     CleanupOptions c;
     c.smooth_iterations = 0;
+    c.target_triangles = 0;
     return c;
   }();
   // Write the GLB next to the PLY (default true).
