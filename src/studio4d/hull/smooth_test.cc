@@ -145,10 +145,6 @@ TEST_F(SmoothInsideHullTest, NormalRoundsFlattenFurtherInsideTheHull) {
   EXPECT_LT(outside, fitted.num_vertices() / 100) << outside << " vertices outside";
 }
 
-// The defaults on the reference studio (13 cameras at 1624x1236), frame 0,
-// at `run`'s 1 cm: the faceting mostly gone (a median face-normal error of
-// at most 6 degrees) with the silhouettes and the distance to the true
-// surface no worse than the unsmoothed hull's.
 // The studio preset's frame 0, rendered once for the tests below.
 struct StudioFrame {
   synth::SyntheticStudio studio{OneFrame(synth::Preset::kStudio)};
@@ -159,6 +155,10 @@ const StudioFrame& Studio() {
   return *frame;
 }
 
+// The defaults on the reference studio (13 cameras at 1624x1236), frame 0,
+// at `run`'s 1 cm: the faceting mostly gone (a median face-normal error of
+// at most 6 degrees) with the silhouettes and the distance to the true
+// surface no worse than the unsmoothed hull's.
 TEST(SmoothInsideHullStudio, DefaultsAtOneCentimetreKeepTheOutline) {
   const synth::SyntheticStudio& studio = Studio().studio;
   const synth::FrameImages& images = Studio().images;

@@ -496,24 +496,23 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options,
   }
   // The output's report is needed anyway (the caller can take it); the
   // input's full report, a third of the cost of a pass at 250k triangles,
-  // only when the output fails, to tell whether the input was closed.
+  // only when an output fails, to tell whether the input was closed.
   const int components_before = CountComponents(*mesh);
-  std::optional<bool> input_closed;
+  std::optional<TopologyReport> input_report;
   std::vector<int> defects;  // of the last trial that failed, its vertex indices
-  const auto keeps = [&](const Mesh& m) {
-    stats.topology = AnalyzeTopology(m, &defects);
-    stats.topology_checked = true;
-    if (stats.topology.IsClosedManifold() &&
-        stats.topology.components == components_before)
+  const auto keeps = [&](const Mesh& m, TopologyReport* report) {
+    *report = AnalyzeTopology(m, &defects);
+    if (report->IsClosedManifold() && report->components == components_before)
       return true;
-    if (!input_closed) input_closed = AnalyzeTopology(*mesh).IsClosedManifold();
-    return !*input_closed;  // an input that is not closed has nothing to keep
+    if (!input_report) input_report = AnalyzeTopology(*mesh);
+    return !input_report->IsClosedManifold();  // an input not closed has nothing to keep
   };
   float relative_error = 0;
   Mesh best =
       WithTriangles(*mesh, Simplify(positions, indices, options.target_triangles, options,
                                     options.lock_border, &relative_error));
-  bool kept = keeps(best);
+  bool kept = keeps(best, &stats.topology);
+  stats.topology_checked = true;
   // A collapse across a thin gap (an arm close to the body) joins the two
   // sides at an edge or a vertex, which then has two fans. Where a pass did
   // that, the next one leaves the original triangles within a ball around
@@ -567,7 +566,7 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options,
     Mesh trial = WithTriangles(*mesh, trial_indices);
     stats.guarded_passes = pass + 1;
     stats.guarded_triangles = kept_triangles;
-    kept = keeps(trial);
+    kept = keeps(trial, &stats.topology);
     best = std::move(trial);
   }
   if (!kept) {
@@ -576,21 +575,21 @@ DecimateStats Decimate(Mesh* mesh, const DecimateOptions& options,
     // and the mesh as it is (which keeps it, trivially). A dozen passes.
     int bad = options.target_triangles, good = mesh->num_triangles();
     best = *mesh;
-    stats.topology = AnalyzeTopology(*mesh);
+    stats.topology = *input_report;  // computed when the first output failed
     float best_error = 0;
     while (good - bad > std::max(16, good / 64)) {
       const int mid = bad + (good - bad) / 2;
       float error = 0;
       Mesh trial = WithTriangles(
           *mesh, Simplify(positions, indices, mid, options, options.lock_border, &error));
-      const TopologyReport last = stats.topology;
-      if (keeps(trial)) {
+      TopologyReport report;
+      if (keeps(trial, &report)) {
         good = mid;
         best = std::move(trial);
         best_error = error;
+        stats.topology = report;
       } else {
         bad = mid;
-        stats.topology = last;  // the report of the best mesh so far
       }
     }
     relative_error = best_error;

@@ -126,8 +126,9 @@ struct DecimateStats {
   // the first pass kept the topology).
   int guarded_passes = 0;
   int guarded_triangles = 0;
-  // The output's topology report, when it was computed to check the output
-  // (an input that is a closed 2-manifold); a caller that needs one can take it.
+  // The output's topology report, computed to check the output whenever the
+  // mesh was above the target (topology_checked false: it was left alone); a
+  // caller that needs one can take it.
   bool topology_checked = false;
   TopologyReport topology;
 };
